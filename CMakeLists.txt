@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.25)
+project(airlane VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(AIRLANE_NATIVE "compile for the build machine's ISA (-march=native)" ON)
+option(AIRLANE_SIMD "use xsimd kernels (OFF: the simd variants run on plain floats)" ON)
+option(AIRLANE_WERROR "treat warnings as errors" OFF)
+option(AIRLANE_SANITIZE "build with ASan + UBSan" OFF)
+option(AIRLANE_BUILD_BENCH "build the Google Benchmark binaries" ON)
+
+find_package(OpenMP REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# xsimd is header-only; Debian's CMake config drags in xtl, which we do not need
+find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+# the flags every target shares: same rounding on every path
+add_library(airlane_flags INTERFACE)
+target_compile_options(airlane_flags INTERFACE -Wall -Wextra -Wshadow -ffp-contract=off -fno-fast-math)
+# GCC 12 warns inside its own avx512fintrin.h (_mm512_undefined_* in xsimd gathers/casts): a false positive
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(airlane_flags INTERFACE -Wno-maybe-uninitialized)
+endif()
+# the kernels want -O3; asserts stay in RelWithDebInfo; the kernels want -O3
+target_compile_options(airlane_flags INTERFACE $<$<CONFIG:RelWithDebInfo,Release>:-O3>)
+if(AIRLANE_NATIVE)
+  target_compile_options(airlane_flags INTERFACE -march=native)
+endif()
+if(NOT AIRLANE_SIMD)
+  target_compile_definitions(airlane_flags INTERFACE AIRLANE_NO_SIMD=1)
+endif()
+if(AIRLANE_WERROR)
+  target_compile_options(airlane_flags INTERFACE -Werror)
+endif()
+if(AIRLANE_SANITIZE)
+  target_compile_options(airlane_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(airlane_flags INTERFACE -fsanitize=address,undefined)
+endif()
+target_include_directories(airlane_flags INTERFACE ${PROJECT_SOURCE_DIR})
+
+# built-in scenarios ship as files and are embedded into the library
+set(AIRLANE_BUILTIN_SCENARIOS case1 case2 case1-dense case3)
+set(_embed "")
+foreach(name ${AIRLANE_BUILTIN_SCENARIOS})
+  file(READ ${PROJECT_SOURCE_DIR}/scenarios/${name}.json _text)
+  string(APPEND _embed "  {\"${name}\", R\"airlane_json(${_text})airlane_json\"},\n")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/${name}.json)
+endforeach()
+configure_file(core/builtin_scenarios.cpp.in ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
+
+add_library(airlane_core STATIC
+  core/scenario.cpp core/sector.cpp core/batch.cpp core/events.cpp core/baselines.cpp core/metrics.cpp core/io.cpp
+  ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
+target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
+
+add_library(airlane_kernels STATIC kernels/step.cpp kernels/runner.cpp)
+target_include_directories(airlane_kernels SYSTEM PUBLIC ${XSIMD_INCLUDE_DIR})
+target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
+
+add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
+  tools/report.cpp tools/controllers.cpp)
+target_link_libraries(airlane PRIVATE airlane_kernels CLI11::CLI11)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(AIRLANE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,147 @@
+#include "core/baselines.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "core/rng.hpp"
+
+namespace airlane::core {
+
+Baseline parse_baseline(const std::string& name) {
+  if (name == "hold") return Baseline::kHold;
+  if (name == "random") return Baseline::kRandom;
+  if (name == "rule") return Baseline::kRule;
+  throw std::invalid_argument("unknown baseline \"" + name + "\" (expected hold, random or rule)");
+}
+
+const char* baseline_name(Baseline b) {
+  switch (b) {
+    case Baseline::kHold: return "hold";
+    case Baseline::kRandom: return "random";
+    case Baseline::kRule: return "rule";
+  }
+  return "?";
+}
+
+void random_actions(const BatchState& b, const Sector& sec, int32_t* actions) {
+  for (int e = 0; e < b.n_env_pad; ++e) {
+    uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
+    Philox4x32 bits{};
+    for (int s = 0; s < b.n_slot; ++s) {
+      if (s % 80 == 0) {
+        bits = draw_bits({b.seed, Stream::kRandomPolicy}, uint32_t(e), uint32_t(b.episode[e]), step * 64 + s / 80);
+      }
+      uint32_t& w = bits[(s % 80) / 20];
+      actions[b.slot_index(s, e)] = int32_t(w % 3);
+      w /= 3;
+    }
+  }
+}
+
+namespace {
+
+struct Ac {
+  int slot;
+  int route;
+  double along, tas_nms, id;
+};
+
+// unit direction of route r's leg just before `along`
+void direction_before(const Sector& sec, int r, double along, double& ux, double& uy) {
+  const RouteGeom& g = sec.routes[r];
+  std::size_t k = 0;
+  for (std::size_t i = 1; i < g.s0.size(); ++i) {
+    if (along - 1e-6 >= g.s0[i]) k = i;
+  }
+  ux = g.ux[k];
+  uy = g.uy[k];
+}
+
+// first-come-first-served at every conflict point by estimated time of arrival: the later
+// aircraft slows while the predicted spacing is below the minimum plus a margin, then resumes
+int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, const std::vector<Ac>& all,
+                const RuleParams& rp) {
+  const double need = sec.scenario.separation_nm + rp.margin_nm;
+  bool slow = false;
+  for (const Ac& j : all) {
+    if (j.slot == o.slot || slow) continue;
+    const RoutePairRule& rule = sec.rule(o.route, j.route);
+    // in trail on one path (same route, or both past the merge of merging routes)
+    double merge_o = 0, merge_j = 0;
+    bool common = o.route == j.route;
+    if (!common && rule.always) {
+      for (const ConflictPoint& c : sec.conflict_points) {
+        if (!c.merge) continue;
+        if (c.route_a == o.route && c.route_b == j.route) {
+          merge_o = c.along_a_nm;
+          merge_j = c.along_b_nm;
+        } else if (c.route_b == o.route && c.route_a == j.route) {
+          merge_o = c.along_b_nm;
+          merge_j = c.along_a_nm;
+        } else {
+          continue;
+        }
+        common = o.along >= merge_o && j.along >= merge_j;
+        if (!common && o.along < merge_o && j.along < merge_j) {
+          // both before the merge: first come, first served at M
+          double eta_o = (merge_o - o.along) / o.tas_nms, eta_j = (merge_j - j.along) / j.tas_nms;
+          bool j_first = eta_j < eta_o || (eta_j == eta_o && j.id < o.id);
+          if (j_first && (eta_o - eta_j) * o.tas_nms < need) slow = true;
+        }
+      }
+    }
+    if (common) {
+      double gap = (j.along - merge_j) - (o.along - merge_o);
+      if (gap > 0) {
+        double closing = std::max(0.0, o.tas_nms - j.tas_nms);
+        if (gap - closing * rp.lookahead_s < need) slow = true;
+      }
+      continue;
+    }
+    // crossings ahead of both: predicted closest approach on straight lines through the point
+    for (std::size_t c = 0; c < rule.cross_along_own_nm.size(); ++c) {
+      double co = rule.cross_along_own_nm[c], cj = rule.cross_along_other_nm[c];
+      if (o.along >= co || j.along >= cj) continue;
+      double eta_o = (co - o.along) / o.tas_nms, eta_j = (cj - j.along) / j.tas_nms;
+      bool j_first = eta_j < eta_o || (eta_j == eta_o && j.id < o.id);
+      if (!j_first) continue;
+      double uox, uoy, ujx, ujy;
+      direction_before(sec, o.route, co, uox, uoy);
+      direction_before(sec, j.route, cj, ujx, ujy);
+      double rx = -(cj - j.along) * ujx + (co - o.along) * uox;
+      double ry = -(cj - j.along) * ujy + (co - o.along) * uoy;
+      double wx = j.tas_nms * ujx - o.tas_nms * uox, wy = j.tas_nms * ujy - o.tas_nms * uoy;
+      double w2 = wx * wx + wy * wy;
+      double t = w2 > 0 ? std::max(0.0, -(rx * wx + ry * wy) / w2) : 0.0;
+      if (std::hypot(rx + wx * t, ry + wy * t) < need) slow = true;
+    }
+  }
+  if (slow) return 0;
+  double nominal_kt = double(b.tas_init[b.slot_index(o.slot, e)]);
+  double tas_kt = o.tas_nms * 3600.0;
+  if (tas_kt < nominal_kt - rp.deadband_kt) return 2;
+  if (tas_kt > nominal_kt + rp.deadband_kt) return 0;
+  return 1;
+}
+
+}  // namespace
+
+void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
+                      const RuleParams& rp) {
+  for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = 1;
+  if (which == Baseline::kHold) return;
+  if (which == Baseline::kRandom) return random_actions(b, sec, actions);
+  std::vector<Ac> all;
+  all.reserve(b.n_slot);
+  for (int e = 0; e < b.n_env; ++e) {
+    all.clear();
+    for (int s = 0; s < b.n_slot; ++s) {
+      std::size_t i = b.slot_index(s, e);
+      if (b.active[i] == 0.0f) continue;
+      all.push_back({s, sec.slot_route[s], double(b.along[i]), double(b.tas[i]) / 3600.0, double(b.ac_id[i])});
+    }
+    for (const Ac& o : all) actions[b.slot_index(o.slot, e)] = rule_action(b, sec, e, o, all, rp);
+  }
+}
+
+}  // namespace airlane::core

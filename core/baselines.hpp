@@ -1,0 +1,28 @@
+// Baseline controllers: what the learned policy has to beat.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "core/batch.hpp"
+
+namespace airlane::core {
+
+enum class Baseline { kHold, kRandom, kRule };
+Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"; throws std::invalid_argument
+const char* baseline_name(Baseline b);
+
+struct RuleParams {
+  double margin_nm = 2.0;      // separation minimum + this margin is the gap the rule keeps
+  double lookahead_s = 120.0;  // horizon for the in-trail closure check
+  double deadband_kt = 6.0;    // "resume": back to the initial speed within this band
+};
+
+// actions (n_slot x n_env_pad) for every slot of every instance; free slots get 1 (hold)
+void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
+                      const RuleParams& rp = {});
+
+// random actions keyed by (seed, instance, episode, decision step): 20 base-3 digits per
+// 32-bit Philox word
+void random_actions(const BatchState& b, const Sector& sec, int32_t* actions);
+
+}  // namespace airlane::core

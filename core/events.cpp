@@ -1,0 +1,159 @@
+#include "core/events.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/atmosphere.hpp"
+#include "core/rng.hpp"
+
+namespace airlane::core {
+
+namespace {
+
+// gap to the next arrival of route r after its k-th aircraft [s]
+double draw_gap(const BatchState& b, const Sector& sec, int e, int r, int k) {
+  const Arrival& a = sec.scenario.routes[r].arrival;
+  double u = draw_uniform({b.seed, Stream::kSpawn}, uint32_t(e), uint32_t(b.episode[e]),
+                          (uint64_t(r) << 32) | uint32_t(k));
+  if (a.kind == ArrivalKind::kChoice) {
+    std::size_t i = std::min(a.choices_s.size() - 1, std::size_t(u * double(a.choices_s.size())));
+    return a.choices_s[i];
+  }
+  return -a.mean_s * std::log1p(-u);
+}
+
+float initial_tas(const BatchState& b, const Sector& sec, int e, int id) {
+  if (!sec.scenario.initial_cas_uniform) return float(sec.tas_init_kt);
+  // uniform in CAS; converted once per aircraft in double
+  double u = draw_uniform({b.seed, Stream::kInitialSpeed}, uint32_t(e), uint32_t(b.episode[e]), uint64_t(id));
+  const Scenario& s = sec.scenario;
+  double cas = s.initial_cas_lo_kt + u * (s.initial_cas_hi_kt - s.initial_cas_lo_kt);
+  return float(cas_to_tas_kt(cas, s.flight_level));
+}
+
+}  // namespace
+
+float reward_of_distance(const Sector& sec, float d) {
+  const Scenario& s = sec.scenario;
+  if (d < float(s.reward_los_nm)) return -1.0f;
+  if (d < float(s.reward_outer_nm)) return -float(s.reward_alpha) + float(s.reward_beta) * d;
+  return 0.0f;
+}
+
+float closest_d2(const BatchState& b, int s, int e) {
+  float best = std::numeric_limits<float>::infinity();
+  std::size_t i = b.slot_index(s, e);
+  for (int j = 0; j < b.n_slot; ++j) {
+    std::size_t k = b.slot_index(j, e);
+    if (j == s || (b.active[k] == 0.0f && b.pending_remove[k] == 0.0f)) continue;
+    float dx = b.x[i] - b.x[k], dy = b.y[i] - b.y[k];
+    float d2 = dx * dx + dy * dy;
+    if (d2 < best) best = d2;
+  }
+  return best;
+}
+
+void spawn_due(BatchState& b, const Sector& sec, int e, int r) {
+  std::size_t re = std::size_t(r) * b.n_env_pad + e;
+  const RouteGeom& g = sec.routes[r];
+  const int total = sec.scenario.aircraft_per_episode;
+  EpisodeMetrics& m = b.current[e];
+  while (b.next_spawn_sub[re] <= b.sub_index[e]) {
+    if (b.next_ac_id[e] >= total) {
+      b.next_spawn_sub[re] = std::numeric_limits<float>::infinity();
+      return;
+    }
+    // lowest free slot of the route
+    int s = -1;
+    for (int k = g.first_slot; k < g.first_slot + g.n_slot; ++k) {
+      if (b.active[b.slot_index(k, e)] == 0.0f) {
+        s = k;
+        break;
+      }
+    }
+    if (s < 0) {  // cannot happen with the slot bound of build_sector; postpone and count
+      m.spawn_delayed++;
+      return;
+    }
+    std::size_t i = b.slot_index(s, e);
+    int id = b.next_ac_id[e]++;
+    b.active[i] = 1.0f;
+    b.fresh[i] = 1.0f;
+    b.along[i] = 0.0f;
+    b.tas[i] = b.tas_cmd[i] = b.tas_init[i] = initial_tas(b, sec, e, id);
+    b.accel[i] = 0.0f;
+    b.x[i] = float(g.x0[0]);
+    b.y[i] = float(g.y0[0]);
+    b.conflicted[i] = 0.0f;
+    b.pending_remove[i] = 0.0f;
+    b.t_spawn[i] = float(b.time_s(sec, e));
+    b.ac_id[i] = id;
+    b.n_active[e]++;
+    m.spawned++;
+    for (int k = 0; k < b.n_slot; ++k) {
+      int lo = std::min(s, k), hi = std::max(s, k);
+      b.pair_los[(std::size_t(lo) * b.n_slot + hi) * b.n_env_pad + e] = 0;
+    }
+    // next arrival of this route: exact time, spawned at the first sub-step at or after it
+    int k = b.route_spawned[re]++;
+    b.next_spawn_t[re] += draw_gap(b, sec, e, r, k);
+    double sub = std::ceil(b.next_spawn_t[re] / sec.scenario.substep_s - 1e-9);
+    b.next_spawn_sub[re] = float(sub);
+  }
+}
+
+void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
+  std::size_t i = b.slot_index(s, e);
+  EpisodeMetrics& m = b.current[e];
+  if (b.fresh[i] != 0.0f) {
+    // entered during this step and never acted: nothing to report for the step
+    b.fresh[i] = 0.0f;
+  } else {
+    float d = std::sqrt(closest_d2(b, s, e));
+    b.departed[i] = 1.0f;
+    b.closest[i] = d;
+    b.reward[i] = removed ? -1.0f : reward_of_distance(sec, d);
+    b.dep_along[i] = b.along[i];
+    b.dep_x[i] = b.x[i];
+    b.dep_y[i] = b.y[i];
+    b.dep_tas[i] = b.tas[i];
+    b.dep_conflicted[i] = b.conflicted[i];
+    b.dep_ac_id[i] = b.ac_id[i];
+  }
+  if (removed) {
+    m.removed++;
+  } else {
+    m.exited++;
+    if (b.conflicted[i] == 0.0f) m.goals++;
+    double flight_s = b.time_s(sec, e) - double(b.t_spawn[i]);
+    double nominal_s = sec.routes[sec.slot_route[s]].length_nm / double(b.tas_init[i]) * 3600.0;
+    m.delay_sum_s += flight_s - nominal_s;
+    m.delay_n++;
+  }
+  b.active[i] = 0.0f;
+  b.n_active[e]--;
+}
+
+void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
+  EpisodeMetrics& m = b.current[e];
+  for (int s : {i_slot, j_slot}) {
+    std::size_t i = b.slot_index(s, e);
+    if (b.conflicted[i] == 0.0f) {
+      b.conflicted[i] = 1.0f;
+      m.conflicted++;
+    }
+    if (b.fresh[i] == 0.0f) b.los_step[i] = 1.0f;
+    if (sec.scenario.on_conflict == OnConflict::kRemove) b.pending_remove[i] = 1.0f;
+  }
+  uint8_t& seen = b.pair_los[(std::size_t(i_slot) * b.n_slot + j_slot) * b.n_env_pad + e];
+  if (!seen) {
+    seen = 1;
+    m.los_pairs++;
+    std::size_t a = b.slot_index(i_slot, e), c = b.slot_index(j_slot, e);
+    int bucket = sec.los_bucket(sec.slot_route[i_slot], sec.slot_route[j_slot], 0.5 * (b.x[a] + b.x[c]),
+                                0.5 * (b.y[a] + b.y[c]));
+    b.los_cp_current[std::size_t(bucket) * b.n_env_pad + e]++;
+  }
+}
+
+}  // namespace airlane::core

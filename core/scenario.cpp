@@ -1,0 +1,269 @@
+#include "core/scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string_view>
+
+namespace airlane::core {
+
+const std::vector<std::pair<std::string_view, std::string_view>>& builtin_scenario_texts();
+
+namespace {
+
+using nlohmann::json;
+
+// walks a JSON document, naming the field of every error
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw ScenarioError(fmt::format("{}: {}: {}", source_, field, what));
+  }
+
+  void only_keys(const json& obj, const std::string& field, std::set<std::string> allowed) const {
+    for (auto it = obj.begin(); it != obj.end(); ++it) {
+      if (!allowed.count(it.key())) {
+        std::string list;
+        for (const auto& k : allowed) list += (list.empty() ? "" : ", ") + k;
+        fail(join(field, it.key()), "unknown field (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  static std::string join(const std::string& parent, const std::string& key) {
+    return parent.empty() ? key : parent + "." + key;
+  }
+
+  double number(const json& v, const std::string& field, double lo, double hi, bool lo_open = false) const {
+    if (!v.is_number()) fail(field, fmt::format("expected a number, got {}", v.type_name()));
+    double x = v.get<double>();
+    if (!std::isfinite(x) || x < lo || x > hi || (lo_open && x == lo)) {
+      fail(field, fmt::format("expected a number in {}{}, {}], got {}", lo_open ? "(" : "[", lo, hi, x));
+    }
+    return x;
+  }
+
+  int integer(const json& v, const std::string& field, int lo, int hi) const {
+    if (!v.is_number_integer()) fail(field, fmt::format("expected an integer, got {}", v.dump()));
+    long long x = v.get<long long>();
+    if (x < lo || x > hi) fail(field, fmt::format("expected an integer in [{}, {}], got {}", lo, hi, x));
+    return int(x);
+  }
+
+  std::string string(const json& v, const std::string& field) const {
+    if (!v.is_string()) fail(field, fmt::format("expected a string, got {}", v.type_name()));
+    return v.get<std::string>();
+  }
+
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+};
+
+Arrival read_arrival(const Reader& r, const json& v, const std::string& field) {
+  if (!v.is_object()) r.fail(field, "expected an object {\"choice_s\": [...]} or {\"exponential_mean_s\": X}");
+  r.only_keys(v, field, {"choice_s", "exponential_mean_s"});
+  Arrival a;
+  if (v.contains("choice_s") == v.contains("exponential_mean_s")) {
+    r.fail(field, "expected exactly one of choice_s or exponential_mean_s");
+  }
+  if (v.contains("choice_s")) {
+    const json& c = v["choice_s"];
+    std::string f = field + ".choice_s";
+    if (!c.is_array() || c.empty()) r.fail(f, "expected a non-empty array of gaps in seconds");
+    a.kind = ArrivalKind::kChoice;
+    a.choices_s.clear();
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      a.choices_s.push_back(r.number(c[i], fmt::format("{}[{}]", f, i), 0, 1e6, true));
+    }
+  } else {
+    a.kind = ArrivalKind::kExponential;
+    a.mean_s = r.number(v["exponential_mean_s"], field + ".exponential_mean_s", 0, 1e6, true);
+  }
+  return a;
+}
+
+Scenario read_scenario(const Reader& r, const json& doc) {
+  if (!doc.is_object()) r.fail("(top level)", "expected a JSON object");
+  r.only_keys(doc, "", {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
+                        "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s",
+                        "on_conflict", "neighbours", "reward", "routes"});
+  Scenario s;
+  s.source = r.source();
+  if (doc.contains("name")) s.name = r.string(doc["name"], "name");
+  if (doc.contains("description")) r.string(doc["description"], "description");
+  if (doc.contains("flight_level")) s.flight_level = r.number(doc["flight_level"], "flight_level", 0, 360);
+  if (doc.contains("aircraft")) {
+    const json& a = doc["aircraft"];
+    if (!a.is_object()) r.fail("aircraft", "expected an object");
+    r.only_keys(a, "aircraft", {"type", "cas_min_kt", "cas_max_kt", "accel_kt_s"});
+    if (a.contains("type")) s.aircraft_type = r.string(a["type"], "aircraft.type");
+    if (a.contains("cas_min_kt")) s.cas_min_kt = r.number(a["cas_min_kt"], "aircraft.cas_min_kt", 0, 1000, true);
+    if (a.contains("cas_max_kt")) s.cas_max_kt = r.number(a["cas_max_kt"], "aircraft.cas_max_kt", 0, 1000, true);
+    if (a.contains("accel_kt_s")) s.accel_kt_s = r.number(a["accel_kt_s"], "aircraft.accel_kt_s", 0, 100, true);
+    if (s.cas_min_kt >= s.cas_max_kt) {
+      r.fail("aircraft.cas_max_kt", fmt::format("expected more than cas_min_kt ({}), got {}", s.cas_min_kt, s.cas_max_kt));
+    }
+  }
+  if (doc.contains("initial_cas_kt") && doc.contains("initial_cas_range_kt")) {
+    r.fail("initial_cas_range_kt", "expected either initial_cas_kt or initial_cas_range_kt, not both");
+  }
+  if (doc.contains("initial_cas_kt")) {
+    s.initial_cas_kt = r.number(doc["initial_cas_kt"], "initial_cas_kt", s.cas_min_kt, s.cas_max_kt);
+    s.initial_cas_lo_kt = s.initial_cas_hi_kt = s.initial_cas_kt;
+  }
+  if (doc.contains("initial_cas_range_kt")) {
+    const json& v = doc["initial_cas_range_kt"];
+    if (!v.is_array() || v.size() != 2) r.fail("initial_cas_range_kt", "expected [lo, hi] in kt");
+    s.initial_cas_uniform = true;
+    s.initial_cas_lo_kt = r.number(v[0], "initial_cas_range_kt[0]", s.cas_min_kt, s.cas_max_kt);
+    s.initial_cas_hi_kt = r.number(v[1], "initial_cas_range_kt[1]", s.initial_cas_lo_kt, s.cas_max_kt);
+    s.initial_cas_kt = 0.5 * (s.initial_cas_lo_kt + s.initial_cas_hi_kt);
+  }
+  if (doc.contains("aircraft_per_episode")) {
+    s.aircraft_per_episode = r.integer(doc["aircraft_per_episode"], "aircraft_per_episode", 1, 100000);
+  }
+  if (doc.contains("separation_nm")) s.separation_nm = r.number(doc["separation_nm"], "separation_nm", 0, 100, true);
+  if (doc.contains("decision_interval_s")) {
+    s.decision_interval_s = r.number(doc["decision_interval_s"], "decision_interval_s", 0, 3600, true);
+  }
+  if (doc.contains("substep_s")) s.substep_s = r.number(doc["substep_s"], "substep_s", 0, 3600, true);
+  double ratio = s.decision_interval_s / s.substep_s;
+  if (std::fabs(ratio - std::round(ratio)) > 1e-9 || ratio < 1) {
+    r.fail("substep_s", fmt::format("expected a divisor of decision_interval_s ({} s), got {} s", s.decision_interval_s,
+                                    s.substep_s));
+  }
+  if (doc.contains("on_conflict")) {
+    std::string v = r.string(doc["on_conflict"], "on_conflict");
+    if (v == "continue") s.on_conflict = OnConflict::kContinue;
+    else if (v == "remove") s.on_conflict = OnConflict::kRemove;
+    else r.fail("on_conflict", "expected \"continue\" or \"remove\", got \"" + v + "\"");
+  }
+  if (doc.contains("neighbours")) s.neighbours = r.integer(doc["neighbours"], "neighbours", 1, 8);
+  if (doc.contains("reward")) {
+    const json& w = doc["reward"];
+    if (!w.is_object()) r.fail("reward", "expected an object");
+    r.only_keys(w, "reward", {"alpha", "beta", "los_nm", "outer_nm", "closest_over"});
+    if (w.contains("alpha")) s.reward_alpha = r.number(w["alpha"], "reward.alpha", 0, 100);
+    if (w.contains("beta")) s.reward_beta = r.number(w["beta"], "reward.beta", 0, 100);
+    if (w.contains("los_nm")) s.reward_los_nm = r.number(w["los_nm"], "reward.los_nm", 0, 1000);
+    if (w.contains("outer_nm")) s.reward_outer_nm = r.number(w["outer_nm"], "reward.outer_nm", s.reward_los_nm, 1000);
+    if (w.contains("closest_over")) {
+      std::string v = r.string(w["closest_over"], "reward.closest_over");
+      if (v == "all") s.closest_over = ClosestOver::kAll;
+      else if (v == "neighbours") s.closest_over = ClosestOver::kNeighbours;
+      else r.fail("reward.closest_over", "expected \"all\" or \"neighbours\", got \"" + v + "\"");
+    }
+  }
+  if (!doc.contains("routes")) r.fail("routes", "missing: expected an array of routes");
+  const json& routes = doc["routes"];
+  if (!routes.is_array() || routes.empty()) r.fail("routes", "expected a non-empty array of routes");
+  if (routes.size() > 64) r.fail("routes", fmt::format("expected at most 64 routes, got {}", routes.size()));
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < routes.size(); ++i) {
+    std::string f = fmt::format("routes[{}]", i);
+    const json& rt = routes[i];
+    if (!rt.is_object()) r.fail(f, "expected an object with name, waypoints, arrival");
+    r.only_keys(rt, f, {"name", "waypoints", "arrival"});
+    Route route;
+    route.name = rt.contains("name") ? r.string(rt["name"], f + ".name") : fmt::format("R{}", i + 1);
+    if (!names.insert(route.name).second) r.fail(f + ".name", "expected a unique route name, got \"" + route.name + "\" twice");
+    if (!rt.contains("waypoints")) r.fail(f + ".waypoints", "missing: expected [[x_nm, y_nm], ...] with at least 2 points");
+    const json& wps = rt["waypoints"];
+    if (!wps.is_array() || wps.size() < 2) r.fail(f + ".waypoints", "expected [[x_nm, y_nm], ...] with at least 2 points");
+    for (std::size_t k = 0; k < wps.size(); ++k) {
+      std::string fw = fmt::format("{}.waypoints[{}]", f, k);
+      if (!wps[k].is_array() || wps[k].size() != 2) r.fail(fw, "expected [x_nm, y_nm]");
+      Point p{r.number(wps[k][0], fw + "[0]", -1e4, 1e4), r.number(wps[k][1], fw + "[1]", -1e4, 1e4)};
+      if (!route.waypoints.empty() && std::hypot(p.x_nm - route.waypoints.back().x_nm,
+                                                 p.y_nm - route.waypoints.back().y_nm) < 1e-3) {
+        r.fail(fw, "expected a waypoint distinct from the previous one (zero-length leg)");
+      }
+      route.waypoints.push_back(p);
+    }
+    if (rt.contains("arrival")) route.arrival = read_arrival(r, rt["arrival"], f + ".arrival");
+    s.routes.push_back(std::move(route));
+  }
+  return s;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& json_text, const std::string& source) {
+  Reader r(source);
+  json doc;
+  try {
+    doc = json::parse(json_text, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    // nlohmann's message carries "line L, column C"
+    std::string what = e.what();
+    auto pos = what.find("parse error");
+    throw ScenarioError(fmt::format("{}: {}", source, pos == std::string::npos ? what : what.substr(pos)));
+  }
+  return read_scenario(r, doc);
+}
+
+Scenario load_scenario_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(fmt::format("{}: cannot open file", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw ScenarioError(fmt::format("{}: read error", path));
+  return parse_scenario(ss.str(), path);
+}
+
+std::vector<std::string> builtin_scenario_names() {
+  std::vector<std::string> names;
+  for (const auto& [name, text] : builtin_scenario_texts()) names.emplace_back(name);
+  return names;
+}
+
+Scenario load_scenario(const std::string& name_or_path) {
+  for (const auto& [name, text] : builtin_scenario_texts()) {
+    if (name == name_or_path) return parse_scenario(std::string(text), "builtin:" + std::string(name));
+  }
+  if (name_or_path.find('/') == std::string::npos && name_or_path.find(".json") == std::string::npos) {
+    std::string list;
+    for (const auto& n : builtin_scenario_names()) list += (list.empty() ? "" : ", ") + n;
+    throw ScenarioError(fmt::format("{}: not a built-in scenario ({}) nor a .json file", name_or_path, list));
+  }
+  return load_scenario_file(name_or_path);
+}
+
+std::string scenario_to_json(const Scenario& s) {
+  json doc;
+  doc["name"] = s.name;
+  doc["flight_level"] = s.flight_level;
+  doc["aircraft"] = {{"type", s.aircraft_type}, {"cas_min_kt", s.cas_min_kt}, {"cas_max_kt", s.cas_max_kt},
+                     {"accel_kt_s", s.accel_kt_s}};
+  if (s.initial_cas_uniform) doc["initial_cas_range_kt"] = {s.initial_cas_lo_kt, s.initial_cas_hi_kt};
+  else doc["initial_cas_kt"] = s.initial_cas_kt;
+  doc["aircraft_per_episode"] = s.aircraft_per_episode;
+  doc["separation_nm"] = s.separation_nm;
+  doc["decision_interval_s"] = s.decision_interval_s;
+  doc["substep_s"] = s.substep_s;
+  doc["on_conflict"] = s.on_conflict == OnConflict::kRemove ? "remove" : "continue";
+  doc["neighbours"] = s.neighbours;
+  doc["reward"] = {{"alpha", s.reward_alpha}, {"beta", s.reward_beta}, {"los_nm", s.reward_los_nm},
+                   {"outer_nm", s.reward_outer_nm},
+                   {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
+  json routes = json::array();
+  for (const auto& r : s.routes) {
+    json wps = json::array();
+    for (const auto& p : r.waypoints) wps.push_back({p.x_nm, p.y_nm});
+    json arr = r.arrival.kind == ArrivalKind::kChoice ? json{{"choice_s", r.arrival.choices_s}}
+                                                      : json{{"exponential_mean_s", r.arrival.mean_s}};
+    routes.push_back({{"name", r.name}, {"waypoints", wps}, {"arrival", arr}});
+  }
+  doc["routes"] = routes;
+  return doc.dump(2);
+}
+
+}  // namespace airlane::core

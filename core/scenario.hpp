@@ -1,0 +1,67 @@
+// A scenario: what a user writes in a file (routes, arrivals, envelope, rules). Validated once at
+// the edge; everything derived from it lives in Sector (core/sector.hpp).
+#pragma once
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace airlane::core {
+
+// a file or field error: "FILE: FIELD: what was expected" (the command exits 2 on it)
+struct ScenarioError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Point {
+  double x_nm = 0, y_nm = 0;
+};
+
+enum class ArrivalKind { kChoice, kExponential };
+
+struct Arrival {
+  ArrivalKind kind = ArrivalKind::kChoice;
+  std::vector<double> choices_s = {240, 300, 360};  // kChoice: uniform over these gaps [s]
+  double mean_s = 300;                              // kExponential: mean gap [s]
+};
+
+struct Route {
+  std::string name;
+  std::vector<Point> waypoints;  // entry first, exit last
+  Arrival arrival;
+};
+
+enum class OnConflict { kContinue, kRemove };
+enum class ClosestOver { kAll, kNeighbours };
+
+struct Scenario {
+  std::string name = "unnamed";
+  std::string source;  // the file it came from (for error messages)
+  double flight_level = 250;
+  std::string aircraft_type = "B744";
+  double cas_min_kt = 140;      // OpenAP B744 at FL250 (REFERENCE.md 4)
+  double cas_max_kt = 349;
+  double accel_kt_s = 0.9719;   // longitudinal limit on TAS, both ways
+  double initial_cas_kt = 280;  // fixed initial CAS unless initial_cas_range_kt is set
+  bool initial_cas_uniform = false;
+  double initial_cas_lo_kt = 280, initial_cas_hi_kt = 280;
+  int aircraft_per_episode = 30;
+  double separation_nm = 3;
+  double decision_interval_s = 12;
+  double substep_s = 1;
+  OnConflict on_conflict = OnConflict::kContinue;
+  int neighbours = 3;
+  double reward_alpha = 0.1, reward_beta = 0.005;
+  double reward_los_nm = 3, reward_outer_nm = 10;
+  ClosestOver closest_over = ClosestOver::kAll;
+  std::vector<Route> routes;
+};
+
+// parse + validate; `source` names the file in error messages
+Scenario parse_scenario(const std::string& json_text, const std::string& source);
+Scenario load_scenario_file(const std::string& path);
+// "case1", "case2", ... or a path to a JSON file
+Scenario load_scenario(const std::string& name_or_path);
+std::vector<std::string> builtin_scenario_names();
+std::string scenario_to_json(const Scenario& s);
+
+}  // namespace airlane::core

@@ -1,0 +1,296 @@
+#include "core/sector.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/atmosphere.hpp"
+
+namespace airlane::core {
+
+namespace {
+
+constexpr double kEps = 1e-6;
+
+struct Leg {
+  Point a, b;
+  double s0, len;
+};
+
+std::vector<Leg> legs_of(const Route& r) {
+  std::vector<Leg> legs;
+  double s = 0;
+  for (std::size_t k = 0; k + 1 < r.waypoints.size(); ++k) {
+    const Point& a = r.waypoints[k];
+    const Point& b = r.waypoints[k + 1];
+    double len = std::hypot(b.x_nm - a.x_nm, b.y_nm - a.y_nm);
+    legs.push_back({a, b, s, len});
+    s += len;
+  }
+  return legs;
+}
+
+double cross(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
+
+double point_segment_distance(Point p, const Leg& l) {
+  double dx = l.b.x_nm - l.a.x_nm, dy = l.b.y_nm - l.a.y_nm;
+  double t = ((p.x_nm - l.a.x_nm) * dx + (p.y_nm - l.a.y_nm) * dy) / (dx * dx + dy * dy);
+  t = std::clamp(t, 0.0, 1.0);
+  return std::hypot(l.a.x_nm + t * dx - p.x_nm, l.a.y_nm + t * dy - p.y_nm);
+}
+
+// a meeting of two legs: a point (crossing/touch) or a shared stretch (overlap)
+struct Meeting {
+  bool overlap = false;
+  double along_a0, along_a1, along_b0;  // overlap: [along_a0, along_a1] on a, starting at along_b0 on b
+  Point p;
+};
+
+bool meet(const Leg& la, const Leg& lb, Meeting& m, const std::string& names) {
+  double rx = la.b.x_nm - la.a.x_nm, ry = la.b.y_nm - la.a.y_nm;
+  double sx = lb.b.x_nm - lb.a.x_nm, sy = lb.b.y_nm - lb.a.y_nm;
+  double qpx = lb.a.x_nm - la.a.x_nm, qpy = lb.a.y_nm - la.a.y_nm;
+  double denom = cross(rx, ry, sx, sy);
+  double scale = la.len * lb.len;
+  if (std::fabs(denom) < kEps * scale) {
+    // parallel: overlapping only if collinear
+    if (std::fabs(cross(qpx, qpy, rx, ry)) > kEps * la.len) return false;
+    double rr = rx * rx + ry * ry;
+    double t0 = (qpx * rx + qpy * ry) / rr;
+    double t1 = t0 + (sx * rx + sy * ry) / rr;
+    double lo = std::max(0.0, std::min(t0, t1)), hi = std::min(1.0, std::max(t0, t1));
+    if (hi - lo < kEps) {
+      if (hi - lo > -kEps) {  // touching end to end: a point
+        m.overlap = false;
+        m.p = {la.a.x_nm + lo * rx, la.a.y_nm + lo * ry};
+        return true;
+      }
+      return false;
+    }
+    if ((sx * rx + sy * ry) < 0) {
+      throw ScenarioError(fmt::format("{}: share a leg in opposite directions (head-on on one path), which "
+                                      "this model cannot separate; expected crossing or merging routes", names));
+    }
+    m.overlap = true;
+    m.along_a0 = la.s0 + lo * la.len;
+    m.along_a1 = la.s0 + hi * la.len;
+    Point start{la.a.x_nm + lo * rx, la.a.y_nm + lo * ry};
+    m.along_b0 = lb.s0 + std::hypot(start.x_nm - lb.a.x_nm, start.y_nm - lb.a.y_nm);
+    m.p = start;
+    return true;
+  }
+  double t = cross(qpx, qpy, sx, sy) / denom;
+  double u = cross(qpx, qpy, rx, ry) / denom;
+  if (t < -kEps || t > 1 + kEps || u < -kEps || u > 1 + kEps) return false;
+  m.overlap = false;
+  m.p = {la.a.x_nm + t * rx, la.a.y_nm + t * ry};
+  return true;
+}
+
+double along_of(const std::vector<Leg>& legs, Point p) {
+  // the first leg that passes through p
+  for (const Leg& l : legs) {
+    if (point_segment_distance(p, l) < 1e-6) return l.s0 + std::hypot(p.x_nm - l.a.x_nm, p.y_nm - l.a.y_nm);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+Point Sector::position(int r, double along_nm) const {
+  const RouteGeom& g = routes[r];
+  std::size_t k = 0;
+  for (std::size_t i = 1; i < g.s0.size(); ++i) {
+    if (along_nm >= g.s0[i]) k = i;
+  }
+  double d = along_nm - g.s0[k];
+  return {g.x0[k] + g.ux[k] * d, g.y0[k] + g.uy[k] * d};
+}
+
+int Sector::los_bucket(int route_a, int route_b, double x_nm, double y_nm) const {
+  int best = int(conflict_points.size());
+  double best_d = std::numeric_limits<double>::infinity();
+  int a = std::min(route_a, route_b), b = std::max(route_a, route_b);
+  for (const ConflictPoint& c : conflict_points) {
+    if (c.route_a != a || c.route_b != b) continue;
+    double d = std::hypot(c.x_nm - x_nm, c.y_nm - y_nm);
+    if (d < best_d) {
+      best_d = d;
+      best = c.id;
+    }
+  }
+  return best;
+}
+
+Sector build_sector(const Scenario& s) {
+  Sector sec;
+  sec.scenario = s;
+  int nr = int(s.routes.size());
+  std::vector<std::vector<Leg>> legs(nr);
+  for (int r = 0; r < nr; ++r) {
+    legs[r] = legs_of(s.routes[r]);
+    RouteGeom g;
+    for (const Leg& l : legs[r]) {
+      g.s0.push_back(l.s0);
+      g.x0.push_back(l.a.x_nm);
+      g.y0.push_back(l.a.y_nm);
+      g.ux.push_back((l.b.x_nm - l.a.x_nm) / l.len);
+      g.uy.push_back((l.b.y_nm - l.a.y_nm) / l.len);
+      g.length_nm = l.s0 + l.len;
+    }
+    sec.max_route_nm = std::max(sec.max_route_nm, g.length_nm);
+    sec.routes.push_back(g);
+  }
+
+  // conflict points: crossings, and merges where two routes start sharing their path
+  sec.pair_rule.resize(std::size_t(nr) * nr);
+  for (int a = 0; a < nr; ++a) {
+    sec.pair_rule[a * nr + a].always = true;
+    for (int b = a + 1; b < nr; ++b) {
+      std::string names = fmt::format("{}: routes {} and {}", s.source, s.routes[a].name, s.routes[b].name);
+      std::vector<Meeting> points;
+      double merge_a = std::numeric_limits<double>::infinity(), merge_b = 0, merge_end = -1;
+      Point merge_p{};
+      double min_dist = std::numeric_limits<double>::infinity();
+      for (const Leg& la : legs[a]) {
+        for (const Leg& lb : legs[b]) {
+          min_dist = std::min({min_dist, point_segment_distance(la.a, lb), point_segment_distance(la.b, lb),
+                               point_segment_distance(lb.a, la), point_segment_distance(lb.b, la)});
+          Meeting m;
+          if (!meet(la, lb, m, names)) continue;
+          min_dist = 0;
+          if (m.overlap) {
+            if (m.along_a0 < merge_a) {
+              merge_a = m.along_a0;
+              merge_b = m.along_b0;
+              merge_p = m.p;
+            }
+            merge_end = std::max(merge_end, m.along_a1);
+          } else {
+            points.push_back(m);
+          }
+        }
+      }
+      bool merged = merge_end >= 0;
+      if (merged && std::fabs(merge_end - sec.routes[a].length_nm) > 1e-6) {
+        throw ScenarioError(fmt::format("{}: share a stretch and then split again; expected routes that, "
+                                        "once joined, share the rest of their path", names));
+      }
+      std::vector<ConflictPoint> found;
+      if (merged) {
+        ConflictPoint c;
+        c.route_a = a;
+        c.route_b = b;
+        c.x_nm = merge_p.x_nm;
+        c.y_nm = merge_p.y_nm;
+        c.along_a_nm = merge_a;
+        c.along_b_nm = merge_b;
+        c.merge = true;
+        found.push_back(c);
+      }
+      for (const Meeting& m : points) {
+        double sa = along_of(legs[a], m.p);
+        if (merged && sa >= merge_a - 1e-6) continue;  // part of the shared stretch
+        bool dup = false;
+        for (const ConflictPoint& c : found) dup |= std::hypot(c.x_nm - m.p.x_nm, c.y_nm - m.p.y_nm) < 1e-6;
+        if (dup) continue;
+        ConflictPoint c;
+        c.route_a = a;
+        c.route_b = b;
+        c.x_nm = m.p.x_nm;
+        c.y_nm = m.p.y_nm;
+        c.along_a_nm = sa;
+        c.along_b_nm = along_of(legs[b], m.p);
+        found.push_back(c);
+      }
+      std::sort(found.begin(), found.end(), [](const auto& l, const auto& r) { return l.along_a_nm < r.along_a_nm; });
+      RoutePairRule& ab = sec.pair_rule[a * nr + b];
+      RoutePairRule& ba = sec.pair_rule[b * nr + a];
+      ab.can_meet = ba.can_meet = min_dist < s.separation_nm;
+      for (ConflictPoint& c : found) {
+        c.id = int(sec.conflict_points.size());
+        if (c.merge) {
+          ab.always = ba.always = true;
+        } else {
+          ab.cross_along_own_nm.push_back(float(c.along_a_nm));
+          ab.cross_along_other_nm.push_back(float(c.along_b_nm));
+          ba.cross_along_own_nm.push_back(float(c.along_b_nm));
+          ba.cross_along_other_nm.push_back(float(c.along_a_nm));
+        }
+        sec.conflict_points.push_back(c);
+      }
+    }
+  }
+  int n_merge = 0, n_cross = 0;
+  for (ConflictPoint& c : sec.conflict_points) {
+    c.label = c.merge ? fmt::format("M{}", ++n_merge) : fmt::format("I{}", ++n_cross);
+    for (int r : {c.route_a, c.route_b}) {
+      sec.routes[r].cp_along_nm.push_back(r == c.route_a ? c.along_a_nm : c.along_b_nm);
+      sec.routes[r].cp_id.push_back(c.id);
+    }
+  }
+  for (RouteGeom& g : sec.routes) {
+    std::vector<std::size_t> order(g.cp_id.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](auto l, auto r) { return g.cp_along_nm[l] < g.cp_along_nm[r]; });
+    std::vector<double> along;
+    std::vector<int> id;
+    for (auto i : order) {
+      along.push_back(g.cp_along_nm[i]);
+      id.push_back(g.cp_id[i]);
+    }
+    g.cp_along_nm = along;
+    g.cp_id = id;
+  }
+
+  // speeds: commanded as CAS, flown as TAS at the flight level
+  sec.tas_min_kt = cas_to_tas_kt(s.cas_min_kt, s.flight_level);
+  sec.tas_max_kt = cas_to_tas_kt(s.cas_max_kt, s.flight_level);
+  sec.tas_init_kt = cas_to_tas_kt(s.initial_cas_kt, s.flight_level);
+  sec.tas_init_lo_kt = cas_to_tas_kt(s.initial_cas_lo_kt, s.flight_level);
+  sec.tas_init_hi_kt = cas_to_tas_kt(s.initial_cas_hi_kt, s.flight_level);
+  sec.n_sub = int(std::lround(s.decision_interval_s / s.substep_s));
+  sec.n_obs = Sector::kOwnFeatures + Sector::kNeighbourFeatures * s.neighbours;
+
+  // slots per route: the most aircraft a route can hold at once (slowest transit / shortest gap),
+  // plus one for sub-step rounding of spawn times; never more than the episode's total
+  for (int r = 0; r < nr; ++r) {
+    RouteGeom& g = sec.routes[r];
+    const Arrival& arr = s.routes[r].arrival;
+    int cap = s.aircraft_per_episode;
+    if (arr.kind == ArrivalKind::kChoice) {
+      double gap = *std::min_element(arr.choices_s.begin(), arr.choices_s.end());
+      double transit_s = g.length_nm / sec.tas_min_kt * 3600.0;
+      cap = std::min(cap, int(std::floor(transit_s / gap)) + 2);
+    }
+    g.first_slot = sec.n_slot;
+    g.n_slot = cap;
+    sec.n_slot += cap;
+    for (int k = 0; k < cap; ++k) sec.slot_route.push_back(r);
+    for (std::size_t k = 0; k < g.s0.size(); ++k) {
+      g.f_s0.push_back(float(g.s0[k]));
+      g.f_x0.push_back(float(g.x0[k]));
+      g.f_y0.push_back(float(g.y0[k]));
+      g.f_ux.push_back(float(g.ux[k]));
+      g.f_uy.push_back(float(g.uy[k]));
+    }
+    for (double a : g.cp_along_nm) g.f_cp_along.push_back(float(a));
+    g.f_length = float(g.length_nm);
+    g.f_code = nr > 1 ? float(2.0 * r / (nr - 1) - 1.0) : 0.0f;
+  }
+  if (sec.n_slot > Sector::kMaxSlots) {
+    throw ScenarioError(fmt::format("{}: routes: need {} aircraft slots, more than the {} supported; expected "
+                                    "fewer routes, shorter routes or longer inter-arrival gaps",
+                                    s.source, sec.n_slot, Sector::kMaxSlots));
+  }
+  for (int i = 0; i < sec.n_slot; ++i) {
+    for (int j = i + 1; j < sec.n_slot; ++j) {
+      if (sec.rule(sec.slot_route[i], sec.slot_route[j]).can_meet) sec.los_pairs.emplace_back(i, j);
+    }
+  }
+  return sec;
+}
+
+}  // namespace airlane::core

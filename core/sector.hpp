@@ -1,0 +1,72 @@
+// Sector: everything derived once from a Scenario (route geometry, conflict points, the slot
+// layout, kernel constants). Immutable while the batch runs (MuJoCo's mjModel to BatchState's mjData).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "core/scenario.hpp"
+
+namespace airlane::core {
+
+struct RouteGeom {
+  // legs: leg k starts at along s0[k] [nm] at (x0[k], y0[k]) with unit direction (ux[k], uy[k])
+  std::vector<double> s0, x0, y0, ux, uy;
+  double length_nm = 0;
+  std::vector<double> cp_along_nm;  // conflict points on this route, ascending along the route
+  std::vector<int> cp_id;           // their ids, same order
+  int first_slot = 0, n_slot = 0;   // this route's slots are [first_slot, first_slot + n_slot)
+  // float copies for the kernels
+  std::vector<float> f_s0, f_x0, f_y0, f_ux, f_uy, f_cp_along;
+  float f_length = 0;
+  float f_code = 0;  // route identifier feature: 2 r / (R - 1) - 1, 0 for a single route
+};
+
+struct ConflictPoint {
+  int id = 0;
+  int route_a = 0, route_b = 0;  // route_a < route_b
+  double x_nm = 0, y_nm = 0;
+  double along_a_nm = 0, along_b_nm = 0;  // where each route reaches it
+  bool merge = false;                     // the routes share their path from here on
+  std::string label;                      // "I1", "M1", ...
+};
+
+// which aircraft of route b an aircraft of route a may observe (paper 3.1, state space)
+struct RoutePairRule {
+  bool always = false;  // same route, or routes that merge (after the merge they are one route)
+  // crossings: allowed while ownship along < a_along and intruder along < b_along
+  std::vector<float> cross_along_own_nm, cross_along_other_nm;
+  bool can_meet = true;  // false: the polylines never come within the separation minimum
+};
+
+struct Sector {
+  Scenario scenario;
+  std::vector<RouteGeom> routes;
+  std::vector<ConflictPoint> conflict_points;
+  std::vector<RoutePairRule> pair_rule;  // (n_route x n_route), [own * n_route + other]
+  std::vector<int> slot_route;           // (n_slot): every slot belongs to one route for life
+  std::vector<std::pair<int, int>> los_pairs;  // slot pairs i < j whose routes can come within the minimum
+  int n_slot = 0;
+  static constexpr int kMaxSlots = 1024;
+  int n_sub = 12;                        // physics sub-steps per decision interval
+  double max_route_nm = 0;
+  double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
+  double tas_init_lo_kt = 0, tas_init_hi_kt = 0;
+  int n_obs = 0;                         // observation width: 6 + 8 * neighbours
+  static constexpr int kOwnFeatures = 6;
+  static constexpr int kNeighbourFeatures = 8;
+  // observation scales (README, "Observation")
+  static constexpr double kDistScaleNm = 20;  // neighbour distance: min(d / 20, 2) - 1
+  static constexpr double kSepScaleNm = 10;   // separation features: value / 10 nm
+
+  int n_route() const { return int(routes.size()); }
+  const RoutePairRule& rule(int own, int other) const { return pair_rule[own * n_route() + other]; }
+  // position at `along` on route r (the same leg rule as the kernels, in double)
+  Point position(int r, double along_nm) const;
+  // the conflict-point bucket of a LOS pair (index into conflict_points, or n_cp for "along route")
+  int los_bucket(int route_a, int route_b, double x_nm, double y_nm) const;
+};
+
+// derives geometry and the slot layout; throws ScenarioError on geometry it cannot model
+Sector build_sector(const Scenario& s);
+
+}  // namespace airlane::core

@@ -1,0 +1,38 @@
+#include "kernels/runner.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace airlane::kernels {
+
+std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl, const RunOptions& opt,
+                                        const StepHook& hook) {
+  core::BatchState b;
+  core::init_batch(b, sec, opt.envs, opt.seed);
+  observe_all(b, sec, opt.impl);
+  core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
+  std::vector<EpisodeRecord> out;
+  int remaining = opt.envs;
+  for (long t = 0; remaining > 0; ++t) {
+    if (t >= opt.max_steps) throw std::runtime_error("episodes did not end within max_steps decision steps");
+    ctl.act(b, sec, actions.data());
+    step(b, sec, actions.data(), opt.impl, opt.threads);
+    if (hook) hook(b, actions.data());
+    for (int e = 0; e < opt.envs; ++e) {
+      if (!b.episode_done[e] || b.episode[e] > opt.episodes) continue;
+      EpisodeRecord r;
+      r.env = e;
+      r.episode = b.episode[e] - 1;
+      r.m = b.finished[e];
+      for (int k = 0; k <= b.n_cp; ++k) r.los_per_cp.push_back(b.los_cp_finished[std::size_t(k) * b.n_env_pad + e]);
+      out.push_back(std::move(r));
+      if (b.episode[e] == opt.episodes) --remaining;
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const auto& l, const auto& r) {
+    return l.env != r.env ? l.env < r.env : l.episode < r.episode;
+  });
+  return out;
+}
+
+}  // namespace airlane::kernels

@@ -1,0 +1,51 @@
+// Runs whole episodes of a batch with a controller: what `airlane sim`, `eval` and `render` share.
+#pragma once
+#include <functional>
+#include <vector>
+
+#include "core/baselines.hpp"
+#include "kernels/step.hpp"
+
+namespace airlane::kernels {
+
+// picks actions for every slot from the current state (obs, positions, ...)
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) = 0;
+};
+
+class BaselineController : public Controller {
+ public:
+  explicit BaselineController(core::Baseline which) : which_(which) {}
+  void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) override {
+    core::baseline_actions(b, sec, which_, actions);
+  }
+
+ private:
+  core::Baseline which_;
+};
+
+struct EpisodeRecord {
+  int env = 0, episode = 0;
+  core::EpisodeMetrics m;
+  std::vector<int> los_per_cp;  // (n_cp + 1), last = along route
+};
+
+struct RunOptions {
+  int envs = 64;
+  int episodes = 1;  // per instance
+  uint64_t seed = 0;
+  int threads = 0;
+  Impl impl = Impl::kSimd;
+  long max_steps = 200000;  // a guard against a controller that never lets an episode end
+};
+
+// after each step: the state, the actions just flown
+using StepHook = std::function<void(const core::BatchState&, const int32_t*)>;
+
+// the first `episodes` episodes of every instance, ordered by (env, episode)
+std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl, const RunOptions& opt,
+                                        const StepHook& hook = {});
+
+}  // namespace airlane::kernels

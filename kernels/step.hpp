@@ -1,0 +1,45 @@
+// The batch step: E sector instances advanced one decision interval. Every kernel has a scalar
+// reference and an xsimd variant with the same signature; the driver runs all kernels of one
+// block of instances back to back (the block stays in cache) and splits blocks over OpenMP
+// threads. Nothing here allocates.
+#pragma once
+#include <cstdint>
+
+#include "core/batch.hpp"
+#include "core/sector.hpp"
+
+namespace airlane::kernels {
+
+enum class Impl { kScalar, kSimd };
+
+// instances [e0, e1) of one block; e0, e1 multiples of core::kEnvAlign
+struct Block {
+  int e0, e1;
+};
+
+inline constexpr int kBlockEnvs = 16;
+
+// actions: (n_slot x n_env_pad), 0 = min cruise CAS, 1 = hold, 2 = max cruise CAS
+void begin_step_scalar(core::BatchState& b, const core::Sector& sec, const int32_t* actions, Block blk);
+void begin_step_simd(core::BatchState& b, const core::Sector& sec, const int32_t* actions, Block blk);
+// one physics sub-step: speed toward the command at the acceleration limit, along the route
+void kinematics_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
+void kinematics_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// exits at the route's end, then due spawns
+void spawn_exit_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
+void spawn_exit_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// loss of separation over all pairs that can meet; removals when on_conflict = remove
+void separation_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
+void separation_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// end of step: own features, N closest allowed neighbours, observations, rewards
+void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
+void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// episode end and in-place reset of finished instances (scalar: per-instance bookkeeping)
+void finish_episodes(core::BatchState& b, const core::Sector& sec, Block blk);
+
+// the whole step for all instances; threads <= 0 uses OpenMP's default
+void step(core::BatchState& b, const core::Sector& sec, const int32_t* actions, Impl impl, int threads = 0);
+// observations for the current state without stepping (after init_batch)
+void observe_all(core::BatchState& b, const core::Sector& sec, Impl impl);
+
+}  // namespace airlane::kernels

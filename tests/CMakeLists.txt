@@ -1,0 +1,16 @@
+find_package(doctest REQUIRED)
+add_library(airlane_test_main STATIC test_main.cpp)
+target_link_libraries(airlane_test_main PUBLIC doctest::doctest airlane_kernels)
+target_compile_definitions(airlane_test_main PUBLIC AIRLANE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+function(airlane_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE airlane_test_main ${AIRLANE_TEST_LIBS})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${label}")
+endfunction()
+
+airlane_test(test_core unit core/test_atmosphere.cpp core/test_rng.cpp core/test_scenario.cpp core/test_sector.cpp)
+airlane_test(test_kernels unit kernels/test_kinematics.cpp kernels/test_separation.cpp kernels/test_neighbours.cpp
+  kernels/test_reward.cpp kernels/test_episode.cpp)
+airlane_test(test_parity parity kernels/test_parity.cpp)

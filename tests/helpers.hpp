@@ -1,0 +1,83 @@
+// shared test helpers: small hand-made sectors and direct placement of aircraft
+#pragma once
+#include <doctest/doctest.h>
+#include <fmt/format.h>
+
+#include <string>
+#include <vector>
+
+#include "core/batch.hpp"
+#include "core/events.hpp"
+#include "core/scenario.hpp"
+#include "core/sector.hpp"
+#include "kernels/step.hpp"
+
+namespace airlane::test {
+
+// routes given as waypoint lists; every route spawns one aircraft at t = 0 and then none for a
+// long time, so a test owns the traffic
+inline core::Scenario make_scenario(const std::vector<std::vector<core::Point>>& routes, int aircraft = -1,
+                                    double gap_s = 100000) {
+  core::Scenario s;
+  s.name = "test";
+  for (std::size_t r = 0; r < routes.size(); ++r) {
+    core::Route rt;
+    rt.name = fmt::format("T{}", r + 1);
+    rt.waypoints = routes[r];
+    rt.arrival.choices_s = {gap_s};
+    s.routes.push_back(rt);
+  }
+  s.aircraft_per_episode = aircraft < 0 ? int(routes.size()) : aircraft;
+  return s;
+}
+
+// puts the aircraft of slot s (instance e) at `along` nm with TAS `tas_kt`, position from the route
+inline void place(core::BatchState& b, const core::Sector& sec, int s, int e, double along, double tas_kt) {
+  std::size_t i = b.slot_index(s, e);
+  REQUIRE(b.active[i] == 1.0f);
+  b.along[i] = float(along);
+  b.tas[i] = b.tas_cmd[i] = float(tas_kt);
+  core::Point p = sec.position(sec.slot_route[s], along);
+  b.x[i] = float(p.x_nm);
+  b.y[i] = float(p.y_nm);
+}
+
+inline void step_all(core::BatchState& b, const core::Sector& sec, int action, kernels::Impl impl = kernels::Impl::kSimd) {
+  core::AlignedVec<int32_t> a(b.n_lanes(), action);
+  kernels::step(b, sec, a.data(), impl, 1);
+}
+
+inline std::string data_path(const std::string& rel) { return std::string(AIRLANE_SOURCE_DIR) + "/" + rel; }
+
+}  // namespace airlane::test
+
+namespace airlane::test {
+
+// a new aircraft in slot s of instance e, as spawn_due would make it, at `along` with `tas_kt`
+inline void add_aircraft(core::BatchState& b, const core::Sector& sec, int s, int e, double along, double tas_kt) {
+  std::size_t i = b.slot_index(s, e);
+  REQUIRE(b.active[i] == 0.0f);
+  b.active[i] = 1.0f;
+  b.ac_id[i] = b.next_ac_id[e]++;
+  b.tas_init[i] = float(tas_kt);
+  b.n_active[e]++;
+  b.current[e].spawned++;
+  place(b, sec, s, e, along, tas_kt);
+}
+
+// a batch with no traffic at all: every spawn pushed beyond the test's horizon
+inline void clear_traffic(core::BatchState& b, const core::Sector& sec) {
+  for (int e = 0; e < b.n_env; ++e) {
+    for (int s = 0; s < b.n_slot; ++s) {
+      std::size_t i = b.slot_index(s, e);
+      if (b.active[i] != 0.0f) {
+        b.active[i] = 0.0f;
+        b.n_active[e]--;
+      }
+    }
+    for (int r = 0; r < b.n_route; ++r) b.next_spawn_sub[std::size_t(r) * b.n_env_pad + e] = 1e9f;
+  }
+  (void)sec;
+}
+
+}  // namespace airlane::test

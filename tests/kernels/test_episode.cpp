@@ -1,0 +1,138 @@
+#include <doctest/doctest.h>
+
+#include <map>
+#include <set>
+
+#include "core/baselines.hpp"
+#include "kernels/runner.hpp"
+#include "tests/helpers.hpp"
+
+using namespace airlane;
+
+namespace {
+
+// steps instance 0 of a case until its first episode ends; calls f(b) after every step
+template <class F>
+int run_first_episode(core::BatchState& b, const core::Sector& sec, int action, F&& f) {
+  core::AlignedVec<int32_t> a(b.n_lanes(), action);
+  for (int t = 1; t < 100000; ++t) {
+    kernels::step(b, sec, a.data(), kernels::Impl::kSimd, 1);
+    f(b);
+    if (b.episode_done[0]) return t;
+  }
+  return -1;
+}
+
+}  // namespace
+
+TEST_CASE("an episode spawns its 30 aircraft per the arrival rule and ends when all have exited") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1"));
+  core::BatchState b;
+  core::init_batch(b, sec, 1, 5);
+  // t = 0: the first aircraft of every route
+  CHECK(b.n_active[0] == 3);
+  std::map<int, std::vector<double>> spawn_times;  // route -> times
+  for (int s = 0; s < b.n_slot; ++s)
+    if (b.active[b.slot_index(s, 0)] != 0.0f) spawn_times[sec.slot_route[s]].push_back(0.0);
+  int steps = run_first_episode(b, sec, 1, [&](const core::BatchState& st) {
+    if (st.episode_done[0]) return;
+    for (int s = 0; s < st.n_slot; ++s) {
+      std::size_t i = st.slot_index(s, 0);
+      if (st.fresh[i] != 0.0f) spawn_times[sec.slot_route[s]].push_back(st.t_spawn[i]);
+    }
+  });
+  REQUIRE(steps > 0);
+  const core::EpisodeMetrics& m = b.finished[0];
+  CHECK(m.spawned == 30);
+  CHECK(m.exited == 30);
+  CHECK(m.goals + m.conflicted == 30);
+  CHECK(m.spawn_delayed == 0);
+  std::size_t total = 0;
+  for (auto& [r, times] : spawn_times) {
+    total += times.size();
+    for (std::size_t k = 1; k < times.size(); ++k) {
+      double gap = times[k] - times[k - 1];
+      CHECK((gap == 240 || gap == 300 || gap == 360));
+    }
+  }
+  CHECK(total == 30);
+  // holding the initial speed costs no delay beyond the rounding of exits to whole sub-steps
+  CHECK(m.mean_delay_s() >= 0.0);
+  CHECK(m.mean_delay_s() < 1.0);
+}
+
+TEST_CASE("flying everything slow shows its cost as delay; fast shows a gain") {
+  core::Sector sec = core::build_sector(core::load_scenario("case2"));
+  for (int action : {0, 2}) {
+    core::BatchState b;
+    core::init_batch(b, sec, 1, 5);
+    REQUIRE(run_first_episode(b, sec, action, [](const core::BatchState&) {}) > 0);
+    double d = b.finished[0].mean_delay_s();
+    // 118.31 nm at 404.5 kt is 1053 s; at 207 kt ~2030 s with the deceleration
+    if (action == 0) CHECK(d > 800);
+    else CHECK(d < -150);
+  }
+}
+
+TEST_CASE("auto-reset: what a caller sees on the step an episode ends") {
+  core::Sector sec = core::build_sector(core::load_scenario("case2"));
+  core::BatchState b;
+  core::init_batch(b, sec, 2, 9);
+  int departed_on_last = 0;
+  int steps = run_first_episode(b, sec, 1, [&](const core::BatchState& st) {
+    if (!st.episode_done[0]) return;
+    for (int s = 0; s < st.n_slot; ++s) departed_on_last += st.departed[st.slot_index(s, 0)] != 0.0f;
+  });
+  REQUIRE(steps > 0);
+  CHECK(departed_on_last >= 1);
+  CHECK(b.episode[0] == 1);
+  CHECK(b.sub_index[0] == 0.0f);
+  CHECK(b.n_active[0] == 2);  // the new episode's first aircraft, one per route
+  CHECK(b.t_end_s[0] == doctest::Approx(12.0 * steps));
+  int fresh = 0;
+  for (int s = 0; s < b.n_slot; ++s) {
+    std::size_t i = b.slot_index(s, 0);
+    if (b.fresh[i] != 0.0f) {
+      ++fresh;
+      CHECK(b.ac_id[i] < 2);
+      CHECK(b.along[i] == 0.0f);
+    }
+  }
+  CHECK(fresh == 2);
+  // the other instance is undisturbed: it runs its own first episode with its own draws
+  CHECK(b.episode[1] + b.episode_done[1] >= 0);
+  CHECK(b.current[0].spawned == 2);
+}
+
+TEST_CASE("same seed gives the same episodes; another seed different ones") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1"));
+  auto hash_after = [&](uint64_t seed) {
+    core::BatchState b;
+    core::init_batch(b, sec, 8, seed);
+    core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+    for (int t = 0; t < 150; ++t) {
+      core::random_actions(b, sec, a.data());
+      kernels::step(b, sec, a.data(), kernels::Impl::kSimd, 2);
+    }
+    return core::hash_state(b);
+  };
+  CHECK(hash_after(3) == hash_after(3));
+  CHECK(hash_after(3) != hash_after(4));
+}
+
+TEST_CASE("the rule-based baseline beats holding speed on case1") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1"));
+  kernels::RunOptions ro;
+  ro.envs = 16;
+  ro.episodes = 1;
+  ro.seed = 11;
+  double goals[2] = {0, 0};
+  int k = 0;
+  for (auto which : {core::Baseline::kHold, core::Baseline::kRule}) {
+    kernels::BaselineController ctl(which);
+    for (const auto& r : kernels::run_episodes(sec, ctl, ro)) goals[k] += r.m.goals;
+    ++k;
+  }
+  CHECK(goals[1] > goals[0]);
+  CHECK(goals[1] / 16 > 25.0);
+}

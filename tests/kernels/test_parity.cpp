@@ -1,0 +1,99 @@
+// the vectorized step equals the scalar reference bitwise, and results do not depend on the
+// number of threads or the batch size
+#include <doctest/doctest.h>
+
+#include "core/baselines.hpp"
+#include "tests/helpers.hpp"
+
+using namespace airlane;
+
+namespace {
+
+// every field of instances [0, n) of `a` against instances [off, off + n) of `b`
+std::string compare_instances(const core::BatchState& a, const core::BatchState& b, int n, int off) {
+  for (int s = 0; s < a.n_slot; ++s) {
+    for (int e = 0; e < n; ++e) {
+      std::size_t i = a.slot_index(s, e), k = b.slot_index(s, e + off);
+#define AIRLANE_CMP(name) \
+  if (std::memcmp(&a.name[i], &b.name[k], sizeof(a.name[i])) != 0) return #name;
+      AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_CMP)
+      AIRLANE_SLOT_INT_FIELDS(AIRLANE_CMP)
+#undef AIRLANE_CMP
+      for (std::size_t f = 0; f < a.obs.size() / a.n_lanes(); ++f)
+        if (std::memcmp(&a.obs[f * a.n_lanes() + i], &b.obs[f * b.n_lanes() + k], 4) != 0)
+          return fmt::format("obs[{}] slot {} env {}: {} vs {}", f, s, e, a.obs[f * a.n_lanes() + i], b.obs[f * b.n_lanes() + k]);
+    }
+  }
+  return "";
+}
+
+// runs `steps` decision steps of random actions on scalar and simd side by side, seed by seed
+void check_parity(const char* scenario, int seeds, int envs, int steps) {
+  core::Sector sec = core::build_sector(core::load_scenario(scenario));
+  for (int seed = 0; seed < seeds; ++seed) {
+    core::BatchState sc, vc;
+    core::init_batch(sc, sec, envs, uint64_t(seed));
+    core::init_batch(vc, sec, envs, uint64_t(seed));
+    kernels::observe_all(sc, sec, kernels::Impl::kScalar);
+    kernels::observe_all(vc, sec, kernels::Impl::kSimd);
+    core::AlignedVec<int32_t> a(sc.n_lanes(), 1);
+    int episodes = 0;
+    for (int t = 0; t < steps; ++t) {
+      core::random_actions(sc, sec, a.data());
+      kernels::step(sc, sec, a.data(), kernels::Impl::kScalar, 1);
+      kernels::step(vc, sec, a.data(), kernels::Impl::kSimd, 1);
+      std::string d = core::first_difference(sc, vc);
+      if (!d.empty()) {
+        FAIL_CHECK(scenario << " seed " << seed << " step " << t << ": " << d);
+        return;
+      }
+      for (int e = 0; e < envs; ++e) episodes += sc.episode_done[e];
+    }
+    CHECK(core::hash_state(sc) == core::hash_state(vc));
+    CHECK(episodes >= envs);  // whole episodes, auto-reset included
+  }
+}
+
+}  // namespace
+
+TEST_CASE("scalar == simd, bitwise, over whole case1 episodes for 64 seeds") { check_parity("case1", 64, 16, 600); }
+TEST_CASE("scalar == simd, bitwise, over whole case2 episodes for 64 seeds") { check_parity("case2", 64, 16, 600); }
+
+TEST_CASE("scalar == simd with on_conflict = remove and closest over neighbours") {
+  core::Scenario s = core::load_scenario("case1-dense");
+  s.on_conflict = core::OnConflict::kRemove;
+  s.closest_over = core::ClosestOver::kNeighbours;
+  core::Sector sec = core::build_sector(s);
+  core::BatchState sc, vc;
+  core::init_batch(sc, sec, 32, 77);
+  core::init_batch(vc, sec, 32, 77);
+  core::AlignedVec<int32_t> a(sc.n_lanes(), 1);
+  int removed = 0;
+  for (int t = 0; t < 400; ++t) {
+    core::random_actions(sc, sec, a.data());
+    kernels::step(sc, sec, a.data(), kernels::Impl::kScalar, 1);
+    kernels::step(vc, sec, a.data(), kernels::Impl::kSimd, 1);
+    REQUIRE(core::first_difference(sc, vc) == "");
+    for (int e = 0; e < 32; ++e) removed += sc.episode_done[e] ? sc.finished[e].removed : 0;
+  }
+  CHECK(removed > 0);  // the removal path was exercised
+}
+
+TEST_CASE("results do not depend on thread count or batch size") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1"));
+  auto run = [&](int envs, int threads, core::BatchState& b) {
+    core::init_batch(b, sec, envs, 123);
+    core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+    for (int t = 0; t < 300; ++t) {
+      core::random_actions(b, sec, a.data());
+      kernels::step(b, sec, a.data(), kernels::Impl::kSimd, threads);
+    }
+  };
+  core::BatchState one, two, big;
+  run(40, 1, one);
+  run(40, 2, two);
+  run(75, 2, big);  // a different batch size (and padding): instance e is the same sector
+  CHECK(core::first_difference(one, two) == "");
+  CHECK(core::hash_state(one) == core::hash_state(two));
+  CHECK(compare_instances(one, big, 40, 0) == "");
+}

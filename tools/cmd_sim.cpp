@@ -1,0 +1,52 @@
+#include <fmt/format.h>
+
+#include "core/scenario.hpp"
+#include "tools/commands.hpp"
+
+namespace airlane::tools {
+
+void add_sim(CLI::App& app) {
+  struct Opts {
+    std::string scenario = "case1", policy = "rule", dump, impl = "simd";
+    int envs = 64, episodes = 4, threads = 0;
+    uint64_t seed = 0;
+    bool json = false, sample = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c = app.add_subcommand("sim", "run episodes with a controller and print the episode metrics");
+  c->add_option("--scenario", o->scenario, "case1 | case2 | case1-dense | case3 | FILE.json")->capture_default_str();
+  c->add_option("--envs", o->envs, "sector instances run side by side")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  c->add_option("--episodes", o->episodes, "episodes per instance")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  c->add_option("--policy", o->policy, "hold | random | rule | a checkpoint file")->capture_default_str();
+  c->add_option("--seed", o->seed, "random seed")->capture_default_str();
+  c->add_option("--threads", o->threads, "OpenMP threads (0 = all)")->capture_default_str();
+  c->add_option("--dump", o->dump, "write the trajectory CSV here");
+  c->add_option("--impl", o->impl, "simd | scalar")->check(CLI::IsMember({"simd", "scalar"}))->capture_default_str();
+  c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy arg-max)");
+  c->add_flag("--json", o->json, "print the metrics as JSON");
+  c->callback([o] {
+    core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
+    auto ctl = make_controller(o->policy, sec, !o->sample, o->seed);
+    kernels::RunOptions ro;
+    ro.envs = o->envs;
+    ro.episodes = o->episodes;
+    ro.seed = o->seed;
+    ro.threads = o->threads;
+    ro.impl = o->impl == "scalar" ? kernels::Impl::kScalar : kernels::Impl::kSimd;
+    std::unique_ptr<TrajectoryDump> dump;
+    if (!o->dump.empty()) dump = std::make_unique<TrajectoryDump>(o->dump, sec, o->episodes);
+    kernels::StepHook hook;
+    if (dump) hook = [&](const core::BatchState& b, const int32_t* a) { dump->on_step(b, a); };
+    auto eps = kernels::run_episodes(sec, *ctl, ro, hook);
+    if (dump) dump->commit();
+    std::vector<ControllerResult> res = {{o->policy, eps}};
+    if (o->json) {
+      fmt::print("{}\n", episode_json(sec, res));
+    } else {
+      fmt::print("scenario {}, {} instances x {} episodes, seed {}\n", sec.scenario.name, o->envs, o->episodes, o->seed);
+      fmt::print("{}", episode_table(sec, res));
+    }
+  });
+}
+
+}  // namespace airlane::tools

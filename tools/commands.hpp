@@ -1,0 +1,48 @@
+// the `airlane` subcommands: each registers its options and returns the callback's exit code
+#pragma once
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kernels/runner.hpp"
+
+namespace airlane::tools {
+
+// set by a subcommand's callback; main returns it
+extern int g_exit_code;
+
+void add_sim(CLI::App& app);
+void add_bench(CLI::App& app);
+void add_scenario(CLI::App& app);
+void add_train(CLI::App& app);
+void add_eval(CLI::App& app);
+void add_export(CLI::App& app);
+void add_render(CLI::App& app);
+void add_plot(CLI::App& app);
+
+// a table of episode metrics (mean ± std, median, min, max) for one or more controllers
+struct ControllerResult {
+  std::string name;
+  std::vector<kernels::EpisodeRecord> episodes;
+};
+std::string episode_table(const core::Sector& sec, const std::vector<ControllerResult>& results);
+std::string episode_json(const core::Sector& sec, const std::vector<ControllerResult>& results);
+
+// "hold" | "random" | "rule" | a checkpoint path
+std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec,
+                                                     bool greedy, uint64_t seed);
+
+// the trajectory dump (`--dump`): one row per acting aircraft per decision step
+class TrajectoryDump {
+ public:
+  TrajectoryDump(const std::string& path, const core::Sector& sec, int max_episode);
+  void on_step(const core::BatchState& b, const int32_t* actions);
+  void commit();
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace airlane::tools

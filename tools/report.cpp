@@ -1,0 +1,129 @@
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/atmosphere.hpp"
+#include "core/io.hpp"
+#include "tools/commands.hpp"
+
+namespace airlane::tools {
+
+namespace {
+
+struct Column {
+  std::string name;
+  std::function<double(const kernels::EpisodeRecord&)> get;
+};
+
+std::vector<Column> columns(const core::Sector& sec) {
+  std::vector<Column> c = {
+      {"goals", [](const auto& r) { return double(r.m.goals); }},
+      {"conflicted aircraft", [](const auto& r) { return double(r.m.conflicted); }},
+      {"LOS pairs", [](const auto& r) { return double(r.m.los_pairs); }},
+      {"spawned", [](const auto& r) { return double(r.m.spawned); }},
+      {"resolution rate", [](const auto& r) { return r.m.spawned ? double(r.m.goals) / r.m.spawned : 0.0; }},
+      {"mean delay [s]", [](const auto& r) { return r.m.mean_delay_s(); }},
+  };
+  for (const auto& cp : sec.conflict_points) {
+    int id = cp.id;
+    c.push_back({"LOS pairs at " + cp.label, [id](const auto& r) { return double(r.los_per_cp[id]); }});
+  }
+  int along = int(sec.conflict_points.size());
+  c.push_back({"LOS pairs in trail", [along](const auto& r) { return double(r.los_per_cp[along]); }});
+  return c;
+}
+
+}  // namespace
+
+std::string episode_table(const core::Sector& sec, const std::vector<ControllerResult>& results) {
+  std::string out;
+  out += fmt::format("{:<22}", "metric");
+  for (const auto& r : results) out += fmt::format(" | {:^30}", fmt::format("{} ({} episodes)", r.name, r.episodes.size()));
+  out += "\n" + std::string(22, '-');
+  for (std::size_t k = 0; k < results.size(); ++k) out += "-+-" + std::string(30, '-');
+  out += "\n";
+  for (const auto& col : columns(sec)) {
+    out += fmt::format("{:<22}", col.name);
+    for (const auto& r : results) {
+      std::vector<double> v;
+      for (const auto& ep : r.episodes) v.push_back(col.get(ep));
+      auto s = core::summarize(col.name, v);
+      out += fmt::format(" | {:>9.3f} ± {:<7.3f} med {:>7.2f}", s.mean, s.std, s.median);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+std::string episode_json(const core::Sector& sec, const std::vector<ControllerResult>& results) {
+  nlohmann::json doc;
+  doc["scenario"] = sec.scenario.name;
+  for (const auto& r : results) {
+    nlohmann::json c;
+    c["episodes"] = r.episodes.size();
+    for (const auto& col : columns(sec)) {
+      std::vector<double> v;
+      for (const auto& ep : r.episodes) v.push_back(col.get(ep));
+      auto s = core::summarize(col.name, v);
+      c["metrics"][col.name] = {{"mean", s.mean}, {"std", s.std}, {"median", s.median}, {"min", s.min}, {"max", s.max}};
+    }
+    auto get = [&](const std::string& n) { return c["metrics"][n]; };
+    c["mean_goals"] = get("goals")["mean"];
+    c["std_goals"] = get("goals")["std"];
+    c["median_goals"] = get("goals")["median"];
+    c["mean_delay_s"] = get("mean delay [s]")["mean"];
+    c["los_pairs"] = get("LOS pairs")["mean"];
+    c["conflicted"] = get("conflicted aircraft")["mean"];
+    c["resolution_rate"] = get("resolution rate")["mean"];
+    doc["controllers"][r.name] = c;
+  }
+  return doc.dump(2);
+}
+
+struct TrajectoryDump::Impl {
+  core::AtomicFile file;
+  const core::Sector& sec;
+  int max_episode;
+  std::string buf;
+  Impl(const std::string& path, const core::Sector& s, int m) : file(path), sec(s), max_episode(m) {}
+};
+
+TrajectoryDump::TrajectoryDump(const std::string& path, const core::Sector& sec, int max_episode)
+    : impl_(std::make_shared<Impl>(path, sec, max_episode)) {
+  impl_->buf = "env,episode,t_s,ac,route,along_nm,x_nm,y_nm,cas_kt,tas_kt,action,reward,los,closest_nm,conflicted\n";
+}
+
+void TrajectoryDump::on_step(const core::BatchState& b, const int32_t* actions) {
+  const core::Sector& sec = impl_->sec;
+  std::string& buf = impl_->buf;
+  const double fl = sec.scenario.flight_level;
+  for (int e = 0; e < b.n_env; ++e) {
+    // the step that ended an episode belongs to the episode before the reset
+    int episode = b.episode[e] - (b.episode_done[e] ? 1 : 0);
+    if (episode >= impl_->max_episode) continue;
+    for (int s = 0; s < b.n_slot; ++s) {
+      std::size_t i = b.slot_index(s, e);
+      if (b.acted[i] == 0.0f) continue;
+      bool dep = b.departed[i] != 0.0f;
+      double tas = dep ? b.dep_tas[i] : b.tas[i];
+      fmt::format_to(std::back_inserter(buf), "{},{},{:g},{},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{:.6g},{},{:.4f},{}\n",
+                     e, episode, b.t_end_s[e], dep ? b.dep_ac_id[i] : b.ac_id[i],
+                     sec.scenario.routes[sec.slot_route[s]].name, dep ? b.dep_along[i] : b.along[i],
+                     dep ? b.dep_x[i] : b.x[i], dep ? b.dep_y[i] : b.y[i], core::tas_to_cas_kt(tas, fl), tas,
+                     actions[i], b.reward[i], int(b.los_step[i]), b.closest[i],
+                     int(dep ? b.dep_conflicted[i] : b.conflicted[i]));
+    }
+  }
+  if (buf.size() > (1u << 20)) {
+    impl_->file.write(buf);
+    buf.clear();
+  }
+}
+
+void TrajectoryDump::commit() {
+  impl_->file.write(impl_->buf);
+  impl_->buf.clear();
+  impl_->file.commit();
+}
+
+}  // namespace airlane::tools

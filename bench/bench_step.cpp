@@ -75,8 +75,8 @@ BENCHMARK_CAPTURE(BM_Step, simd, kernels::Impl::kSimd)->Arg(1)->Arg(2)->UseRealT
 // kinematics mutates the state; it is benchmarked on a copy of the world each run
 BENCHMARK_CAPTURE(BM_Kernel, kinematics_scalar, kernels::kinematics_scalar, true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, kinematics_simd, kernels::kinematics_simd, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, kernels::separation_scalar, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, separation_simd, kernels::separation_simd, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, [](auto& b, auto& s, auto blk) { kernels::separation_scalar(b, s, blk, nullptr); }, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) { kernels::separation_simd(b, s, blk, nullptr); }, true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, kernels::observe_scalar, false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, observe_simd, kernels::observe_simd, false)->Unit(benchmark::kMicrosecond);
 

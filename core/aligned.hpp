@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+
+#include <sys/mman.h>
 #include <utility>
 
 namespace airlane::core {
@@ -52,9 +54,15 @@ class AlignedVec {
     data_ = nullptr;
     size_ = n;
     if (n == 0) return;
+    // large arrays on 2 MiB boundaries with transparent huge pages: the SoA rows are far apart,
+    // and 4 KiB pages would cost a TLB miss per row
+    constexpr std::size_t kHuge = std::size_t(2) << 20;
     std::size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
-    data_ = static_cast<T*>(std::aligned_alloc(64, bytes));
+    std::size_t align = bytes >= kHuge ? kHuge : 64;
+    bytes = (bytes + align - 1) / align * align;
+    data_ = static_cast<T*>(std::aligned_alloc(align, bytes));
     if (!data_) throw std::bad_alloc();
+    if (align == kHuge) ::madvise(data_, bytes, MADV_HUGEPAGE);
   }
   T* data_ = nullptr;
   std::size_t size_ = 0;

@@ -290,6 +290,11 @@ Sector build_sector(const Scenario& s) {
       if (sec.rule(sec.slot_route[i], sec.slot_route[j]).can_meet) sec.los_pairs.emplace_back(i, j);
     }
   }
+  sec.slot_los_pairs.resize(sec.n_slot);
+  for (std::size_t p = 0; p < sec.los_pairs.size(); ++p) {
+    sec.slot_los_pairs[sec.los_pairs[p].first].push_back(int(p));
+    sec.slot_los_pairs[sec.los_pairs[p].second].push_back(int(p));
+  }
   return sec;
 }
 

@@ -45,6 +45,10 @@ struct Sector {
   std::vector<RoutePairRule> pair_rule;  // (n_route x n_route), [own * n_route + other]
   std::vector<int> slot_route;           // (n_slot): every slot belongs to one route for life
   std::vector<std::pair<int, int>> los_pairs;  // slot pairs i < j whose routes can come within the minimum
+  std::vector<std::vector<int>> slot_los_pairs;  // (n_slot): indices into los_pairs that involve the slot
+  // skip, for a whole decision step, pairs too far apart to lose separation within it (exact: a
+  // distance bound); tests turn it off to prove it changes nothing
+  bool prune_pairs = true;
   int n_slot = 0;
   static constexpr int kMaxSlots = 1024;
   int n_sub = 12;                        // physics sub-steps per decision interval

@@ -106,7 +106,14 @@ inline VF gather_slot(const float* base_of_lane0, VF slot, int stride, int lane0
   VM valid = slot >= VF(0.0f);
   VI s = xsimd::batch_cast<int32_t>(xsimd::select(valid, slot, VF(0.0f)));
   VI idx = s * VI(stride) + VI::load_aligned(kIota) + VI(lane0);
+  // xsimd 8.1 emulates gathers lane by lane; use the hardware gather where there is one
+#if defined(__AVX512F__)
+  return xsimd::select(valid, VF(_mm512_i32gather_ps(__m512i(idx), base_of_lane0, 4)), VF(0.0f));
+#elif defined(__AVX2__)
+  return xsimd::select(valid, VF(_mm256_i32gather_ps(base_of_lane0, __m256i(idx), 4)), VF(0.0f));
+#else
   return xsimd::select(valid, VF::gather(base_of_lane0, idx), VF(0.0f));
+#endif
 }
 #endif
 

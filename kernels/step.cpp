@@ -2,9 +2,11 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "core/events.hpp"
 #include "kernels/simd.hpp"
@@ -37,10 +39,12 @@ inline VF load_action(const int32_t* a, VF) { return xsimd::batch_cast<float>(VI
 #endif
 
 // which slots hold an aircraft in some instance of the block (lets whole slots be skipped)
+template <class T>
 void slots_in_use(const BatchState& b, Block blk, std::array<bool, Sector::kMaxSlots>& used) {
+  const T one(1.0f);
   for (int s = 0; s < b.n_slot; ++s) {
     bool any_active = false;
-    for (int e = blk.e0; e < blk.e1; ++e) any_active |= b.active[b.slot_index(s, e)] != 0.0f;
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) any_active = any_active || any(ld<T>(b.active, b.slot_index(s, e)) == one);
     used[s] = any_active;
   }
 }
@@ -78,6 +82,7 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(s, e);
       auto act = ld<T>(b.active, i) == one;
+      if (!any(act)) continue;
       T tas = ld<T>(b.tas, i), along = ld<T>(b.along, i);
       // speed toward the command at no more than the acceleration limit; the trapezoid rule is
       // exact for constant acceleration within the sub-step
@@ -126,19 +131,63 @@ void spawn_exit_t(BatchState& b, const Sector& sec, Block blk) {
 }
 
 template <class T>
-void separation_t(BatchState& b, const Sector& sec, Block blk) {
+int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
+  // each aircraft flies at most tas_max for one decision interval
+  const core::Scenario& sc = sec.scenario;
+  const double reach = sc.separation_nm + 2.0 * sec.tas_max_kt * sc.decision_interval_s / 3600.0 + 0.01;
+  const T reach2(float(reach * reach)), one(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
-  slots_in_use(b, blk, used);
+  slots_in_use<T>(b, blk, used);
+  int n = 0;
+  for (std::size_t p = 0; p < sec.los_pairs.size(); ++p) {
+    auto [i_slot, j_slot] = sec.los_pairs[p];
+    if (!used[i_slot] || !used[j_slot]) continue;
+    bool near = false;
+    for (int e = blk.e0; e < blk.e1 && !near; e += kW<T>) {
+      std::size_t i = b.slot_index(i_slot, e), k = b.slot_index(j_slot, e);
+      T dx = ld<T>(b.x, i) - ld<T>(b.x, k), dy = ld<T>(b.y, i) - ld<T>(b.y, k);
+      near = any(mask_and(mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one), dx * dx + dy * dy < reach2));
+    }
+    if (near) pairs[n++] = int32_t(p);
+  }
+  return n;
+}
+
+template <class T>
+void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
   const T sep2(float(sec.scenario.separation_nm * sec.scenario.separation_nm)), one(1.0f);
-  // all pairs whose routes can come within the minimum; strict < (DAIDALUS): 3.000 nmi is not LOS
-  for (auto [p, q] : sec.los_pairs) {
-    if (!used[p] || !used[q]) continue;
+  std::array<bool, Sector::kMaxSlots> used;
+  slots_in_use<T>(b, blk, used);
+  if (list) {
+    // aircraft that entered during the step were not seen by near_pairs: add all their pairs once
+    for (int s = 0; s < b.n_slot; ++s) {
+      if (!used[s] || list->slot_added[s]) continue;
+      bool fresh = false;
+      for (int e = blk.e0; e < blk.e1; e += kW<T>) fresh = fresh || any(ld<T>(b.fresh, b.slot_index(s, e)) == one);
+      if (!fresh) continue;
+      list->slot_added[s] = 1;
+      for (int p : sec.slot_los_pairs[s]) list->pairs[list->n++] = p;
+    }
+  }
+  auto check = [&](int p, int q) {
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(p, e), k = b.slot_index(q, e);
       T dx = ld<T>(b.x, i) - ld<T>(b.x, k), dy = ld<T>(b.y, i) - ld<T>(b.y, k);
       T d2 = dx * dx + dy * dy;
+      // strict < (DAIDALUS): 3.000 nmi is not LOS
       auto m = mask_and(mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one), d2 < sep2);
-      if (any(m)) for_set_lanes(m, e, [&, p = p, q = q](int lane) { core::on_los(b, sec, p, q, lane); });
+      if (any(m)) for_set_lanes(m, e, [&](int lane) { core::on_los(b, sec, p, q, lane); });
+    }
+  };
+  if (list) {
+    // a pair listed twice (near, and added for a fresh slot) is checked twice: on_los is idempotent
+    for (int k = 0; k < list->n; ++k) {
+      auto [p, q] = sec.los_pairs[list->pairs[k]];
+      if (used[p] && used[q]) check(p, q);
+    }
+  } else {
+    for (auto [p, q] : sec.los_pairs) {
+      if (used[p] && used[q]) check(p, q);
     }
   }
   if (sec.scenario.on_conflict != core::OnConflict::kRemove) return;
@@ -174,7 +223,12 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   const T sep_feat(float(sc.separation_nm / Sector::kSepScaleNm));
   const T inv_dist(float(1.0 / Sector::kDistScaleNm)), two(2.0f);
   std::array<bool, Sector::kMaxSlots> used;
-  slots_in_use(b, blk, used);
+  slots_in_use<T>(b, blk, used);
+  // raw pointers: stores into obs must not make the compiler reload the field pointers
+  const float* __restrict px = b.x.data();
+  const float* __restrict py = b.y.data();
+  const float* __restrict pactive = b.active.data();
+  const float* __restrict palong = b.along.data();
 
   // own features I = (to exit, speed, acceleration, to next conflict point, route, half LOS)
   for (int s = 0; s < b.n_slot; ++s) {
@@ -217,15 +271,15 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         for (int j = 0; j < b.n_slot; ++j) {
           if (j == o || !used[j]) continue;
           std::size_t ij = b.slot_index(j, e);
-          auto aj = ld<T>(b.active, ij) == one;
-          T dx = xo - ld<T>(b.x, ij), dy = yo - ld<T>(b.y, ij);
+          auto aj = Lanes<T>::load(pactive + ij) == one;
+          T dx = xo - Lanes<T>::load(px + ij), dy = yo - Lanes<T>::load(py + ij);
           T d2 = dx * dx + dy * dy;
           c2 = select(mask_and(aj, d2 < c2), d2, c2);
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
           if (!rule.always && rule.cross_along_own_nm.empty()) continue;
           auto allow = aj;
           if (!rule.always) {
-            T other = ld<T>(b.along, ij);
+            T other = Lanes<T>::load(palong + ij);
             auto ahead = ao < T(rule.cross_along_own_nm[0]);
             ahead = mask_and(ahead, other < T(rule.cross_along_other_nm[0]));
             for (std::size_t c = 1; c < rule.cross_along_own_nm.size(); ++c) {
@@ -236,6 +290,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           }
           // insertion into the sorted list; strict < keeps the lower slot first on ties
           T dc = select(allow, d2, inf), jc = T(float(j));
+          if (!any(dc < nd[N - 1])) continue;
           for (int k = 0; k < N; ++k) {
             auto closer = dc < nd[k];
             T kd = nd[k], kj = nj[k];
@@ -275,11 +330,22 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
 
 template <class T>
 void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block blk) {
+  // per-thread scratch, sized once
+  thread_local std::vector<int32_t> pairs;
+  thread_local std::vector<uint8_t> slot_added;
+  std::size_t cap = sec.los_pairs.size() * 3;
+  if (pairs.size() < cap) pairs.resize(cap);
+  if (slot_added.size() < std::size_t(sec.n_slot)) slot_added.resize(sec.n_slot);
   begin_step_t<T>(b, sec, actions, blk);
+  PairList list{pairs.data(), slot_added.data(), 0};
+  if (sec.prune_pairs) {
+    list.n = near_pairs_t<T>(b, sec, blk, list.pairs);
+    std::fill(slot_added.begin(), slot_added.end(), 0);
+  }
   for (int sub = 0; sub < sec.n_sub; ++sub) {
     kinematics_t<T>(b, sec, blk);
     spawn_exit_t<T>(b, sec, blk);
-    separation_t<T>(b, sec, blk);
+    separation_t<T>(b, sec, blk, sec.prune_pairs ? &list : nullptr);
   }
   finish_episodes(b, sec, blk);
   observe_t<T>(b, sec, blk);
@@ -303,8 +369,10 @@ void kinematics_scalar(BatchState& b, const Sector& sec, Block blk) { kinematics
 void kinematics_simd(BatchState& b, const Sector& sec, Block blk) { kinematics_t<VF>(b, sec, blk); }
 void spawn_exit_scalar(BatchState& b, const Sector& sec, Block blk) { spawn_exit_t<float>(b, sec, blk); }
 void spawn_exit_simd(BatchState& b, const Sector& sec, Block blk) { spawn_exit_t<VF>(b, sec, blk); }
-void separation_scalar(BatchState& b, const Sector& sec, Block blk) { separation_t<float>(b, sec, blk); }
-void separation_simd(BatchState& b, const Sector& sec, Block blk) { separation_t<VF>(b, sec, blk); }
+int near_pairs_scalar(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) { return near_pairs_t<float>(b, sec, blk, pairs); }
+int near_pairs_simd(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) { return near_pairs_t<VF>(b, sec, blk, pairs); }
+void separation_scalar(BatchState& b, const Sector& sec, Block blk, PairList* l) { separation_t<float>(b, sec, blk, l); }
+void separation_simd(BatchState& b, const Sector& sec, Block blk, PairList* l) { separation_t<VF>(b, sec, blk, l); }
 void observe_scalar(BatchState& b, const Sector& sec, Block blk) { observe_t<float>(b, sec, blk); }
 void observe_simd(BatchState& b, const Sector& sec, Block blk) { observe_t<VF>(b, sec, blk); }
 

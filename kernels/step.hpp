@@ -28,9 +28,21 @@ void kinematics_simd(core::BatchState& b, const core::Sector& sec, Block blk);
 // exits at the route's end, then due spawns
 void spawn_exit_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
 void spawn_exit_simd(core::BatchState& b, const core::Sector& sec, Block blk);
-// loss of separation over all pairs that can meet; removals when on_conflict = remove
-void separation_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
-void separation_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// pairs of the block (indices into sector.los_pairs) close enough at the start of the step to
+// lose separation within it (a distance bound, so exact); returns how many were written
+int near_pairs_scalar(const core::BatchState& b, const core::Sector& sec, Block blk, int32_t* pairs);
+int near_pairs_simd(const core::BatchState& b, const core::Sector& sec, Block blk, int32_t* pairs);
+// the pairs a block checks during one step; capacity 3 x sector.los_pairs (near pairs, plus the
+// pairs of every slot an aircraft enters during the step, each slot added once)
+struct PairList {
+  int32_t* pairs;
+  uint8_t* slot_added;  // (n_slot)
+  int n;
+};
+// loss of separation over the listed pairs (nullptr: every pair that can meet); removals when
+// on_conflict = remove
+void separation_scalar(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
+void separation_simd(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
 // end of step: own features, N closest allowed neighbours, observations, rewards
 void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
 void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk);

@@ -97,3 +97,21 @@ TEST_CASE("results do not depend on thread count or batch size") {
   CHECK(core::hash_state(one) == core::hash_state(two));
   CHECK(compare_instances(one, big, 40, 0) == "");
 }
+
+TEST_CASE("pair pruning by distance bound changes nothing") {
+  for (const char* name : {"case1", "case1-dense", "case3"}) {
+    core::Sector pruned = core::build_sector(core::load_scenario(name));
+    core::Sector full = pruned;
+    full.prune_pairs = false;
+    core::BatchState a, b;
+    core::init_batch(a, pruned, 32, 5);
+    core::init_batch(b, full, 32, 5);
+    core::AlignedVec<int32_t> act(a.n_lanes(), 1);
+    for (int t = 0; t < 500; ++t) {
+      core::random_actions(a, pruned, act.data());
+      kernels::step(a, pruned, act.data(), kernels::Impl::kSimd, 1);
+      kernels::step(b, full, act.data(), kernels::Impl::kScalar, 1);
+      REQUIRE(core::first_difference(a, b) == "");
+    }
+  }
+}

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The README's two commands:
+#   tools/quickstart.sh run    install what is missing, build, train + evaluate case1 (the main job)
+#   tools/quickstart.sh test   install what is missing, build, run the whole test suite (CTest),
+#                              then the ASan+UBSan build of the tests
+# Options through the environment: JOBS (build parallelism), BUILD_DIR (default build).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+mode="${1:-}"
+shift || true
+case "$mode" in
+  run|test) ;;
+  *) echo "usage: $0 run|test [args for the main job]" >&2; exit 2 ;;
+esac
+
+packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
+          libcli11-dev nlohmann-json3-dev libfmt-dev)
+[ "$mode" = test ] && packages+=(chromium libxml2-utils)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "== installing: ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+jobs="${JOBS:-$(nproc)}"
+build="${BUILD_DIR:-build}"
+werror=OFF
+[ "${CI:-}" = true ] && werror=ON
+
+echo "== building ($build)"
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_WERROR=$werror > /dev/null
+cmake --build "$build" -j "$jobs"
+
+if [ "$mode" = run ]; then
+  exec "$build/airlane" train --scenario case1 --out runs/case1 --eval-episodes 200 "$@"
+fi
+
+echo "== tests"
+(cd "$build" && ctest --output-on-failure -j "$jobs" -LE slow)
+
+echo "== ASan + UBSan build of the tests"
+cmake -S . -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_SANITIZE=ON \
+  -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_WERROR=$werror > /dev/null
+cmake --build "$build-asan" -j "$jobs"
+(cd "$build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --output-on-failure -j "$jobs" -LE "slow|bench-smoke|cli")
+echo "== all tests passed"

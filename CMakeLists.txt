@@ -57,7 +57,7 @@ endforeach()
 configure_file(core/builtin_scenarios.cpp.in ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
 
 add_library(airlane_core STATIC
-  core/scenario.cpp core/sector.cpp core/batch.cpp core/events.cpp core/baselines.cpp core/metrics.cpp core/io.cpp
+  core/scenario.cpp core/sector.cpp core/batch.cpp core/events.cpp core/baselines.cpp core/metrics.cpp core/io.cpp core/svg.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
 
@@ -65,9 +65,16 @@ add_library(airlane_kernels STATIC kernels/step.cpp kernels/runner.cpp)
 target_include_directories(airlane_kernels SYSTEM PUBLIC ${XSIMD_INCLUDE_DIR})
 target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
+add_library(airlane_train STATIC
+  train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
+  train/checkpoint.cpp train/export.cpp train/trainer.cpp train/evaluate.cpp train/bench_learner.cpp)
+target_link_libraries(airlane_train PUBLIC airlane_kernels Eigen3::Eigen)
+# our own threads split the batch; Eigen must not start its own inside them
+target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
+
 add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
-  tools/report.cpp tools/controllers.cpp)
-target_link_libraries(airlane PRIVATE airlane_kernels CLI11::CLI11)
+  tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp)
+target_link_libraries(airlane PRIVATE airlane_train CLI11::CLI11)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -65,6 +65,74 @@ void reset_env(BatchState& b, const Sector& sec, int e) {
 
 namespace {
 
+// every array of the state, in one fixed order (the I/O field list)
+template <class F>
+void for_each_array(BatchState& b, F&& f) {
+#define AIRLANE_VISIT(name) f(b.name);
+  AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_VISIT)
+  AIRLANE_SLOT_INT_FIELDS(AIRLANE_VISIT)
+#undef AIRLANE_VISIT
+  f(b.obs);
+  f(b.nb_mask);
+  f(b.feat);
+  f(b.sub_index);
+  f(b.episode);
+  f(b.n_active);
+  f(b.next_ac_id);
+  f(b.episode_done);
+  f(b.t_end_s);
+  f(b.los_cp_current);
+  f(b.los_cp_finished);
+  f(b.next_spawn_sub);
+  f(b.next_spawn_t);
+  f(b.route_spawned);
+  f(b.pair_los);
+}
+
+}  // namespace
+
+std::string serialize_batch(const BatchState& cb) {
+  BatchState& b = const_cast<BatchState&>(cb);  // for_each_array only reads here
+  std::string out;
+  auto put = [&](const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); };
+  int32_t head[5] = {b.n_env, b.n_env_pad, b.n_slot, b.n_route, b.n_cp};
+  put(head, sizeof head);
+  put(&b.seed, sizeof b.seed);
+  for_each_array(b, [&](auto& v) {
+    uint64_t n = v.size();
+    put(&n, 8);
+    put(v.data(), n * sizeof(v[0]));
+  });
+  for (auto* ms : {&b.current, &b.finished}) put(ms->data(), ms->size() * sizeof(EpisodeMetrics));
+  return out;
+}
+
+void deserialize_batch(BatchState& b, const std::string& bytes) {
+  std::size_t pos = 0;
+  auto get = [&](void* p, std::size_t n) {
+    if (pos + n > bytes.size()) throw std::runtime_error("environment state: truncated");
+    std::memcpy(p, bytes.data() + pos, n);
+    pos += n;
+  };
+  int32_t head[5];
+  get(head, sizeof head);
+  if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route || head[4] != b.n_cp) {
+    throw std::runtime_error(fmt::format("environment state: {} instances x {} slots, expected {} x {}", head[0], head[2],
+                                         b.n_env, b.n_slot));
+  }
+  get(&b.seed, sizeof b.seed);
+  for_each_array(b, [&](auto& v) {
+    uint64_t n;
+    get(&n, 8);
+    if (n != v.size()) throw std::runtime_error("environment state: array size mismatch");
+    get(v.data(), n * sizeof(v[0]));
+  });
+  for (auto* ms : {&b.current, &b.finished}) get(ms->data(), ms->size() * sizeof(EpisodeMetrics));
+  if (pos != bytes.size()) throw std::runtime_error("environment state: trailing bytes");
+}
+
+namespace {
+
 template <class T>
 void fnv(uint64_t& h, const T* p, std::size_t n) {
   const auto* c = reinterpret_cast<const unsigned char*>(p);

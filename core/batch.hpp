@@ -103,6 +103,10 @@ struct BatchState {
 void init_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed);
 // starts the next episode of instance e in place (episode counter must already be set)
 void reset_env(BatchState& b, const Sector& sec, int e);
+// every field, for checkpoints (restore into a batch made by init_batch with the same sector and
+// n_env; throws std::runtime_error on a shape mismatch)
+std::string serialize_batch(const BatchState& b);
+void deserialize_batch(BatchState& b, const std::string& bytes);
 // FNV-1a over every state field of the real instances (determinism tests)
 uint64_t hash_state(const BatchState& b);
 // first field that differs, "" when equal bitwise ("along[slot 3, env 17]: 1.5 vs 1.25")

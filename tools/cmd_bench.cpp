@@ -8,6 +8,7 @@
 #include "core/baselines.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
+#include "train/bench_learner.hpp"
 
 namespace airlane::tools {
 
@@ -84,6 +85,12 @@ void add_bench(CLI::App& app) {
     j["step_scalar_agent_steps_per_s"] = scalar.agent_steps_per_s;
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
+    if (!o->no_learner) {
+      train::LearnerRates lr = train::measure_learner(sec, o->batch, o->threads, o->seed);
+      j["learner_batch"] = o->batch;
+      j["inference_samples_per_s"] = lr.inference_samples_per_s;
+      j["update_samples_per_s"] = lr.update_samples_per_s;
+    }
     if (o->json) {
       fmt::print("{}\n", j.dump(2));
       return;
@@ -94,6 +101,11 @@ void add_bench(CLI::App& app) {
     fmt::print("  step scalar : {:>14.0f} agent-steps/s\n", scalar.agent_steps_per_s);
     fmt::print("  step simd   : {:>14.0f} agent-steps/s   ({:.2f}x scalar)\n", simd.agent_steps_per_s,
                simd.agent_steps_per_s / scalar.agent_steps_per_s);
+    if (!o->no_learner) {
+      fmt::print("  inference   : {:>14.0f} samples/s (batch {})\n", double(j["inference_samples_per_s"]), o->batch);
+      fmt::print("  PPO update  : {:>14.0f} samples/s per epoch (forward + backward + Adam, batch {})\n",
+                 double(j["update_samples_per_s"]), o->batch);
+    }
   });
 }
 

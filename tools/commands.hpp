@@ -7,6 +7,10 @@
 
 #include "kernels/runner.hpp"
 
+namespace airlane::train {
+class PolicyController;
+}
+
 namespace airlane::tools {
 
 // set by a subcommand's callback; main returns it
@@ -32,6 +36,9 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
 // "hold" | "random" | "rule" | a checkpoint path
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec,
                                                      bool greedy, uint64_t seed);
+
+// the learned-policy controller inside c, or nullptr for a baseline
+airlane::train::PolicyController* policy_controller(kernels::Controller* c);
 
 // the trajectory dump (`--dump`): one row per acting aircraft per decision step
 class TrajectoryDump {

@@ -1,14 +1,49 @@
+#include <fmt/format.h>
+
 #include "core/baselines.hpp"
+#include "core/scenario.hpp"
 #include "tools/commands.hpp"
+#include "train/evaluate.hpp"
 
 namespace airlane::tools {
 
+namespace {
+
+// a checkpoint's policy; owns the network
+class CheckpointController : public kernels::Controller {
+ public:
+  CheckpointController(train::LoadedPolicy lp, bool greedy, uint64_t seed)
+      : lp_(std::move(lp)), ctl_(*lp_.policy, greedy, seed) {}
+  void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) override { ctl_.act(b, sec, actions); }
+  train::PolicyController& inner() { return ctl_; }
+
+ private:
+  train::LoadedPolicy lp_;
+  train::PolicyController ctl_;
+};
+
+}  // namespace
+
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec, bool greedy,
                                                      uint64_t seed) {
-  (void)sec;
-  (void)greedy;
-  (void)seed;
-  return std::make_unique<kernels::BaselineController>(core::parse_baseline(policy));
+  if (policy == "hold" || policy == "random" || policy == "rule") {
+    return std::make_unique<kernels::BaselineController>(core::parse_baseline(policy));
+  }
+  if (policy.find('/') == std::string::npos && policy.find('.') == std::string::npos) {
+    throw std::invalid_argument("unknown baseline \"" + policy + "\" (expected hold, random, rule or a checkpoint file)");
+  }
+  auto lp = train::load_policy(policy, 0);
+  train::NetShape want = train::shape_for(sec);
+  if (lp.policy->shape().nb != want.nb) {
+    throw std::invalid_argument(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", policy,
+                                            lp.policy->shape().nb, sec.scenario.name, want.nb));
+  }
+  return std::make_unique<CheckpointController>(std::move(lp), greedy, seed);
+}
+
+train::PolicyController* policy_controller(kernels::Controller* c) {
+  auto* cc = dynamic_cast<CheckpointController*>(c);
+  return cc ? &cc->inner() : nullptr;
 }
 
 }  // namespace airlane::tools

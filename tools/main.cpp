@@ -7,6 +7,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
+#include "train/checkpoint.hpp"
 
 namespace airlane::tools {
 int g_exit_code = 0;
@@ -19,6 +20,9 @@ int main(int argc, char** argv) {
   tools::add_sim(app);
   tools::add_bench(app);
   tools::add_scenario(app);
+  tools::add_train(app);
+  tools::add_eval(app);
+  tools::add_export(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -32,6 +36,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const train::CheckpointError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const core::IoError& e) {

@@ -1,0 +1,21 @@
+// A small SVG line chart: axes with ticks, units, a legend; one <path> per series.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace airlane::core {
+
+struct Series {
+  std::string name;
+  std::vector<double> x, y;
+  std::string color = "#1f77b4";
+  double width = 1.5;
+  double opacity = 1.0;
+};
+
+std::string line_chart_svg(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                           const std::vector<Series>& series, int width = 720, int height = 360);
+// rolling mean over the last `window` values (shorter at the start)
+std::vector<double> rolling_mean(const std::vector<double>& v, int window);
+
+}  // namespace airlane::core

@@ -1,0 +1,61 @@
+#include <fmt/format.h>
+
+#include "core/io.hpp"
+#include "core/scenario.hpp"
+#include "tools/commands.hpp"
+#include "train/evaluate.hpp"
+#include "train/trainer.hpp"
+
+namespace airlane::tools {
+
+void add_train(CLI::App& app) {
+  struct Opts {
+    std::string scenario, preset = "default", config, out;
+    int envs = 0, threads = 0, eval_episodes = 0;
+    int64_t iterations = -1;
+    double max_minutes = -1;
+    uint64_t seed = 1;
+    bool resume = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c = app.add_subcommand("train", "train the shared actor-critic with PPO");
+  c->add_option("--scenario", o->scenario, "case1 | case2 | case1-dense | case3 | FILE.json (default: case1)");
+  c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper")->capture_default_str();
+  c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
+  c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
+  c->add_option("--threads", o->threads, "threads (0 = all)");
+  c->add_option("--seed", o->seed)->capture_default_str();
+  c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
+  c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
+  c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg)")->required();
+  c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
+  c->add_option("--eval-episodes", o->eval_episodes,
+                "after training: evaluate the best checkpoint over this many episodes, with the baselines");
+  c->callback([o] {
+    train::TrainConfig cfg = train::preset_config(o->preset);
+    if (!o->config.empty()) train::apply_config_json(cfg, core::read_file(o->config), o->config);
+    if (!o->scenario.empty()) cfg.scenario = o->scenario;
+    if (o->envs > 0) cfg.envs = o->envs;
+    if (o->threads > 0) cfg.threads = o->threads;
+    cfg.seed = o->seed;
+    if (o->iterations >= 0) cfg.iterations = o->iterations;
+    if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
+    train::TrainResult r = train::run_training(cfg, o->out, o->resume);
+    g_exit_code = r.exit_code;
+    if (r.exit_code != 0 || o->eval_episodes <= 0) return;
+    // the paper's Table 1 for the best checkpoint, beside the baselines
+    core::Sector sec = core::build_sector(core::load_scenario(cfg.scenario));
+    auto lp = train::load_policy(r.best_checkpoint, cfg.threads);
+    uint64_t eval_seed = 2024;
+    std::vector<ControllerResult> res = {
+        {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, o->eval_episodes, eval_seed, true, cfg.threads)},
+        {"rule", train::evaluate_baseline(sec, core::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},
+        {"hold", train::evaluate_baseline(sec, core::Baseline::kHold, o->eval_episodes, eval_seed, cfg.threads)}};
+    fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training), {} episodes, seed {}\n",
+               r.best_checkpoint, lp.iteration, r.seconds_to_best, o->eval_episodes, eval_seed);
+    fmt::print("{}", episode_table(sec, res));
+    core::write_file_atomic(o->out + "/eval.json", episode_json(sec, res) + "\n");
+  });
+}
+
+}  // namespace airlane::tools

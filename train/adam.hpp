@@ -1,0 +1,31 @@
+// Adam (Kingma & Ba 2015, PyTorch's form) and global gradient-norm clipping over flat buffers
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace airlane::train {
+
+struct AdamConfig {
+  float lr = 3e-4f, beta1 = 0.9f, beta2 = 0.999f, eps = 1e-5f;
+};
+
+struct AdamState {
+  std::vector<float> m, v;  // first and second moments, one per parameter
+  int64_t t = 0;            // steps taken
+  void resize(std::size_t n) {
+    m.assign(n, 0.0f);
+    v.assign(n, 0.0f);
+    t = 0;
+  }
+};
+
+// sqrt(sum g^2), accumulated in double
+double global_norm(const float* g, std::size_t n);
+// scales g so its global norm is at most max_norm (torch.nn.utils.clip_grad_norm_: factor
+// max_norm / (norm + 1e-6), never above 1); returns the norm before clipping
+double clip_global_norm(float* g, std::size_t n, double max_norm);
+// one Adam step with learning rate lr (overrides cfg.lr, for schedules)
+void adam_step(const AdamConfig& cfg, AdamState& st, float* params, const float* g, std::size_t n, float lr);
+
+}  // namespace airlane::train

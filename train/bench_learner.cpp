@@ -1,0 +1,63 @@
+#include "train/bench_learner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "core/rng.hpp"
+#include "train/evaluate.hpp"
+#include "train/learner.hpp"
+
+namespace airlane::train {
+
+LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, int reps) {
+  NetShape shape = shape_for(sec);
+  Policy pol(shape, threads);
+  init_params(shape, pol.params.data(), seed);
+  // a synthetic rollout of `batch` transitions with observation-like inputs in [-1, 1]
+  Rollout ro;
+  ro.reserve(std::size_t(batch), shape.inputs());
+  ro.n = std::size_t(batch);
+  for (std::size_t q = 0; q < ro.n; ++q) {
+    for (int f = 0; f < shape.inputs(); ++f) {
+      ro.obs[q * shape.inputs() + f] = float(2 * core::draw_uniform({seed, core::Stream::kRandomPolicy}, 1, 2, q * 64 + f) - 1);
+    }
+    ro.action[q] = int32_t(q % 3);
+    ro.logp[q] = -1.0986f;
+    ro.value[q] = 0;
+    ro.reward[q] = -0.05f;
+    ro.next[q] = -1;
+    ro.terminal[q] = 1;
+    ro.boot[q] = 0;
+  }
+  MatX<float> x(batch, shape.inputs()), out(batch, shape.outputs());
+  for (int r = 0; r < batch; ++r)
+    for (int f = 0; f < shape.inputs(); ++f) x(r, f) = ro.obs[std::size_t(r) * shape.inputs() + f];
+  auto time = [](auto&& f) {
+    auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::vector<double> inf, upd;
+  pol.infer(x, batch, out);  // warm-up
+  for (int r = 0; r < reps; ++r) {
+    inf.push_back(double(batch) * 10 / time([&] {
+      for (int k = 0; k < 10; ++k) pol.infer(x, batch, out);
+    }));
+  }
+  Learner learner(pol, seed);
+  UpdateConfig cfg;
+  cfg.epochs = 1;
+  cfg.minibatch = batch;
+  learner.update(ro, cfg, 1e-5f, 0.01f, 0);  // warm-up
+  for (int r = 0; r < reps; ++r) {
+    upd.push_back(double(batch) * 4 / time([&] {
+      for (int k = 0; k < 4; ++k) learner.update(ro, cfg, 1e-5f, 0.01f, k + 1);
+    }));
+  }
+  std::sort(inf.begin(), inf.end());
+  std::sort(upd.begin(), upd.end());
+  return {inf[inf.size() / 2], upd[upd.size() / 2]};
+}
+
+}  // namespace airlane::train

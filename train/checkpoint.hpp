@@ -1,0 +1,36 @@
+// Checkpoints: a versioned binary file. Layout:
+//   "ALCKPT\r\n" (8 bytes) | u32 version | u32 CRC-32 of the payload | u64 payload length | payload
+//   payload = sections, each u32 tag | u64 length | bytes:
+//     CONF  JSON: train config, scenario, network shape, iteration, best score, clocks
+//     PARM  float32 parameters (train/mlp.hpp layout)
+//     ADAM  u64 step, float32 m, float32 v
+//     ENVS  the batch simulator's full state (core::serialize_batch), for bit-exact resume
+// Written atomically (temp file, fsync, rename). Every way a file can be wrong gets its own message.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "train/adam.hpp"
+
+namespace airlane::train {
+
+struct CheckpointError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr uint32_t kCheckpointVersion = 1;
+
+struct Checkpoint {
+  std::string conf_json;  // {"config": ..., "scenario": ..., "shape": ..., "iteration": ...}
+  std::vector<float> params;
+  AdamState adam;
+  std::string env_state;
+};
+
+uint32_t crc32(const void* data, std::size_t n, uint32_t crc = 0);
+void save_checkpoint(const std::string& path, const Checkpoint& ck);
+Checkpoint load_checkpoint(const std::string& path);
+
+}  // namespace airlane::train

@@ -1,0 +1,29 @@
+// Loading a trained policy and measuring it (greedy or sampled) over whole episodes
+#pragma once
+#include <memory>
+#include <string>
+
+#include "core/sector.hpp"
+#include "kernels/runner.hpp"
+#include "train/policy.hpp"
+
+namespace airlane::train {
+
+struct LoadedPolicy {
+  std::unique_ptr<Policy> policy;
+  std::string scenario_json;  // the scenario it was trained on
+  std::string scenario_name;
+  int64_t iteration = 0;
+};
+
+LoadedPolicy load_policy(const std::string& checkpoint, int threads);
+// the network shape a sector's observations need
+NetShape shape_for(const core::Sector& sec);
+
+// `episodes` episodes, one per sector instance
+std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
+                                                    bool greedy, int threads);
+std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, core::Baseline which, int episodes,
+                                                      uint64_t seed, int threads);
+
+}  // namespace airlane::train

@@ -1,0 +1,68 @@
+#include "train/rollout.hpp"
+
+#include <algorithm>
+
+namespace airlane::train {
+
+void Rollout::reserve(std::size_t cap, int inputs) {
+  n_in = inputs;
+  obs.resize(cap * inputs);
+  for (auto* v : {&action, &next, &lane}) v->resize(cap);
+  terminal.resize(cap);
+  for (auto* v : {&logp, &value, &reward, &boot, &adv, &ret}) v->resize(cap);
+}
+
+Collector::Collector(const core::Sector& sec, int envs, uint64_t seed, kernels::Impl impl)
+    : sec_(sec), seed_(seed), impl_(impl) {
+  core::init_batch(env_, sec, envs, seed);
+  kernels::observe_all(env_, sec, impl);
+  last_.assign(env_.n_lanes(), -1);
+  actions_.assign(env_.n_lanes(), 1);
+}
+
+void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<FinishedEpisode>& done) {
+  core::BatchState& b = env_;
+  const std::size_t SP = b.n_lanes();
+  const int F = sec_.n_obs;
+  std::size_t need = std::size_t(steps) * SP;
+  if (ro.action.size() < need || ro.n_in != F) ro.reserve(need, F);
+  ro.clear();
+  std::fill(last_.begin(), last_.end(), -1);  // chains never cross rollouts
+  std::vector<int32_t> cur(SP, -1);
+  for (int t = 0; t < steps; ++t) {
+    act_batch(pol, b, sec_, /*greedy=*/false, seed_, actions_.data(), ab_);
+    for (int a = 0; a < ab_.n; ++a) {
+      std::size_t q = ro.n++;
+      int32_t i = ab_.lane[a];
+      for (int f = 0; f < F; ++f) ro.obs[q * F + f] = ab_.x(a, f);
+      ro.action[q] = actions_[i];
+      ro.logp[q] = ab_.logp[a];
+      ro.value[q] = ab_.out(a, pol.shape().actions);
+      ro.lane[q] = i;
+      ro.next[q] = -1;
+      ro.boot[q] = 0.0f;
+      if (last_[i] >= 0) ro.next[last_[i]] = int32_t(q);  // the same aircraft, one step later
+      cur[i] = int32_t(q);
+    }
+    kernels::step(b, sec_, actions_.data(), impl_, pol.threads());
+    for (int a = 0; a < ab_.n; ++a) {
+      int32_t i = ab_.lane[a];
+      std::size_t q = std::size_t(cur[i]);
+      ro.reward[q] = b.reward[i];
+      ro.terminal[q] = b.departed[i] != 0.0f;
+      last_[i] = ro.terminal[q] ? -1 : int32_t(q);
+    }
+    agent_steps += ab_.n;
+    for (int e = 0; e < b.n_env; ++e) {
+      if (b.episode_done[e]) done.push_back({e, b.episode[e] - 1, b.finished[e]});
+    }
+  }
+  // chains cut by the horizon: bootstrap from the critic at the next observation
+  act_batch(pol, b, sec_, /*greedy=*/true, seed_, actions_.data(), ab_);
+  for (int a = 0; a < ab_.n; ++a) {
+    int32_t q = last_[ab_.lane[a]];
+    if (q >= 0) ro.boot[q] = ab_.out(a, pol.shape().actions);
+  }
+}
+
+}  // namespace airlane::train

@@ -1,0 +1,53 @@
+// Rollouts: all E sector instances stepped T decision steps with sampled actions. Every aircraft
+// is its own trajectory: it starts when it first acts and ends (terminal) when it departs; a slot
+// that a new aircraft takes over starts a new chain, so no return ever crosses aircraft, and the
+// episode auto-reset only ever follows terminal transitions. A chain cut by the horizon is
+// bootstrapped from the critic's value of its next observation.
+#pragma once
+#include <vector>
+
+#include "core/batch.hpp"
+#include "kernels/runner.hpp"
+#include "train/policy.hpp"
+
+namespace airlane::train {
+
+struct Rollout {
+  int n_in = 0;
+  std::size_t n = 0;               // transitions stored, in time order
+  std::vector<float> obs;          // (n x n_in) row-major
+  std::vector<int32_t> action, next, lane;
+  std::vector<uint8_t> terminal;
+  std::vector<float> logp, value, reward, boot, adv, ret;
+  void reserve(std::size_t cap, int inputs);
+  void clear() { n = 0; }
+};
+
+// episodes that finished during a rollout
+struct FinishedEpisode {
+  int env, episode;
+  core::EpisodeMetrics m;
+};
+
+class Collector {
+ public:
+  Collector(const core::Sector& sec, int envs, uint64_t seed, kernels::Impl impl = kernels::Impl::kSimd);
+  // T decision steps of every instance; appends to `ro` (cleared first) and `done`
+  void collect(Policy& pol, int steps, Rollout& ro, std::vector<FinishedEpisode>& done);
+  core::BatchState& env() { return env_; }
+  const core::Sector& sector() const { return sec_; }
+  std::vector<int32_t>& last() { return last_; }
+  uint64_t seed() const { return seed_; }
+  double agent_steps = 0;  // total so far
+
+ private:
+  const core::Sector& sec_;
+  core::BatchState env_;
+  uint64_t seed_;
+  kernels::Impl impl_;
+  std::vector<int32_t> last_;  // per lane: the transition of the aircraft acting there (-1: none)
+  core::AlignedVec<int32_t> actions_;
+  ActBatch ab_;
+};
+
+}  // namespace airlane::train

@@ -1,0 +1,45 @@
+// `airlane train`: rollouts, PPO updates, logging, evaluation, checkpoints, resume.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "train/learner.hpp"
+
+namespace airlane::train {
+
+struct TrainConfig {
+  std::string scenario = "case1";
+  std::string preset = "default";
+  int envs = 128;
+  int horizon = 64;              // decision steps per rollout
+  int64_t iterations = 0;        // 0: until max_minutes
+  double max_minutes = 15;
+  uint64_t seed = 1;
+  int threads = 0;
+  UpdateConfig update;
+  float lr = 3e-4f, lr_final = 1e-4f;         // linear over anneal_iterations
+  float ent_coef = 0.01f, ent_final = 0.0f;
+  int64_t anneal_iterations = 400;
+  int eval_every = 10;           // iterations
+  int eval_episodes = 64;        // greedy, for the best checkpoint
+  int save_every = 10;
+  double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
+};
+
+// "default" (tuned for wall clock) or "paper" (the paper's hyperparameters)
+TrainConfig preset_config(const std::string& name);
+// applies the keys of a JSON object onto cfg; throws core::ScenarioError naming file and field
+void apply_config_json(TrainConfig& cfg, const std::string& json_text, const std::string& source);
+std::string config_to_json(const TrainConfig& cfg);
+
+struct TrainResult {
+  int exit_code = 0;
+  std::string best_checkpoint;
+  double best_score = 0;
+  double seconds_to_best = 0;
+};
+
+// runs a training into directory `out`; resume continues ckpt_last.bin there
+TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool resume, bool quiet = false);
+
+}  // namespace airlane::train

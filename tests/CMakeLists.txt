@@ -17,3 +17,7 @@ airlane_test(test_parity parity kernels/test_parity.cpp)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS cli)
+
+set(AIRLANE_TEST_LIBS airlane_train)
+airlane_test(test_train train train/test_network.cpp train/test_rollout.cpp train/test_checkpoint.cpp)
+airlane_test(test_learning train train/test_learning.cpp)

@@ -8,6 +8,7 @@ void Rollout::reserve(std::size_t cap, int inputs) {
   n_in = inputs;
   obs.resize(cap * inputs);
   for (auto* v : {&action, &next, &lane}) v->resize(cap);
+  aircraft.resize(cap);
   terminal.resize(cap);
   for (auto* v : {&logp, &value, &reward, &boot, &adv, &ret}) v->resize(cap);
 }
@@ -39,6 +40,8 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
       ro.logp[q] = ab_.logp[a];
       ro.value[q] = ab_.out(a, pol.shape().actions);
       ro.lane[q] = i;
+      int e = int(std::size_t(i) % b.n_env_pad);
+      ro.aircraft[q] = (uint64_t(e) << 40) | (uint64_t(uint32_t(b.episode[e])) << 20) | uint64_t(b.ac_id[i]);
       ro.next[q] = -1;
       ro.boot[q] = 0.0f;
       if (last_[i] >= 0) ro.next[last_[i]] = int32_t(q);  // the same aircraft, one step later

@@ -17,6 +17,7 @@ struct Rollout {
   std::size_t n = 0;               // transitions stored, in time order
   std::vector<float> obs;          // (n x n_in) row-major
   std::vector<int32_t> action, next, lane;
+  std::vector<uint64_t> aircraft;  // (instance, episode, aircraft id): who acted, for checks
   std::vector<uint8_t> terminal;
   std::vector<float> logp, value, reward, boot, adv, ret;
   void reserve(std::size_t cap, int inputs);

@@ -314,7 +314,8 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
       episode_rows.push_back(fmt::format("{},{},{},{},{},{},{},{:.3f}", iteration, f.env, f.episode, f.m.goals,
                                          f.m.conflicted, f.m.los_pairs, f.m.spawned, f.m.mean_delay_s()));
     }
-    double ne = std::max<double>(1, double(done.size()));
+    // NaN when no episode finished in this rollout (written as nan, shown as -)
+    double ne = done.empty() ? NAN : double(done.size());
     // greedy evaluation on held-out seeds; the best one is kept
     double eval_goals = NAN, eval_los = NAN, eval_delay = NAN;
     bool last_iteration = (cfg.iterations > 0 && iteration >= cfg.iterations) ||
@@ -353,9 +354,10 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
     if (!quiet) {
       double remaining = cfg.iterations > 0 ? (cfg.iterations - iteration) * secs : cfg.max_minutes * 60 - elapsed();
       std::string line = fmt::format(
-          "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6.2f} | LOS rate {:>5.2f}% | eval {:>6} | "
+          "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | "
           "ETA {:>4.0f}:{:02.0f}",
-          iteration, episode_goals.size(), sps / 1e6, g / ne, spawned > 0 ? 100 * c / spawned : 0.0,
+          iteration, episode_goals.size(), sps / 1e6, done.empty() ? std::string("-") : fmt::format("{:.2f}", g / ne),
+          spawned > 0 ? fmt::format("{:.2f}%", 100 * c / spawned) : std::string("-"),
           std::isnan(eval_goals) ? std::string("-") : fmt::format("{:.2f}", eval_goals), std::floor(std::max(0.0, remaining) / 60),
           std::fmod(std::max(0.0, remaining), 60.0));
       if (tty) fmt::print("\r{}", line);

@@ -1,0 +1,177 @@
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/io.hpp"
+#include "core/scenario.hpp"
+#include "train/checkpoint.hpp"
+#include "train/evaluate.hpp"
+#include "train/export.hpp"
+#include "train/trainer.hpp"
+
+using namespace airlane;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string tmpdir(const std::string& name) {
+  std::string d = (fs::temp_directory_path() / ("airlane_test_" + name + "_" + std::to_string(::getpid()))).string();
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+train::TrainConfig small_config(int64_t iterations) {
+  train::TrainConfig c = train::preset_config("default");
+  c.scenario = "case2";
+  c.envs = 16;
+  c.horizon = 16;
+  c.iterations = iterations;
+  c.threads = 2;
+  c.eval_every = 2;
+  c.eval_episodes = 4;
+  c.save_every = 1;
+  c.update.minibatch = 512;
+  return c;
+}
+
+std::string error_loading(const std::string& path) {
+  try {
+    train::load_checkpoint(path);
+  } catch (const train::CheckpointError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("CRC-32 of the standard check string") { CHECK(train::crc32("123456789", 9) == 0xCBF43926u); }
+
+TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + K = 2K") {
+  std::string a = tmpdir("a"), b = tmpdir("b");
+  REQUIRE(train::run_training(small_config(4), a, false, true).exit_code == 0);
+  REQUIRE(train::run_training(small_config(2), b, false, true).exit_code == 0);
+  REQUIRE(train::run_training(small_config(4), b, true, true).exit_code == 0);
+  train::Checkpoint ca = train::load_checkpoint(a + "/ckpt_last.bin");
+  train::Checkpoint cb = train::load_checkpoint(b + "/ckpt_last.bin");
+  CHECK(ca.params == cb.params);
+  CHECK(ca.adam.m == cb.adam.m);
+  CHECK(ca.adam.t == cb.adam.t);
+  CHECK(ca.env_state == cb.env_state);
+  CHECK(nlohmann::json::parse(ca.conf_json)["iteration"] == 4);
+  // the logs carry every iteration once
+  std::ifstream m(b + "/metrics.csv");
+  int lines = 0;
+  for (std::string l; std::getline(m, l);) ++lines;
+  CHECK(lines == 5);
+  CHECK(fs::exists(b + "/curve.svg"));
+  CHECK(fs::exists(b + "/ckpt_best.bin"));
+  // another seed trains differently
+  std::string c = tmpdir("c");
+  auto cfg = small_config(2);
+  cfg.seed = 2;
+  REQUIRE(train::run_training(cfg, c, false, true).exit_code == 0);
+  CHECK(train::load_checkpoint(c + "/ckpt_last.bin").params != train::load_checkpoint(b + "/ckpt_last.bin").params);
+  fs::remove_all(a);
+  fs::remove_all(b);
+  fs::remove_all(c);
+}
+
+TEST_CASE("every corruption class gets its own clear error") {
+  std::string d = tmpdir("corrupt");
+  REQUIRE(train::run_training(small_config(1), d, false, true).exit_code == 0);
+  std::string good = core::read_file(d + "/ckpt_last.bin");
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::string p = d + "/" + name;
+    core::write_file_atomic(p, bytes);
+    return p;
+  };
+  std::string p = write("truncated.bin", good.substr(0, good.size() - 100));
+  CHECK(error_loading(p).find("truncated or padded") != std::string::npos);
+  std::string flipped = good;
+  flipped[flipped.size() / 2] ^= 0x01;
+  p = write("flipped.bin", flipped);
+  CHECK(error_loading(p) == p + ": CRC-32 mismatch: the file is corrupted");
+  std::string v2 = good;
+  v2[8] = 2;
+  p = write("version.bin", v2);
+  CHECK(error_loading(p) == p + ": checkpoint format version 2, this airlane reads version 1");
+  p = write("notckpt.bin", "hello world, this is not a checkpoint file");
+  CHECK(error_loading(p) == p + ": not an airlane checkpoint (bad magic)");
+  p = write("short.bin", good.substr(0, 12));
+  CHECK(error_loading(p) == p + ": truncated header");
+  CHECK(error_loading(d + "/missing.bin").find("cannot open file") != std::string::npos);
+  // resuming with another scenario
+  auto cfg = small_config(2);
+  cfg.scenario = "case1";
+  try {
+    train::run_training(cfg, d, true, true);
+    FAIL("resumed across scenarios");
+  } catch (const train::CheckpointError& e) {
+    CHECK(std::string(e.what()).find("trained on scenario \"case2\", but this run asks for \"case1\"") != std::string::npos);
+  }
+  fs::remove_all(d);
+}
+
+TEST_CASE("safetensors export: PyTorch layout, and y = x W^T + b reproduces airlane's outputs") {
+  std::string d = tmpdir("export");
+  REQUIRE(train::run_training(small_config(1), d, false, true).exit_code == 0);
+  train::export_safetensors(d + "/ckpt_last.bin", d + "/policy.safetensors");
+  std::string f = core::read_file(d + "/policy.safetensors");
+  uint64_t n;
+  std::memcpy(&n, f.data(), 8);
+  REQUIRE(n % 8 == 0);
+  auto h = nlohmann::json::parse(f.substr(8, n));
+  CHECK(h["__metadata__"]["ownship_size"] == "6");
+  CHECK(h["__metadata__"]["neighbour_size"] == "24");
+  CHECK(h["__metadata__"]["scenario"] == "case2");
+  CHECK(h["fc1.weight"]["shape"] == nlohmann::json::array({256, 38}));
+  CHECK(h["encoder.bias"]["shape"] == nlohmann::json::array({32}));
+  CHECK(h["value.weight"]["dtype"] == "F32");
+  const char* data = f.data() + 8 + n;
+  auto tensor = [&](const std::string& name) {
+    auto off = h[name]["data_offsets"];
+    std::size_t a = off[0], b = off[1];
+    std::vector<float> v((b - a) / 4);
+    std::memcpy(v.data(), data + a, b - a);
+    return v;
+  };
+  // the PyTorch module, written out: relu(Linear) layers on [ownship, encoder(neighbours)]
+  auto linear = [](const std::vector<float>& w, const std::vector<float>& bias, const std::vector<double>& x) {
+    std::vector<double> y(bias.size());
+    for (std::size_t o = 0; o < y.size(); ++o) {
+      double s = bias[o];
+      for (std::size_t i = 0; i < x.size(); ++i) s += double(w[o * x.size() + i]) * x[i];
+      y[o] = s;
+    }
+    return y;
+  };
+  auto relu = [](std::vector<double> v) {
+    for (auto& x : v) x = std::max(0.0, x);
+    return v;
+  };
+  auto lp = train::load_policy(d + "/ckpt_last.bin", 1);
+  train::MatX<float> x(5, 30), out(5, 4);
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 30; ++c) x(r, c) = float(std::sin(r * 31 + c));
+  lp.policy->infer(x, 5, out);
+  for (int r = 0; r < 5; ++r) {
+    std::vector<double> own(6), nb(24);
+    for (int c = 0; c < 6; ++c) own[c] = x(r, c);
+    for (int c = 0; c < 24; ++c) nb[c] = x(r, 6 + c);
+    auto e = relu(linear(tensor("encoder.weight"), tensor("encoder.bias"), nb));
+    std::vector<double> cat = own;
+    cat.insert(cat.end(), e.begin(), e.end());
+    auto h1 = relu(linear(tensor("fc1.weight"), tensor("fc1.bias"), cat));
+    auto h2 = relu(linear(tensor("fc2.weight"), tensor("fc2.bias"), h1));
+    auto logits = linear(tensor("policy.weight"), tensor("policy.bias"), h2);
+    auto value = linear(tensor("value.weight"), tensor("value.bias"), h2);
+    for (int k = 0; k < 3; ++k) CHECK(out(r, k) == doctest::Approx(logits[k]).epsilon(1e-4));
+    CHECK(out(r, 3) == doctest::Approx(value[0]).epsilon(1e-4));
+  }
+  fs::remove_all(d);
+}

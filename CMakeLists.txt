@@ -55,6 +55,10 @@ foreach(name ${AIRLANE_BUILTIN_SCENARIOS})
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/${name}.json)
 endforeach()
 configure_file(core/builtin_scenarios.cpp.in ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
+# the replay viewer's page, embedded into the command
+file(READ ${PROJECT_SOURCE_DIR}/tools/assets/render.html AIRLANE_RENDER_HTML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/assets/render.html)
+configure_file(tools/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_template.cpp @ONLY)
 
 add_library(airlane_core STATIC
   core/scenario.cpp core/sector.cpp core/batch.cpp core/events.cpp core/baselines.cpp core/metrics.cpp core/io.cpp core/svg.cpp
@@ -73,7 +77,8 @@ target_link_libraries(airlane_train PUBLIC airlane_kernels Eigen3::Eigen)
 target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 
 add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
-  tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp)
+  tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp
+  tools/cmd_render.cpp tools/cmd_plot.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)
 target_link_libraries(airlane PRIVATE airlane_train CLI11::CLI11)
 
 include(CTest)

@@ -52,6 +52,29 @@ std::vector<double> rolling_mean(const std::vector<double>& v, int window) {
 
 std::string line_chart_svg(const std::string& title, const std::string& xlabel, const std::string& ylabel,
                            const std::vector<Series>& series, int width, int height) {
+  return svg_document({Chart{title, xlabel, ylabel, series}}, width, height);
+}
+
+std::string svg_document(const std::vector<Chart>& charts, int width, int height) {
+  std::string o = fmt::format(
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" "
+      "height=\"{}\" viewBox=\"0 0 {} {}\" font-family=\"sans-serif\" font-size=\"12\">\n"
+      "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
+      width, height * int(charts.size()), width, height * int(charts.size()));
+  for (std::size_t k = 0; k < charts.size(); ++k) {
+    o += fmt::format("<g class=\"chart\" transform=\"translate(0,{})\">\n", height * int(k));
+    o += chart_group(charts[k], width, height);
+    o += "</g>\n";
+  }
+  o += "</svg>\n";
+  return o;
+}
+
+std::string chart_group(const Chart& chart, int width, int height) {
+  const std::string& title = chart.title;
+  const std::string& xlabel = chart.xlabel;
+  const std::string& ylabel = chart.ylabel;
+  const std::vector<Series>& series = chart.series;
   const double ml = 70, mr = 20, mt = 40, mb = 50;
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   for (const auto& s : series) {
@@ -68,12 +91,8 @@ std::string line_chart_svg(const std::string& title, const std::string& xlabel, 
   const double pw = width - ml - mr, ph = height - mt - mb;
   auto px = [&](double v) { return ml + (v - x0) / (x1 - x0) * pw; };
   auto py = [&](double v) { return mt + (y1 - v) / (y1 - y0) * ph; };
-  std::string o = fmt::format(
-      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" "
-      "height=\"{}\" viewBox=\"0 0 {} {}\" font-family=\"sans-serif\" font-size=\"12\">\n"
-      "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-      "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">{}</text>\n",
-      width, height, width, height, width / 2, escape(title));
+  std::string o = fmt::format("<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">{}</text>\n", width / 2,
+                              escape(title));
   o += fmt::format("<g class=\"axes\" stroke=\"#333\" fill=\"none\"><path d=\"M{:.1f},{:.1f}V{:.1f}H{:.1f}\"/></g>\n", ml, mt,
                    mt + ph, ml + pw);
   for (double t : ticks(x0, x1)) {
@@ -104,7 +123,6 @@ std::string line_chart_svg(const std::string& title, const std::string& xlabel, 
                      "y=\"{:.1f}\">{}</text></g>\n",
                      ml + pw - 200, ly, s.color, ml + pw - 175, ly + 4, escape(s.name));
   }
-  o += "</svg>\n";
   return o;
 }
 

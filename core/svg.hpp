@@ -13,6 +13,13 @@ struct Series {
   double opacity = 1.0;
 };
 
+struct Chart {
+  std::string title, xlabel, ylabel;
+  std::vector<Series> series;
+};
+// charts stacked vertically in one document, each width x height
+std::string svg_document(const std::vector<Chart>& charts, int width = 720, int height = 360);
+std::string chart_group(const Chart& chart, int width, int height);
 std::string line_chart_svg(const std::string& title, const std::string& xlabel, const std::string& ylabel,
                            const std::vector<Series>& series, int width = 720, int height = 360);
 // rolling mean over the last `window` values (shorter at the start)

@@ -2,12 +2,13 @@
 
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
+#include "train/policy.hpp"
 
 namespace airlane::tools {
 
 void add_sim(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", policy = "rule", dump, impl = "simd";
+    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd";
     int envs = 64, episodes = 4, threads = 0;
     uint64_t seed = 0;
     bool json = false, sample = false;
@@ -21,6 +22,8 @@ void add_sim(CLI::App& app) {
   c->add_option("--seed", o->seed, "random seed")->capture_default_str();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)")->capture_default_str();
   c->add_option("--dump", o->dump, "write the trajectory CSV here");
+  c->add_option("--dump-policy", o->dump_policy,
+                "with a checkpoint policy: write the network's exact inputs and outputs per aircraft per step");
   c->add_option("--impl", o->impl, "simd | scalar")->check(CLI::IsMember({"simd", "scalar"}))->capture_default_str();
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy arg-max)");
   c->add_flag("--json", o->json, "print the metrics as JSON");
@@ -35,10 +38,19 @@ void add_sim(CLI::App& app) {
     ro.impl = o->impl == "scalar" ? kernels::Impl::kScalar : kernels::Impl::kSimd;
     std::unique_ptr<TrajectoryDump> dump;
     if (!o->dump.empty()) dump = std::make_unique<TrajectoryDump>(o->dump, sec, o->episodes);
-    kernels::StepHook hook;
-    if (dump) hook = [&](const core::BatchState& b, const int32_t* a) { dump->on_step(b, a); };
+    std::unique_ptr<PolicyDump> pdump;
+    if (!o->dump_policy.empty()) {
+      train::PolicyController* pc = policy_controller(ctl.get());
+      if (!pc) throw std::invalid_argument("--dump-policy needs --policy CHECKPOINT");
+      pdump = std::make_unique<PolicyDump>(o->dump_policy, sec, o->episodes, *pc);
+    }
+    kernels::StepHook hook = [&](const core::BatchState& b, const int32_t* a) {
+      if (dump) dump->on_step(b, a);
+      if (pdump) pdump->on_step(b);
+    };
     auto eps = kernels::run_episodes(sec, *ctl, ro, hook);
     if (dump) dump->commit();
+    if (pdump) pdump->commit();
     std::vector<ControllerResult> res = {{o->policy, eps}};
     if (o->json) {
       fmt::print("{}\n", episode_json(sec, res));

@@ -52,4 +52,17 @@ class TrajectoryDump {
   std::shared_ptr<Impl> impl_;
 };
 
+// `--dump-policy`: per acting aircraft per step, env,episode,t_s,ac, the network input in_0..in_K-1,
+// then p_0,p_1,p_2 (slow / hold / fast) and value; rows of the step's decision (t_s = its start)
+class PolicyDump {
+ public:
+  PolicyDump(const std::string& path, const core::Sector& sec, int max_episode, airlane::train::PolicyController& pc);
+  void on_step(const core::BatchState& b);
+  void commit();
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
 }  // namespace airlane::tools

@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   tools::add_train(app);
   tools::add_eval(app);
   tools::add_export(app);
+  tools::add_render(app);
+  tools::add_plot(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

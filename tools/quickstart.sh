@@ -16,7 +16,7 @@ esac
 
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
           libcli11-dev nlohmann-json3-dev libfmt-dev)
-[ "$mode" = test ] && packages+=(chromium libxml2-utils)
+[ "$mode" = test ] && packages+=(chromium python3)
 
 missing=()
 for p in "${packages[@]}"; do

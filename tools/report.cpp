@@ -5,6 +5,8 @@
 #include "core/atmosphere.hpp"
 #include "core/io.hpp"
 #include "tools/commands.hpp"
+#include "train/policy.hpp"
+#include "train/ppo.hpp"
 
 namespace airlane::tools {
 
@@ -118,6 +120,54 @@ void TrajectoryDump::on_step(const core::BatchState& b, const int32_t* actions) 
     impl_->file.write(buf);
     buf.clear();
   }
+}
+
+struct PolicyDump::Impl {
+  core::AtomicFile file;
+  const core::Sector& sec;
+  int max_episode;
+  train::PolicyController& pc;
+  std::string buf;
+  Impl(const std::string& path, const core::Sector& s, int m, train::PolicyController& p)
+      : file(path), sec(s), max_episode(m), pc(p) {}
+};
+
+PolicyDump::PolicyDump(const std::string& path, const core::Sector& sec, int max_episode, train::PolicyController& pc)
+    : impl_(std::make_shared<Impl>(path, sec, max_episode, pc)) {
+  std::string& h = impl_->buf;
+  h = "env,episode,t_s,ac";
+  for (int k = 0; k < sec.n_obs; ++k) h += fmt::format(",in_{}", k);
+  h += ",p_0,p_1,p_2,value\n";
+}
+
+// called after each step: the controller's latest batch is the decision taken at the step's start
+void PolicyDump::on_step(const core::BatchState& b) {
+  Impl& m = *impl_;
+  const train::ActBatch& ab = m.pc.last;
+  const double dt = m.sec.scenario.decision_interval_s;
+  for (int a = 0; a < ab.n; ++a) {
+    std::size_t i = std::size_t(ab.lane[a]);
+    int e = int(i % b.n_env_pad);
+    int episode = b.episode[e] - (b.episode_done[e] ? 1 : 0);
+    if (episode >= m.max_episode) continue;
+    int ac = b.departed[i] != 0.0f ? b.dep_ac_id[i] : b.ac_id[i];
+    fmt::format_to(std::back_inserter(m.buf), "{},{},{:g},{}", e, episode, b.t_end_s[e] - dt, ac);
+    for (int k = 0; k < m.sec.n_obs; ++k) fmt::format_to(std::back_inserter(m.buf), ",{:.7g}", ab.x(a, k));
+    float z[3] = {ab.out(a, 0), ab.out(a, 1), ab.out(a, 2)}, lp[3];
+    train::log_softmax(z, 3, lp);
+    fmt::format_to(std::back_inserter(m.buf), ",{:.6g},{:.6g},{:.6g},{:.6g}\n", std::exp(lp[0]), std::exp(lp[1]),
+                   std::exp(lp[2]), ab.out(a, 3));
+  }
+  if (m.buf.size() > (1u << 20)) {
+    m.file.write(m.buf);
+    m.buf.clear();
+  }
+}
+
+void PolicyDump::commit() {
+  impl_->file.write(impl_->buf);
+  impl_->buf.clear();
+  impl_->file.commit();
 }
 
 void TrajectoryDump::commit() {

@@ -17,7 +17,7 @@ struct TrainConfig {
   uint64_t seed = 1;
   int threads = 0;
   UpdateConfig update;
-  float lr = 3e-4f, lr_final = 1e-4f;         // linear over anneal_iterations
+  float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations
   float ent_coef = 0.01f, ent_final = 0.0f;
   int64_t anneal_iterations = 400;
   int eval_every = 10;           // iterations

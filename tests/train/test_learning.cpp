@@ -13,9 +13,9 @@ TEST_CASE("a short case2 training improves mean goals over the untrained policy"
   std::string d = (std::filesystem::temp_directory_path() / ("airlane_learn_" + std::to_string(::getpid()))).string();
   train::TrainConfig c = train::preset_config("default");
   c.scenario = "case2";
-  c.iterations = 25;
+  c.iterations = 40;
   c.threads = 2;
-  c.eval_every = 25;
+  c.eval_every = 40;
   c.eval_episodes = 32;
   train::TrainResult r = train::run_training(c, d, false, true);
   REQUIRE(r.exit_code == 0);
@@ -30,7 +30,7 @@ TEST_CASE("a short case2 training improves mean goals over the untrained policy"
   };
   double before = mean_goals(train::evaluate_policy(sec, untrained, 64, 77, true, 2));
   double after = mean_goals(train::evaluate_policy(sec, *trained.policy, 64, 77, true, 2));
-  MESSAGE("mean goals untrained " << before << ", after 25 iterations " << after);
+  MESSAGE("mean goals untrained " << before << ", after 40 iterations " << after);
   CHECK(after > before + 2.0);
   std::filesystem::remove_all(d);
 }

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Reproduces the README's results (issue 4): three seeds per case study with the default preset,
+# the paper preset in the same time, the harder scenarios, and the generalisation check.
+# Each training is followed by a 200-episode greedy evaluation beside the baselines.
+# Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,curve.svg,summary.txt}.
+# Usage: tools/reproduce.sh [BUILD_DIR]      (about 55 minutes on the 2-core machine)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin="${1:-build}/airlane"
+CASE1_MIN="${CASE1_MIN:-8}"
+CASE2_MIN="${CASE2_MIN:-3}"
+HARD_MIN="${HARD_MIN:-5}"
+
+run() {  # run NAME MINUTES -- train args...
+  local name=$1 minutes=$2; shift 3
+  rm -rf "runs/$name"
+  "$bin" train --out "runs/$name" --max-minutes "$minutes" --eval-episodes 200 "$@" | tee "runs/$name.log" | tail -14
+  mkdir -p "docs/results/$name"
+  cp "runs/$name/eval.json" "runs/$name/curve.svg" "docs/results/$name/"
+  grep -E "^done:|^evaluation" "runs/$name.log" > "docs/results/$name/summary.txt"
+}
+
+mkdir -p runs docs/results
+for seed in 1 2 3; do
+  run "case1-seed$seed" "$CASE1_MIN" -- --scenario case1 --seed "$seed"
+  run "case2-seed$seed" "$CASE2_MIN" -- --scenario case2 --seed "$seed"
+done
+run case1-paper "$CASE1_MIN" -- --scenario case1 --preset paper --seed 1
+run case2-paper "$CASE2_MIN" -- --scenario case2 --preset paper --seed 1
+run case1-dense "$HARD_MIN" -- --scenario case1-dense --seed 1
+run case3 "$HARD_MIN" -- --scenario case3 --seed 1
+# generalisation: the case1 policy on sectors it never saw
+"$bin" eval --policy runs/case1-seed1/ckpt_best.bin --scenario scenarios/case1-rotated.json --episodes 200 --json \
+  > docs/results/generalisation-case1-rotated.json
+"$bin" eval --policy runs/case1-seed1/ckpt_best.bin --scenario case1-dense --episodes 200 --json \
+  > docs/results/generalisation-case1-dense.json
+"$bin" plot runs/case1-seed1 runs/case1-seed2 runs/case1-seed3 runs/case1-paper -o docs/results/case1-curves.svg
+"$bin" plot runs/case2-seed1 runs/case2-seed2 runs/case2-seed3 runs/case2-paper -o docs/results/case2-curves.svg
+echo "results in docs/results/"

@@ -20,7 +20,8 @@ set_tests_properties(cli PROPERTIES LABELS cli)
 
 set(AIRLANE_TEST_LIBS airlane_train)
 airlane_test(test_train train train/test_network.cpp train/test_rollout.cpp train/test_checkpoint.cpp)
-airlane_test(test_learning train train/test_learning.cpp)
+airlane_test(test_learning learning train/test_learning.cpp)
+airlane_test(test_case2_score slow train/test_case2_score.cpp)
 
 add_test(NAME render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_render.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(render PROPERTIES LABELS cli)

@@ -51,5 +51,5 @@ cmake -S . -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE
   -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_WERROR=$werror > /dev/null
 cmake --build "$build-asan" -j "$jobs"
 (cd "$build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --output-on-failure -j "$jobs" -LE "slow|bench-smoke|cli")
+  ctest --output-on-failure -j "$jobs" -LE "slow|bench-smoke|cli|learning")
 echo "== all tests passed"

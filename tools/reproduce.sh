@@ -3,16 +3,17 @@
 # the paper preset in the same time, the harder scenarios, and the generalisation check.
 # Each training is followed by a 200-episode greedy evaluation beside the baselines.
 # Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,curve.svg,summary.txt}.
-# Usage: tools/reproduce.sh [BUILD_DIR]      (about 55 minutes on the 2-core machine)
+# Usage: tools/reproduce.sh [BUILD_DIR]      (about an hour on the 2-core machine)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
 CASE1_MIN="${CASE1_MIN:-8}"
-CASE2_MIN="${CASE2_MIN:-3}"
-HARD_MIN="${HARD_MIN:-5}"
+CASE2_MIN="${CASE2_MIN:-5}"
+HARD_MIN="${HARD_MIN:-4}"
 
-run() {  # run NAME MINUTES -- train args...
+run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished runs)
   local name=$1 minutes=$2; shift 3
+  if [ "${SKIP_EXISTING:-0}" = 1 ] && [ -f "docs/results/$name/eval.json" ]; then return; fi
   rm -rf "runs/$name"
   "$bin" train --out "runs/$name" --max-minutes "$minutes" --eval-episodes 200 "$@" | tee "runs/$name.log" | tail -14
   mkdir -p "docs/results/$name"

@@ -38,5 +38,39 @@ ids=$(awk -F, 'NR > 1 && $1 == 0 {print $4}' "$tmp/a.csv" | sort -un | wc -l)
 [ "$ids" -eq 30 ] || { echo "FAIL: instance 0 dumped $ids aircraft, want 30"; fail=1; }
 ls "$tmp" | grep -q tmp && { echo "FAIL: temporary file left behind"; fail=1; }
 
+# training: Ctrl-C saves a checkpoint and exits 130; --resume continues; a bad config is refused
+"$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" > "$tmp/train.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 100); do [ -f "$tmp/run/ckpt_best.bin" ] && break; sleep 0.2; done
+sleep 1
+kill -INT $pid
+wait $pid
+rc=$?
+[ $rc -eq 130 ] || { echo "FAIL: Ctrl-C exit code $rc, want 130"; cat "$tmp/train.log"; fail=1; }
+grep -q "interrupted: saved $tmp/run/ckpt_last.bin" "$tmp/train.log" || { echo "FAIL: no save message"; fail=1; }
+it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
+"$bin" train --scenario case2 --envs 8 --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
+  || { echo "FAIL: resume"; cat "$tmp/resume.log"; fail=1; }
+grep -q "resumed at iteration $it" "$tmp/resume.log" || { echo "FAIL: resume did not start at $it"; fail=1; }
+[ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 2)) ] || { echo "FAIL: metrics after resume"; fail=1; }
+expect 2 "resume with the same" -- "$bin" train --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
+echo '{"lr": "fast"}' > "$tmp/bad.json"
+expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
+head -c 1000 "$tmp/run/ckpt_last.bin" > "$tmp/trunc.bin"
+expect 2 "truncated or padded" -- "$bin" eval --policy "$tmp/trunc.bin" --episodes 1
+
+# a learned policy: the dump of its exact inputs and outputs, one row per acting aircraft per step
+"$bin" sim --scenario case2 --envs 2 --episodes 1 --policy "$tmp/run/ckpt_last.bin" --seed 3 \
+  --dump "$tmp/p_traj.csv" --dump-policy "$tmp/p_pol.csv" > /dev/null || { echo "FAIL: sim with a checkpoint"; fail=1; }
+head -1 "$tmp/p_pol.csv" | grep -q "^env,episode,t_s,ac,in_0,in_1,.*,in_29,p_0,p_1,p_2,value$" || { echo "FAIL: policy dump header"; fail=1; }
+[ "$(wc -l < "$tmp/p_pol.csv")" -eq "$(wc -l < "$tmp/p_traj.csv")" ] || { echo "FAIL: policy dump rows != trajectory rows"; fail=1; }
+awk -F, 'NR > 1 { s = $35 + $36 + $37; if (s < 0.999 || s > 1.001) bad = 1 } END { exit bad }' "$tmp/p_pol.csv" \
+  || { echo "FAIL: probabilities do not sum to 1"; fail=1; }
+"$bin" eval --policy "$tmp/run/ckpt_last.bin" --episodes 4 --json > "$tmp/eval.json" || fail=1
+for k in mean_goals std_goals median_goals mean_delay_s los_pairs; do
+  grep -q "\"$k\"" "$tmp/eval.json" || { echo "FAIL: eval --json lacks $k"; fail=1; }
+done
+"$bin" export "$tmp/run/ckpt_last.bin" -o "$tmp/p.safetensors" > /dev/null || { echo "FAIL: export"; fail=1; }
+
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

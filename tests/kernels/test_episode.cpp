@@ -3,6 +3,7 @@
 #include <map>
 #include <set>
 
+#include "core/atmosphere.hpp"
 #include "core/baselines.hpp"
 #include "kernels/runner.hpp"
 #include "tests/helpers.hpp"
@@ -135,4 +136,40 @@ TEST_CASE("the rule-based baseline beats holding speed on case1") {
   }
   CHECK(goals[1] > goals[0]);
   CHECK(goals[1] / 16 > 25.0);
+}
+
+TEST_CASE("initial speed uniform in a CAS range; exponential arrivals have the configured mean") {
+  core::Scenario s = core::load_scenario("case2");
+  s.initial_cas_uniform = true;
+  s.initial_cas_lo_kt = 250;
+  s.initial_cas_hi_kt = 300;
+  for (auto& r : s.routes) {
+    r.arrival.kind = core::ArrivalKind::kExponential;
+    r.arrival.mean_s = 400;
+  }
+  core::Sector sec = core::build_sector(s);
+  CHECK(sec.n_slot == 2 * 30);  // exponential gaps have no lower bound: a route may hold every aircraft
+  core::BatchState b;
+  core::init_batch(b, sec, 64, 8);
+  double lo = core::cas_to_tas_kt(250, 250), hi = core::cas_to_tas_kt(300, 250);
+  std::set<float> speeds;
+  int spawns = 0;
+  core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+  // 150 steps = 1800 s; a Poisson process of rate 1/400 s plus the one at t = 0 gives 5.5 per route
+  for (int t = 0; t < 150; ++t) {
+    for (int e = 0; e < 64; ++e)
+      for (int sl = 0; sl < b.n_slot; ++sl) {
+        std::size_t i = b.slot_index(sl, e);
+        bool is_new = (t == 0 && b.active[i] != 0.0f) || (t > 0 && b.fresh[i] != 0.0f);
+        if (!is_new) continue;
+        ++spawns;
+        CHECK(b.tas_init[i] >= float(lo) - 1e-3f);
+        CHECK(b.tas_init[i] <= float(hi) + 1e-3f);
+        speeds.insert(b.tas_init[i]);
+      }
+    kernels::step(b, sec, a.data(), kernels::Impl::kSimd, 1);
+  }
+  CHECK(speeds.size() > 100);
+  double per_route = double(spawns) / (64 * 2);
+  CHECK(per_route == doctest::Approx(1 + 1800.0 / 400).epsilon(0.11));  // 5.5 +- 0.6 (3 sigma)
 }

@@ -56,7 +56,7 @@ void BM_Step(benchmark::State& st, kernels::Impl impl) {
 
 // one kernel over all blocks on one thread
 template <class K>
-void BM_Kernel(benchmark::State& st, K kernel, bool per_sub) {
+void BM_Kernel(benchmark::State& st, K kernel) {
   World& w = world();
   double active = w.active();
   for (auto _ : st) {
@@ -64,7 +64,6 @@ void BM_Kernel(benchmark::State& st, K kernel, bool per_sub) {
       kernel(w.b, w.sec, kernels::Block{e0, std::min(w.b.n_env_pad, e0 + kernels::kBlockEnvs)});
     }
   }
-  (void)per_sub;
   st.SetItemsProcessed(int64_t(active) * int64_t(st.iterations()));
 }
 
@@ -72,12 +71,12 @@ void BM_Kernel(benchmark::State& st, K kernel, bool per_sub) {
 
 BENCHMARK_CAPTURE(BM_Step, scalar, kernels::Impl::kScalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Step, simd, kernels::Impl::kSimd)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-// kinematics mutates the state; it is benchmarked on a copy of the world each run
-BENCHMARK_CAPTURE(BM_Kernel, kinematics_scalar, kernels::kinematics_scalar, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, kinematics_simd, kernels::kinematics_simd, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, [](auto& b, auto& s, auto blk) { kernels::separation_scalar(b, s, blk, nullptr); }, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) { kernels::separation_simd(b, s, blk, nullptr); }, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, kernels::observe_scalar, false)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, observe_simd, kernels::observe_simd, false)->Unit(benchmark::kMicrosecond);
+// one kernel over every block of the 4096 instances, on one thread (kinematics keeps moving the world on)
+BENCHMARK_CAPTURE(BM_Kernel, kinematics_scalar, kernels::kinematics_scalar)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, kinematics_simd, kernels::kinematics_simd)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, [](auto& b, auto& s, auto blk) { kernels::separation_scalar(b, s, blk, nullptr); })->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) { kernels::separation_simd(b, s, blk, nullptr); })->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, kernels::observe_scalar)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, observe_simd, kernels::observe_simd)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

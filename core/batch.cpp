@@ -65,9 +65,9 @@ void reset_env(BatchState& b, const Sector& sec, int e) {
 
 namespace {
 
-// every array of the state, in one fixed order (the I/O field list)
-template <class F>
-void for_each_array(BatchState& b, F&& f) {
+// every array of the state, in one fixed order (the I/O field list); B is BatchState or const BatchState
+template <class B, class F>
+void for_each_array(B& b, F&& f) {
 #define AIRLANE_VISIT(name) f(b.name);
   AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_VISIT)
   AIRLANE_SLOT_INT_FIELDS(AIRLANE_VISIT)
@@ -91,8 +91,7 @@ void for_each_array(BatchState& b, F&& f) {
 
 }  // namespace
 
-std::string serialize_batch(const BatchState& cb) {
-  BatchState& b = const_cast<BatchState&>(cb);  // for_each_array only reads here
+std::string serialize_batch(const BatchState& b) {
   std::string out;
   auto put = [&](const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); };
   int32_t head[5] = {b.n_env, b.n_env_pad, b.n_slot, b.n_route, b.n_cp};
@@ -103,7 +102,7 @@ std::string serialize_batch(const BatchState& cb) {
     put(&n, 8);
     put(v.data(), n * sizeof(v[0]));
   });
-  for (auto* ms : {&b.current, &b.finished}) put(ms->data(), ms->size() * sizeof(EpisodeMetrics));
+  for (const auto* ms : {&b.current, &b.finished}) put(ms->data(), ms->size() * sizeof(EpisodeMetrics));
   return out;
 }
 

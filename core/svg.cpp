@@ -113,7 +113,7 @@ std::string chart_group(const Chart& chart, int width, int height) {
     std::string d;
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       if (!std::isfinite(s.y[i])) continue;
-      d += fmt::format("{}{:.2f},{:.2f}", d.empty() ? "M" : "L", px(s.x[i]), py(s.y[i]));
+      d += fmt::format("{}{:.1f},{:.1f}", d.empty() ? "M" : "L", px(s.x[i]), py(s.y[i]));
     }
     o += fmt::format("<path class=\"series\" data-name=\"{}\" data-points=\"{}\" d=\"{}\" fill=\"none\" stroke=\"{}\" "
                      "stroke-width=\"{}\" stroke-opacity=\"{}\"/>\n",

@@ -89,12 +89,10 @@ void add_render(CLI::App& app) {
     ro.envs = 1;
     ro.episodes = 1;
     ro.seed = o->seed;
-    bool started = false;
     // the first hook call follows the first step; the initial frame comes from a fresh batch
     core::BatchState b0;
     core::init_batch(b0, sec, 1, o->seed);
     rec.start(b0);
-    (void)started;
     kernels::run_episodes(sec, *ctl, ro, [&](const core::BatchState& b, const int32_t* a) { rec.on_step(b, a); });
     json routes = json::array();
     for (const auto& r : sec.scenario.routes) {

@@ -7,9 +7,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
-CASE1_MIN="${CASE1_MIN:-8}"
+CASE1_MIN="${CASE1_MIN:-6}"
 CASE2_MIN="${CASE2_MIN:-5}"
-HARD_MIN="${HARD_MIN:-4}"
+HARD_MIN="${HARD_MIN:-3}"
 
 run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished runs)
   local name=$1 minutes=$2; shift 3
@@ -17,7 +17,7 @@ run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished r
   rm -rf "runs/$name"
   "$bin" train --out "runs/$name" --max-minutes "$minutes" --eval-episodes 200 "$@" | tee "runs/$name.log" | tail -14
   mkdir -p "docs/results/$name"
-  cp "runs/$name/eval.json" "runs/$name/curve.svg" "docs/results/$name/"
+  cp "runs/$name/eval.json" "docs/results/$name/"
   grep -E "^done:|^evaluation" "runs/$name.log" > "docs/results/$name/summary.txt"
 }
 
@@ -37,4 +37,5 @@ run case3 "$HARD_MIN" -- --scenario case3 --seed 1
   > docs/results/generalisation-case1-dense.json
 "$bin" plot runs/case1-seed1 runs/case1-seed2 runs/case1-seed3 runs/case1-paper -o docs/results/case1-curves.svg
 "$bin" plot runs/case2-seed1 runs/case2-seed2 runs/case2-seed3 runs/case2-paper -o docs/results/case2-curves.svg
+"$bin" plot runs/case1-dense runs/case3 -o docs/results/harder-curves.svg
 echo "results in docs/results/"

@@ -36,6 +36,31 @@ void put_section(std::string& out, uint32_t tag, const void* data, std::size_t n
 
 }  // namespace
 
+nlohmann::json checkpoint_conf(const Checkpoint& ck, const std::string& path) {
+  try {
+    return nlohmann::json::parse(ck.conf_json);
+  } catch (const std::exception&) {
+    throw CheckpointError(path + ": corrupted configuration section");
+  }
+}
+
+NetShape checkpoint_shape(const Checkpoint& ck, const std::string& path) {
+  nlohmann::json conf = checkpoint_conf(ck, path);
+  NetShape s;
+  try {
+    const auto& j = conf.at("shape");
+    s.own = j.at("own");
+    s.nb = j.at("nb");
+    s.enc = j.at("enc");
+    s.hidden = j.at("hidden");
+    s.actions = j.at("actions");
+  } catch (const std::exception&) {
+    throw CheckpointError(path + ": configuration section lacks the network shape");
+  }
+  if (ParamLayout(s).total != ck.params.size()) throw CheckpointError(path + ": parameter count does not match the shape");
+  return s;
+}
+
 uint32_t crc32(const void* data, std::size_t n, uint32_t crc) {
   const auto& t = crc_table();
   const auto* p = static_cast<const unsigned char*>(data);

@@ -12,7 +12,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "train/adam.hpp"
+#include "train/mlp.hpp"
 
 namespace airlane::train {
 
@@ -28,6 +31,11 @@ struct Checkpoint {
   AdamState adam;
   std::string env_state;
 };
+
+// the configuration section as JSON, and the network shape it records (checked against the
+// parameter count); both throw CheckpointError naming `path`
+nlohmann::json checkpoint_conf(const Checkpoint& ck, const std::string& path);
+NetShape checkpoint_shape(const Checkpoint& ck, const std::string& path);
 
 uint32_t crc32(const void* data, std::size_t n, uint32_t crc = 0);
 void save_checkpoint(const std::string& path, const Checkpoint& ck);

@@ -16,21 +16,9 @@ NetShape shape_for(const core::Sector& sec) {
 
 LoadedPolicy load_policy(const std::string& path, int threads) {
   Checkpoint ck = load_checkpoint(path);
-  nlohmann::json conf;
-  try {
-    conf = nlohmann::json::parse(ck.conf_json);
-  } catch (const std::exception& e) {
-    throw CheckpointError(path + ": corrupted configuration section");
-  }
-  NetShape s;
-  s.own = conf["shape"]["own"];
-  s.nb = conf["shape"]["nb"];
-  s.enc = conf["shape"]["enc"];
-  s.hidden = conf["shape"]["hidden"];
-  s.actions = conf["shape"]["actions"];
+  nlohmann::json conf = checkpoint_conf(ck, path);
   LoadedPolicy lp;
-  lp.policy = std::make_unique<Policy>(s, threads);
-  if (lp.policy->params.size() != ck.params.size()) throw CheckpointError(path + ": parameter count does not match the shape");
+  lp.policy = std::make_unique<Policy>(checkpoint_shape(ck, path), threads);
   lp.policy->params = ck.params;
   lp.scenario_json = conf["scenario"].dump();
   lp.scenario_name = conf["scenario"]["name"];
@@ -38,9 +26,11 @@ LoadedPolicy load_policy(const std::string& path, int threads) {
   return lp;
 }
 
-std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
-                                                    bool greedy, int threads) {
-  PolicyController ctl(pol, greedy, seed);
+namespace {
+
+// one episode on each of `episodes` instances
+std::vector<kernels::EpisodeRecord> one_episode_each(const core::Sector& sec, kernels::Controller& ctl, int episodes,
+                                                     uint64_t seed, int threads) {
   kernels::RunOptions ro;
   ro.envs = episodes;
   ro.episodes = 1;
@@ -49,15 +39,18 @@ std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Pol
   return kernels::run_episodes(sec, ctl, ro);
 }
 
+}  // namespace
+
+std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
+                                                    bool greedy, int threads) {
+  PolicyController ctl(pol, greedy, seed);
+  return one_episode_each(sec, ctl, episodes, seed, threads);
+}
+
 std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, core::Baseline which, int episodes,
                                                       uint64_t seed, int threads) {
   kernels::BaselineController ctl(which);
-  kernels::RunOptions ro;
-  ro.envs = episodes;
-  ro.episodes = 1;
-  ro.seed = seed;
-  ro.threads = threads;
-  return kernels::run_episodes(sec, ctl, ro);
+  return one_episode_each(sec, ctl, episodes, seed, threads);
 }
 
 }  // namespace airlane::train

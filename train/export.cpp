@@ -10,15 +10,9 @@ namespace airlane::train {
 
 void export_safetensors(const std::string& checkpoint, const std::string& out_path) {
   Checkpoint ck = load_checkpoint(checkpoint);
-  nlohmann::json conf = nlohmann::json::parse(ck.conf_json);
-  NetShape s;
-  s.own = conf["shape"]["own"];
-  s.nb = conf["shape"]["nb"];
-  s.enc = conf["shape"]["enc"];
-  s.hidden = conf["shape"]["hidden"];
-  s.actions = conf["shape"]["actions"];
+  nlohmann::json conf = checkpoint_conf(ck, checkpoint);
+  NetShape s = checkpoint_shape(ck, checkpoint);
   ParamLayout layout(s);
-  if (layout.total != ck.params.size()) throw CheckpointError(checkpoint + ": parameter count does not match the shape");
   // the export order is PyTorch's module order; offsets into the data block in that order
   const char* order[] = {"encoder.weight", "encoder.bias", "fc1.weight", "fc1.bias", "fc2.weight",
                          "fc2.bias",       "policy.weight", "policy.bias", "value.weight", "value.bias"};

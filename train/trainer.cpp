@@ -331,9 +331,9 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
       eval_goals /= double(eps.size());
       eval_los /= double(eps.size());
       eval_delay /= double(eps.size());
-      // goals first; among equals, less delay
+      // goals first; among equals, less delay; a tie goes to the later (longer trained) policy
       double score = eval_goals - 1e-4 * std::max(0.0, eval_delay);
-      if (score > best_score) {
+      if (score >= best_score) {
         best_score = score;
         seconds_to_best = elapsed();
         save(best_path, elapsed());

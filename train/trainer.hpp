@@ -20,8 +20,8 @@ struct TrainConfig {
   float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations
   float ent_coef = 0.01f, ent_final = 0.0f;
   int64_t anneal_iterations = 400;
-  int eval_every = 10;           // iterations
-  int eval_episodes = 64;        // greedy, for the best checkpoint
+  int eval_every = 20;           // iterations
+  int eval_episodes = 128;       // greedy, held-out seeds, for the best checkpoint
   int save_every = 10;
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
 };

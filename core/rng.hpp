@@ -46,7 +46,4 @@ inline double draw_uniform(RngKey k, uint32_t env, uint32_t episode, uint64_t in
   return double(bits & ((uint64_t(1) << 53) - 1)) * 0x1.0p-53;
 }
 
-// uniform float in [0, 1) from 24 bits of a 32-bit word
-inline float uniform_float_from_bits(uint32_t w) { return float(w >> 8) * 0x1.0p-24f; }
-
 }  // namespace airlane::core

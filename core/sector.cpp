@@ -249,8 +249,6 @@ Sector build_sector(const Scenario& s) {
   sec.tas_min_kt = cas_to_tas_kt(s.cas_min_kt, s.flight_level);
   sec.tas_max_kt = cas_to_tas_kt(s.cas_max_kt, s.flight_level);
   sec.tas_init_kt = cas_to_tas_kt(s.initial_cas_kt, s.flight_level);
-  sec.tas_init_lo_kt = cas_to_tas_kt(s.initial_cas_lo_kt, s.flight_level);
-  sec.tas_init_hi_kt = cas_to_tas_kt(s.initial_cas_hi_kt, s.flight_level);
   sec.n_sub = int(std::lround(s.decision_interval_s / s.substep_s));
   sec.n_obs = Sector::kOwnFeatures + Sector::kNeighbourFeatures * s.neighbours;
 

@@ -54,7 +54,6 @@ struct Sector {
   int n_sub = 12;                        // physics sub-steps per decision interval
   double max_route_nm = 0;
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
-  double tas_init_lo_kt = 0, tas_init_hi_kt = 0;
   int n_obs = 0;                         // observation width: 6 + 8 * neighbours
   static constexpr int kOwnFeatures = 6;
   static constexpr int kNeighbourFeatures = 8;

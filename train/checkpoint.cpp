@@ -12,7 +12,8 @@ namespace airlane::train {
 namespace {
 
 constexpr char kMagic[8] = {'A', 'L', 'C', 'K', 'P', 'T', '\r', '\n'};
-constexpr uint32_t kConf = 0x464E4F43, kParm = 0x4D524150, kAdam = 0x4D414441, kEnvs = 0x53564E45;  // little-endian tags
+constexpr uint32_t kConf = 0x464E4F43, kParm = 0x4D524150, kAdam = 0x4D414441, kEnvs = 0x53564E45,
+                   kLive = 0x4556494C;  // little-endian tags
 
 const std::array<uint32_t, 256>& crc_table() {
   static const std::array<uint32_t, 256> t = [] {
@@ -73,6 +74,7 @@ void save_checkpoint(const std::string& path, const Checkpoint& ck) {
   std::string payload;
   put_section(payload, kConf, ck.conf_json.data(), ck.conf_json.size());
   put_section(payload, kParm, ck.params.data(), ck.params.size() * 4);
+  put_section(payload, kLive, ck.live_params.data(), ck.live_params.size() * 4);
   std::string adam(8, '\0');
   uint64_t t = uint64_t(ck.adam.t);
   std::memcpy(adam.data(), &t, 8);
@@ -118,7 +120,7 @@ Checkpoint load_checkpoint(const std::string& path) {
   if (crc32(bytes.data() + 24, len) != crc) fail("CRC-32 mismatch: the file is corrupted");
   Checkpoint ck;
   std::size_t pos = 24;
-  bool seen[4] = {false, false, false, false};
+  bool seen[5] = {false, false, false, false, false};
   while (pos < bytes.size()) {
     if (pos + 12 > bytes.size()) fail("corrupted section header");
     uint32_t tag;
@@ -136,6 +138,11 @@ Checkpoint load_checkpoint(const std::string& path) {
       ck.params.resize(n / 4);
       std::memcpy(ck.params.data(), d, n);
       seen[1] = true;
+    } else if (tag == kLive) {
+      if (n % 4) fail("corrupted parameter section");
+      ck.live_params.resize(n / 4);
+      std::memcpy(ck.live_params.data(), d, n);
+      seen[4] = true;
     } else if (tag == kAdam) {
       if (n < 8 || (n - 8) % 8) fail("corrupted optimiser section");
       uint64_t t;
@@ -155,8 +162,10 @@ Checkpoint load_checkpoint(const std::string& path) {
     }
     pos += n;
   }
-  if (!seen[0] || !seen[1] || !seen[2] || !seen[3]) fail("missing section");
-  if (ck.adam.m.size() != ck.params.size()) fail("optimiser state does not match the parameters");
+  if (!seen[0] || !seen[1] || !seen[2] || !seen[3] || !seen[4]) fail("missing section");
+  if (ck.live_params.size() != ck.params.size() || ck.adam.m.size() != ck.params.size()) {
+    fail("optimiser state does not match the parameters");
+  }
   return ck;
 }
 

@@ -2,7 +2,9 @@
 //   "ALCKPT\r\n" (8 bytes) | u32 version | u32 CRC-32 of the payload | u64 payload length | payload
 //   payload = sections, each u32 tag | u64 length | bytes:
 //     CONF  JSON: train config, scenario, network shape, iteration, best score, clocks
-//     PARM  float32 parameters (train/mlp.hpp layout)
+//     PARM  float32 parameters of the policy that acts, is evaluated and exported (train/mlp.hpp
+//           layout): the weight average when the run averages (TrainConfig::param_ema)
+//     LIVE  float32 parameters the optimiser works on (equal to PARM without averaging), for resume
 //     ADAM  u64 step, float32 m, float32 v
 //     ENVS  the batch simulator's full state (core::serialize_batch), for bit-exact resume
 // Written atomically (temp file, fsync, rename). Every way a file can be wrong gets its own message.
@@ -23,11 +25,12 @@ struct CheckpointError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline constexpr uint32_t kCheckpointVersion = 1;
+inline constexpr uint32_t kCheckpointVersion = 2;
 
 struct Checkpoint {
   std::string conf_json;  // {"config": ..., "scenario": ..., "shape": ..., "iteration": ...}
-  std::vector<float> params;
+  std::vector<float> params;       // PARM
+  std::vector<float> live_params;  // LIVE
   AdamState adam;
   std::string env_state;
 };

@@ -41,6 +41,7 @@ json to_json(const TrainConfig& c) {
           {"adam_eps", u.adam.eps},       {"lr", c.lr},
           {"lr_final", c.lr_final},       {"ent_coef", c.ent_coef},
           {"ent_final", c.ent_final},     {"anneal_iterations", c.anneal_iterations},
+          {"param_ema", c.param_ema},
           {"eval_every", c.eval_every},   {"eval_episodes", c.eval_episodes},
           {"save_every", c.save_every},   {"stop_goals", c.stop_goals}};
 }
@@ -50,6 +51,15 @@ float anneal(float from, float to, int64_t it, int64_t n) {
   double f = n > 0 ? std::min(1.0, double(it) / double(n)) : 1.0;
   return float(from + (to - from) * f);
 }
+
+}  // namespace
+
+void average_params(std::vector<float>& avg, const std::vector<float>& live, float ema, int64_t it) {
+  float d = std::min(ema, float(1 + it) / float(10 + it));
+  for (std::size_t k = 0; k < avg.size(); ++k) avg[k] = d * avg[k] + (1.0f - d) * live[k];
+}
+
+namespace {
 
 struct EpisodeRow {
   int64_t iteration;
@@ -103,6 +113,7 @@ TrainConfig preset_config(const std::string& name) {
     c.update.adam.eps = 1e-7f;  // Keras' default
     c.lr = c.lr_final = 1e-4f;
     c.ent_coef = c.ent_final = 1e-4f;
+    c.param_ema = 0;  // the weights as trained
     c.update.ppo.vf_coef = 0.5f;
     return c;
   }
@@ -158,6 +169,7 @@ void apply_config_json(TrainConfig& c, const std::string& text, const std::strin
   c.ent_coef = known["ent_coef"];
   c.ent_final = known["ent_final"];
   c.anneal_iterations = known["anneal_iterations"];
+  c.param_ema = known["param_ema"];
   c.eval_every = known["eval_every"];
   c.eval_episodes = known["eval_episodes"];
   c.save_every = known["save_every"];
@@ -165,6 +177,7 @@ void apply_config_json(TrainConfig& c, const std::string& text, const std::strin
   if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.eval_episodes < 1) {
     throw core::ScenarioError(source + ": envs, horizon, epochs, minibatch, eval_episodes: expected at least 1");
   }
+  if (c.param_ema >= 1) throw core::ScenarioError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
 }
 
 std::string config_to_json(const TrainConfig& cfg) { return to_json(cfg).dump(2); }
@@ -180,6 +193,8 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
   Policy pol(shape, cfg.threads);
   Learner learner(pol, cfg.seed);
   init_params(shape, pol.params.data(), cfg.seed);
+  Policy eval_pol(shape, cfg.threads);  // holds the averaged weights
+  eval_pol.params = pol.params;
   Collector col(sec, cfg.envs, cfg.seed);
   int64_t iteration = 0;
   double best_score = -1e300, seconds_before = 0, seconds_to_best = 0, agent_steps = 0;
@@ -201,7 +216,8 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
                                         saved.seed));
     }
     if (ck.params.size() != pol.params.size()) throw CheckpointError(last_path + ": network shape mismatch");
-    pol.params = ck.params;
+    pol.params = ck.live_params;
+    eval_pol.params = ck.params;
     learner.adam = ck.adam;
     try {
       core::deserialize_batch(col.env(), ck.env_state);
@@ -241,7 +257,8 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
                                  {"route_nm", sec.max_route_nm}, {"tas_min_kt", sec.tas_min_kt},
                                  {"tas_max_kt", sec.tas_max_kt}, {"accel_kt_s", scenario.accel_kt_s}}}};
     ck.conf_json = conf.dump();
-    ck.params = pol.params;
+    ck.params = eval_pol.params;
+    ck.live_params = pol.params;
     ck.adam = learner.adam;
     ck.env_state = core::serialize_batch(col.env());
     save_checkpoint(path, ck);
@@ -300,6 +317,7 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
       return result;
     }
     ++iteration;
+    average_params(eval_pol.params, pol.params, cfg.param_ema, iteration);
     double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     double sps = (col.agent_steps - steps_before) / secs;
     // episode metrics of the episodes that finished during this rollout
@@ -321,7 +339,7 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
     bool last_iteration = (cfg.iterations > 0 && iteration >= cfg.iterations) ||
                           (cfg.iterations == 0 && elapsed() >= cfg.max_minutes * 60);
     if (iteration % cfg.eval_every == 0 || last_iteration) {
-      auto eps = evaluate_policy(sec, pol, cfg.eval_episodes, cfg.seed + 1000003, true, cfg.threads);
+      auto eps = evaluate_policy(sec, eval_pol, cfg.eval_episodes, cfg.seed + 1000003, true, cfg.threads);
       eval_goals = eval_los = eval_delay = 0;
       for (const auto& r : eps) {
         eval_goals += r.m.goals;

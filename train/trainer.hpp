@@ -19,9 +19,12 @@ struct TrainConfig {
   UpdateConfig update;
   float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations
   float ent_coef = 0.01f, ent_final = 0.0f;
+  // the evaluated, kept and exported policy is an exponential moving average of the weights the
+  // optimiser produces (decay per iteration, warmed up by average_params); 0 = the weights as is
+  float param_ema = 0.99f;
   int64_t anneal_iterations = 400;
   int eval_every = 20;           // iterations
-  int eval_episodes = 128;       // greedy, held-out seeds, for the best checkpoint
+  int eval_episodes = 256;       // greedy, held-out seeds, for the best checkpoint
   int save_every = 10;
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
 };
@@ -31,6 +34,10 @@ TrainConfig preset_config(const std::string& name);
 // applies the keys of a JSON object onto cfg; throws core::ScenarioError naming file and field
 void apply_config_json(TrainConfig& cfg, const std::string& json_text, const std::string& source);
 std::string config_to_json(const TrainConfig& cfg);
+
+// avg <- d avg + (1 - d) live, d = min(ema, (1 + it) / (10 + it)) after update number `it` (1, 2, ...),
+// so early averages follow the fast-moving weights; ema = 0 copies them
+void average_params(std::vector<float>& avg, const std::vector<float>& live, float ema, int64_t it);
 
 struct TrainResult {
   int exit_code = 0;

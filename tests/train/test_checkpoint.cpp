@@ -35,6 +35,7 @@ train::TrainConfig small_config(int64_t iterations) {
   c.eval_episodes = 4;
   c.save_every = 1;
   c.update.minibatch = 512;
+  c.param_ema = 0.9f;
   return c;
 }
 
@@ -59,6 +60,8 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   train::Checkpoint ca = train::load_checkpoint(a + "/ckpt_last.bin");
   train::Checkpoint cb = train::load_checkpoint(b + "/ckpt_last.bin");
   CHECK(ca.params == cb.params);
+  CHECK(ca.live_params == cb.live_params);
+  CHECK(ca.params != ca.live_params);  // the kept policy is the average
   CHECK(ca.adam.m == cb.adam.m);
   CHECK(ca.adam.t == cb.adam.t);
   CHECK(ca.env_state == cb.env_state);
@@ -81,6 +84,26 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   fs::remove_all(c);
 }
 
+TEST_CASE("weight averaging: warm-up, then the configured decay; 0 copies the live weights") {
+  std::vector<float> avg = {1, 2}, live = {3, 6};
+  train::average_params(avg, live, 0.98f, 1);  // d = 2/11
+  CHECK(avg[0] == doctest::Approx(2.0 / 11 * 1 + 9.0 / 11 * 3).epsilon(1e-6));
+  CHECK(avg[1] == doctest::Approx(2.0 / 11 * 2 + 9.0 / 11 * 6).epsilon(1e-6));
+  avg = {1, 2};
+  train::average_params(avg, live, 0.98f, 1000);  // (1001/1010) > 0.98
+  CHECK(avg[0] == doctest::Approx(0.98 * 1 + 0.02 * 3).epsilon(1e-6));
+  train::average_params(avg, live, 0.0f, 1000);
+  CHECK(avg == live);
+  // a run without averaging keeps the live weights
+  std::string d = tmpdir("noavg");
+  auto cfg = small_config(2);
+  cfg.param_ema = 0;
+  REQUIRE(train::run_training(cfg, d, false, true).exit_code == 0);
+  train::Checkpoint ck = train::load_checkpoint(d + "/ckpt_last.bin");
+  CHECK(ck.params == ck.live_params);
+  fs::remove_all(d);
+}
+
 TEST_CASE("every corruption class gets its own clear error") {
   std::string d = tmpdir("corrupt");
   REQUIRE(train::run_training(small_config(1), d, false, true).exit_code == 0);
@@ -96,10 +119,10 @@ TEST_CASE("every corruption class gets its own clear error") {
   flipped[flipped.size() / 2] ^= 0x01;
   p = write("flipped.bin", flipped);
   CHECK(error_loading(p) == p + ": CRC-32 mismatch: the file is corrupted");
-  std::string v2 = good;
-  v2[8] = 2;
-  p = write("version.bin", v2);
-  CHECK(error_loading(p) == p + ": checkpoint format version 2, this airlane reads version 1");
+  std::string v3 = good;
+  v3[8] = 3;
+  p = write("version.bin", v3);
+  CHECK(error_loading(p) == p + ": checkpoint format version 3, this airlane reads version 2");
   p = write("notckpt.bin", "hello world, this is not a checkpoint file");
   CHECK(error_loading(p) == p + ": not an airlane checkpoint (bad magic)");
   p = write("short.bin", good.substr(0, 12));

@@ -43,6 +43,7 @@ json to_json(const TrainConfig& c) {
           {"ent_final", c.ent_final},     {"anneal_iterations", c.anneal_iterations},
           {"param_ema", c.param_ema},
           {"eval_every", c.eval_every},   {"eval_episodes", c.eval_episodes},
+          {"confirm_episodes", c.confirm_episodes},
           {"save_every", c.save_every},   {"stop_goals", c.stop_goals}};
 }
 
@@ -172,6 +173,7 @@ void apply_config_json(TrainConfig& c, const std::string& text, const std::strin
   c.param_ema = known["param_ema"];
   c.eval_every = known["eval_every"];
   c.eval_episodes = known["eval_episodes"];
+  c.confirm_episodes = known["confirm_episodes"];
   c.save_every = known["save_every"];
   c.stop_goals = known["stop_goals"];
   if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.eval_episodes < 1) {
@@ -339,18 +341,31 @@ TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool
     bool last_iteration = (cfg.iterations > 0 && iteration >= cfg.iterations) ||
                           (cfg.iterations == 0 && elapsed() >= cfg.max_minutes * 60);
     if (iteration % cfg.eval_every == 0 || last_iteration) {
+      auto mean_of = [](const std::vector<kernels::EpisodeRecord>& eps, double& goals, double& los, double& delay) {
+        goals = los = delay = 0;
+        for (const auto& r : eps) {
+          goals += r.m.goals;
+          los += r.m.los_pairs;
+          delay += r.m.mean_delay_s();
+        }
+        goals /= double(eps.size());
+        los /= double(eps.size());
+        delay /= double(eps.size());
+      };
       auto eps = evaluate_policy(sec, eval_pol, cfg.eval_episodes, cfg.seed + 1000003, true, cfg.threads);
-      eval_goals = eval_los = eval_delay = 0;
-      for (const auto& r : eps) {
-        eval_goals += r.m.goals;
-        eval_los += r.m.los_pairs;
-        eval_delay += r.m.mean_delay_s();
-      }
-      eval_goals /= double(eps.size());
-      eval_los /= double(eps.size());
-      eval_delay /= double(eps.size());
+      mean_of(eps, eval_goals, eval_los, eval_delay);
       // goals first; among equals, less delay; a tie goes to the later (longer trained) policy
-      double score = eval_goals - 1e-4 * std::max(0.0, eval_delay);
+      auto score_of = [](double goals, double delay) { return goals - 1e-4 * std::max(0.0, delay); };
+      double score = score_of(eval_goals, eval_delay);
+      if (score >= best_score && cfg.confirm_episodes > 0) {
+        // a candidate: scored again over more held-out episodes, so that one lucky screening does
+        // not win (the last LOS events are rarer than one per hundred episodes)
+        auto more = evaluate_policy(sec, eval_pol, cfg.confirm_episodes, cfg.seed + 2000003, true, cfg.threads);
+        eps.insert(eps.end(), more.begin(), more.end());
+        double goals, los, delay;
+        mean_of(eps, goals, los, delay);
+        score = score_of(goals, delay);
+      }
       if (score >= best_score) {
         best_score = score;
         seconds_to_best = elapsed();

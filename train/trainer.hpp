@@ -25,6 +25,7 @@ struct TrainConfig {
   int64_t anneal_iterations = 400;
   int eval_every = 20;           // iterations
   int eval_episodes = 256;       // greedy, held-out seeds, for the best checkpoint
+  int confirm_episodes = 1024;   // a candidate for best is scored again with these many more (0: off)
   int save_every = 10;
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
 };

@@ -36,6 +36,7 @@ train::TrainConfig small_config(int64_t iterations) {
   c.save_every = 1;
   c.update.minibatch = 512;
   c.param_ema = 0.9f;
+  c.confirm_episodes = 8;
   return c;
 }
 
@@ -101,6 +102,32 @@ TEST_CASE("weight averaging: warm-up, then the configured decay; 0 copies the li
   REQUIRE(train::run_training(cfg, d, false, true).exit_code == 0);
   train::Checkpoint ck = train::load_checkpoint(d + "/ckpt_last.bin");
   CHECK(ck.params == ck.live_params);
+  fs::remove_all(d);
+}
+
+TEST_CASE("the best checkpoint's score is over the screening and the confirmation episodes together") {
+  std::string d = tmpdir("confirm");
+  auto cfg = small_config(1);  // one evaluation: always a candidate, always confirmed
+  REQUIRE(train::run_training(cfg, d, false, true).exit_code == 0);
+  train::Checkpoint ck = train::load_checkpoint(d + "/ckpt_best.bin");
+  double saved = nlohmann::json::parse(ck.conf_json)["best_score"];
+  core::Sector sec = core::build_sector(core::load_scenario("case2"));
+  auto lp = train::load_policy(d + "/ckpt_best.bin", 2);
+  auto eps = train::evaluate_policy(sec, *lp.policy, cfg.eval_episodes, cfg.seed + 1000003, true, 2);
+  auto more = train::evaluate_policy(sec, *lp.policy, cfg.confirm_episodes, cfg.seed + 2000003, true, 2);
+  eps.insert(eps.end(), more.begin(), more.end());
+  double goals = 0, delay = 0;
+  for (const auto& r : eps) {
+    goals += r.m.goals;
+    delay += r.m.mean_delay_s();
+  }
+  goals /= double(eps.size());
+  delay /= double(eps.size());
+  CHECK(saved == doctest::Approx(goals - 1e-4 * std::max(0.0, delay)).epsilon(1e-12));
+  // and it differs from the screening score alone (a short training still loses aircraft)
+  double screen = 0;
+  for (int k = 0; k < cfg.eval_episodes; ++k) screen += eps[k].m.goals;
+  CHECK(screen / cfg.eval_episodes != doctest::Approx(goals));
   fs::remove_all(d);
 }
 

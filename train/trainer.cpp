@@ -179,7 +179,9 @@ void apply_config_json(TrainConfig& c, const std::string& text, const std::strin
   if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.eval_episodes < 1) {
     throw core::ScenarioError(source + ": envs, horizon, epochs, minibatch, eval_episodes: expected at least 1");
   }
-  if (c.param_ema >= 1) throw core::ScenarioError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
+  if (c.param_ema >= 1) {
+    throw core::ScenarioError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
+  }
 }
 
 std::string config_to_json(const TrainConfig& cfg) { return to_json(cfg).dump(2); }

@@ -61,31 +61,33 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(tools/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_template.cpp @ONLY)
 
 add_library(airlane_core STATIC
-  core/scenario.cpp core/sector.cpp core/batch.cpp core/events.cpp core/baselines.cpp core/metrics.cpp core/io.cpp core/svg.cpp
+  core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
 
-add_library(airlane_kernels STATIC kernels/step.cpp kernels/runner.cpp)
+# output formats (SVG plots) that the trainer and the command write
+add_library(airlane_output STATIC tools/svg.cpp)
+target_link_libraries(airlane_output PUBLIC airlane_flags fmt::fmt)
+
+add_library(airlane_kernels STATIC kernels/events.cpp kernels/kinematics.cpp kernels/spawn_exit.cpp
+  kernels/separation.cpp kernels/observe.cpp kernels/reward.cpp kernels/step.cpp kernels/control.cpp kernels/runner.cpp)
 target_include_directories(airlane_kernels SYSTEM PUBLIC ${XSIMD_INCLUDE_DIR})
 target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/trainer.cpp train/evaluate.cpp train/bench_learner.cpp)
-target_link_libraries(airlane_train PUBLIC airlane_kernels Eigen3::Eigen)
+  train/checkpoint.cpp train/export.cpp train/trainer.cpp train/evaluate.cpp)
+target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen)
 # our own threads split the batch; Eigen must not start its own inside them
 target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 
 add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
   tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp
   tools/cmd_render.cpp tools/cmd_plot.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)
-target_link_libraries(airlane PRIVATE airlane_train CLI11::CLI11)
+target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
 
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
-if(AIRLANE_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
-  add_subdirectory(bench)
-endif()
+add_subdirectory(bench)

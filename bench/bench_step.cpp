@@ -4,7 +4,7 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
-#include "core/baselines.hpp"
+#include "kernels/control.hpp"
 #include "core/scenario.hpp"
 #include "kernels/step.hpp"
 
@@ -18,12 +18,12 @@ struct World {
   core::AlignedVec<int32_t> actions;
   World(int envs) {
     sec = core::build_sector(core::load_scenario("case1"));
-    core::init_batch(b, sec, envs, 1);
+    kernels::init_batch(b, sec, envs, 1);
     actions.assign(b.n_lanes(), 1);
     for (int t = 0; t < 300; ++t) next();
   }
   void next() {
-    core::random_actions(b, sec, actions.data());
+    kernels::random_actions(b, sec, actions.data());
     kernels::step(b, sec, actions.data(), kernels::Impl::kSimd, 0);
   }
   double active() const {
@@ -44,7 +44,7 @@ void BM_Step(benchmark::State& st, kernels::Impl impl) {
   double agents = 0;
   for (auto _ : st) {
     st.PauseTiming();
-    core::random_actions(w.b, w.sec, w.actions.data());
+    kernels::random_actions(w.b, w.sec, w.actions.data());
     st.ResumeTiming();
     kernels::step(w.b, w.sec, w.actions.data(), impl, threads);
     st.PauseTiming();

@@ -4,89 +4,45 @@
 
 #include <cstring>
 
-#include "core/events.hpp"
 
 namespace airlane::core {
 
-void init_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed) {
+void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed) {
   b.n_env = n_env;
   b.n_env_pad = (n_env + kEnvAlign - 1) / kEnvAlign * kEnvAlign;
   b.n_slot = sec.n_slot;
   b.n_route = sec.n_route();
   b.n_cp = int(sec.conflict_points.size());
+  b.n_obs = sec.n_obs;
+  b.n_nb = sec.scenario.neighbours;
   b.seed = seed;
-  const std::size_t lanes = b.n_lanes(), P = b.n_env_pad;
-#define AIRLANE_ALLOC(name) b.name.assign(lanes, 0);
-  AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_ALLOC)
-  AIRLANE_SLOT_INT_FIELDS(AIRLANE_ALLOC)
+  const int n_slot = b.n_slot, n_route = b.n_route, n_cp = b.n_cp, n_obs = b.n_obs, n_nb = b.n_nb;
+  constexpr int kOwnFeat = BatchState::kOwnFeat;
+  const std::size_t P = b.n_env_pad;
+#define AIRLANE_ALLOC(type, name, rows, init) b.name.assign(std::size_t(rows) * P, init);
+  AIRLANE_BATCH_ARRAYS(AIRLANE_ALLOC)
 #undef AIRLANE_ALLOC
-  b.closest.fill(std::numeric_limits<float>::infinity());
-  b.obs.assign(lanes * sec.n_obs, 0.0f);
-  b.nb_mask.assign(lanes * sec.scenario.neighbours, 0.0f);
-  b.feat.assign(lanes * Sector::kOwnFeatures, 0.0f);
-  b.sub_index.assign(P, 0.0f);
-  b.episode.assign(P, 0);
-  b.n_active.assign(P, 0);
-  b.next_ac_id.assign(P, 0);
-  b.episode_done.assign(P, 0);
-  b.t_end_s.assign(P, 0.0);
+  (void)n_slot, (void)n_route, (void)n_cp, (void)n_obs, (void)n_nb, (void)kOwnFeat;
   b.current.assign(P, EpisodeMetrics{});
   b.finished.assign(P, EpisodeMetrics{});
-  b.los_cp_current.assign((b.n_cp + 1) * P, 0);
-  b.los_cp_finished.assign((b.n_cp + 1) * P, 0);
-  b.next_spawn_sub.assign(std::size_t(b.n_route) * P, std::numeric_limits<float>::infinity());
-  b.next_spawn_t.assign(std::size_t(b.n_route) * P, 0.0);
-  b.route_spawned.assign(std::size_t(b.n_route) * P, 0);
-  b.pair_los.assign(std::size_t(b.n_slot) * b.n_slot * P, 0);
-  for (int e = 0; e < n_env; ++e) reset_env(b, sec, e);
-}
-
-void reset_env(BatchState& b, const Sector& sec, int e) {
-  const std::size_t P = b.n_env_pad;
-  b.sub_index[e] = 0.0f;
-  b.n_active[e] = 0;
-  b.next_ac_id[e] = 0;
-  b.current[e] = EpisodeMetrics{};
-  for (int k = 0; k <= b.n_cp; ++k) b.los_cp_current[k * P + e] = 0;
-  for (int s = 0; s < b.n_slot; ++s) {
-    std::size_t i = b.slot_index(s, e);
-    b.active[i] = b.conflicted[i] = b.pending_remove[i] = 0.0f;
-  }
-  for (std::size_t p = 0; p < std::size_t(b.n_slot) * b.n_slot; ++p) b.pair_los[p * P + e] = 0;
-  // every route spawns its first aircraft at t = 0; routes are served in index order when the
-  // episode's total runs out
-  for (int r = 0; r < b.n_route; ++r) {
-    b.next_spawn_sub[r * P + e] = 0.0f;
-    b.next_spawn_t[r * P + e] = 0.0;
-    b.route_spawned[r * P + e] = 0;
-  }
-  for (int r = 0; r < b.n_route; ++r) spawn_due(b, sec, e, r);
 }
 
 namespace {
 
-// every array of the state, in one fixed order (the I/O field list); B is BatchState or const BatchState
+// calls f(name, array) for every array of the state in the list's order; B is (const) BatchState
 template <class B, class F>
 void for_each_array(B& b, F&& f) {
-#define AIRLANE_VISIT(name) f(b.name);
-  AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_VISIT)
-  AIRLANE_SLOT_INT_FIELDS(AIRLANE_VISIT)
+#define AIRLANE_VISIT(type, name, rows, init) f(#name, b.name);
+  AIRLANE_BATCH_ARRAYS(AIRLANE_VISIT)
 #undef AIRLANE_VISIT
-  f(b.obs);
-  f(b.nb_mask);
-  f(b.feat);
-  f(b.sub_index);
-  f(b.episode);
-  f(b.n_active);
-  f(b.next_ac_id);
-  f(b.episode_done);
-  f(b.t_end_s);
-  f(b.los_cp_current);
-  f(b.los_cp_finished);
-  f(b.next_spawn_sub);
-  f(b.next_spawn_t);
-  f(b.route_spawned);
-  f(b.pair_los);
+}
+
+// calls f(name, field_a, field_b) for every metric field of two records
+template <class M, class F>
+void for_each_metric(M& a, M& b, F&& f) {
+#define AIRLANE_VISIT(type, name) f(#name, a.name, b.name);
+  AIRLANE_METRIC_FIELDS(AIRLANE_VISIT)
+#undef AIRLANE_VISIT
 }
 
 }  // namespace
@@ -94,15 +50,16 @@ void for_each_array(B& b, F&& f) {
 std::string serialize_batch(const BatchState& b) {
   std::string out;
   auto put = [&](const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); };
-  int32_t head[5] = {b.n_env, b.n_env_pad, b.n_slot, b.n_route, b.n_cp};
+  int32_t head[7] = {b.n_env, b.n_env_pad, b.n_slot, b.n_route, b.n_cp, b.n_obs, b.n_nb};
   put(head, sizeof head);
   put(&b.seed, sizeof b.seed);
-  for_each_array(b, [&](auto& v) {
+  for_each_array(b, [&](const char*, auto& v) {
     uint64_t n = v.size();
     put(&n, 8);
     put(v.data(), n * sizeof(v[0]));
   });
-  for (const auto* ms : {&b.current, &b.finished}) put(ms->data(), ms->size() * sizeof(EpisodeMetrics));
+  for (const auto* ms : {&b.current, &b.finished})
+    for (const EpisodeMetrics& m : *ms) for_each_metric(m, m, [&](const char*, auto& x, auto&) { put(&x, sizeof x); });
   return out;
 }
 
@@ -113,20 +70,22 @@ void deserialize_batch(BatchState& b, const std::string& bytes) {
     std::memcpy(p, bytes.data() + pos, n);
     pos += n;
   };
-  int32_t head[5];
+  int32_t head[7];
   get(head, sizeof head);
-  if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route || head[4] != b.n_cp) {
+  if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route || head[4] != b.n_cp ||
+      head[5] != b.n_obs || head[6] != b.n_nb) {
     throw std::runtime_error(fmt::format("environment state: {} instances x {} slots, expected {} x {}", head[0], head[2],
                                          b.n_env, b.n_slot));
   }
   get(&b.seed, sizeof b.seed);
-  for_each_array(b, [&](auto& v) {
+  for_each_array(b, [&](const char* name, auto& v) {
     uint64_t n;
     get(&n, 8);
-    if (n != v.size()) throw std::runtime_error("environment state: array size mismatch");
+    if (n != v.size()) throw std::runtime_error(fmt::format("environment state: {}: array size mismatch", name));
     get(v.data(), n * sizeof(v[0]));
   });
-  for (auto* ms : {&b.current, &b.finished}) get(ms->data(), ms->size() * sizeof(EpisodeMetrics));
+  for (auto* ms : {&b.current, &b.finished})
+    for (EpisodeMetrics& m : *ms) for_each_metric(m, m, [&](const char*, auto& x, auto&) { get(&x, sizeof x); });
   if (pos != bytes.size()) throw std::runtime_error("environment state: trailing bytes");
 }
 
@@ -145,53 +104,49 @@ void fnv(uint64_t& h, const T* p, std::size_t n) {
 
 uint64_t hash_state(const BatchState& b) {
   uint64_t h = 1469598103934665603ull;
+  const std::size_t P = b.n_env_pad, E = b.n_env;
   // only the real instances: the hash must not depend on the padding
-  for (int s = 0; s < b.n_slot; ++s) {
-#define AIRLANE_HASH(name) fnv(h, b.name.data() + b.slot_index(s, 0), std::size_t(b.n_env));
-    AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_HASH)
-    AIRLANE_SLOT_INT_FIELDS(AIRLANE_HASH)
-#undef AIRLANE_HASH
-  }
-  std::size_t per_slot = b.obs.size() / b.n_lanes();
-  for (std::size_t f = 0; f < per_slot * b.n_slot; ++f) fnv(h, b.obs.data() + f * b.n_env_pad, std::size_t(b.n_env));
-  fnv(h, b.sub_index.data(), std::size_t(b.n_env));
-  fnv(h, b.episode.data(), std::size_t(b.n_env));
-  fnv(h, b.n_active.data(), std::size_t(b.n_env));
-  for (int e = 0; e < b.n_env; ++e) {
-    const EpisodeMetrics& m = b.current[e];
-    int32_t v[] = {m.spawned, m.goals, m.conflicted, m.exited, m.removed, m.los_pairs, m.spawn_delayed};
-    fnv(h, v, 7);
-    fnv(h, &m.delay_sum_s, 1);
-  }
+  for_each_array(b, [&](const char*, auto& v) {
+    for (std::size_t row = 0; row < v.size() / P; ++row) fnv(h, v.data() + row * P, E);
+  });
+  for (const auto* ms : {&b.current, &b.finished})
+    for (std::size_t e = 0; e < E; ++e) for_each_metric((*ms)[e], (*ms)[e], [&](const char*, auto& x, auto&) { fnv(h, &x, 1); });
   return h;
 }
 
-std::string first_difference(const BatchState& a, const BatchState& b) {
-  if (a.n_env != b.n_env || a.n_slot != b.n_slot) return "shape";
-  for (int s = 0; s < a.n_slot; ++s) {
-    for (int e = 0; e < a.n_env; ++e) {
-      std::size_t i = a.slot_index(s, e), k = b.slot_index(s, e);
-#define AIRLANE_CMP(name)                                                                      \
-  if (std::memcmp(&a.name[i], &b.name[k], sizeof(a.name[i])) != 0)                             \
-    return fmt::format(#name "[slot {}, env {}]: {} vs {}", s, e, double(a.name[i]), double(b.name[k]));
-      AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_CMP)
-      AIRLANE_SLOT_INT_FIELDS(AIRLANE_CMP)
-#undef AIRLANE_CMP
-      std::size_t nf = a.obs.size() / a.n_lanes();
-      for (std::size_t f = 0; f < nf; ++f) {
-        float va = a.obs[f * a.n_lanes() + i], vb = b.obs[f * b.n_lanes() + k];
-        if (std::memcmp(&va, &vb, 4) != 0) return fmt::format("obs[{}][slot {}, env {}]: {} vs {}", f, s, e, va, vb);
+std::string first_difference(const BatchState& a, const BatchState& b, int n, int off) {
+  if (n < 0) n = a.n_env;
+  if (a.n_slot != b.n_slot || a.n_obs != b.n_obs || a.n_nb != b.n_nb || n > a.n_env || off + n > b.n_env) return "shape";
+  std::string diff;
+  auto cmp_arrays = [&](const char* name, const auto& va, const auto& vb) {
+    if (!diff.empty()) return;
+    const std::size_t rows = va.size() / std::size_t(a.n_env_pad);
+    for (std::size_t row = 0; row < rows && diff.empty(); ++row) {
+      for (int e = 0; e < n; ++e) {
+        const auto& x = va[row * a.n_env_pad + e];
+        const auto& y = vb[row * b.n_env_pad + e + off];
+        if (std::memcmp(&x, &y, sizeof x) != 0) {
+          diff = fmt::format("{}[row {}, env {}]: {} vs {}", name, row, e, double(x), double(y));
+          break;
+        }
       }
     }
+  };
+#define AIRLANE_CMP(type, name, rows, init) cmp_arrays(#name, a.name, b.name);
+  AIRLANE_BATCH_ARRAYS(AIRLANE_CMP)
+#undef AIRLANE_CMP
+  if (!diff.empty()) return diff;
+  for (int side = 0; side < 2; ++side) {
+    const auto& ma = side == 0 ? a.current : a.finished;
+    const auto& mb = side == 0 ? b.current : b.finished;
+    for (int e = 0; e < n && diff.empty(); ++e) {
+      for_each_metric(ma[e], mb[e + off], [&](const char* name, auto& x, auto& y) {
+        if (diff.empty() && std::memcmp(&x, &y, sizeof x) != 0)
+          diff = fmt::format("{}.{}[env {}]: {} vs {}", side == 0 ? "current" : "finished", name, e, double(x), double(y));
+      });
+    }
   }
-  for (int e = 0; e < a.n_env; ++e) {
-    if (a.sub_index[e] != b.sub_index[e] || a.episode[e] != b.episode[e] || a.n_active[e] != b.n_active[e])
-      return fmt::format("instance {} clock/episode/count", e);
-    if (a.current[e].goals != b.current[e].goals || a.current[e].los_pairs != b.current[e].los_pairs ||
-        a.current[e].delay_sum_s != b.current[e].delay_sum_s)
-      return fmt::format("instance {} metrics", e);
-  }
-  return "";
+  return diff;
 }
 
 }  // namespace airlane::core

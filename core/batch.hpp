@@ -16,6 +16,7 @@
 #pragma once
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "core/aligned.hpp"
@@ -26,34 +27,56 @@ namespace airlane::core {
 
 inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
 
-// float fields per slot, (n_slot x n_env_pad); one list drives allocation, hashing and compare
-#define AIRLANE_SLOT_FLOAT_FIELDS(X)                                                              \
-  X(along)          /* distance flown along the route [nm] */                                     \
-  X(tas)            /* true airspeed [kt] */                                                      \
-  X(tas_cmd)        /* commanded TAS [kt] */                                                      \
-  X(x)              /* position east [nm] */                                                      \
-  X(y)              /* position north [nm] */                                                     \
-  X(accel)          /* TAS change over the last sub-step [kt/s] */                                \
-  X(active)         /* 1 = occupied */                                                            \
-  X(conflicted)     /* 1 = this aircraft was ever in LOS */                                       \
-  X(acted)          /* step output, see above */                                                  \
-  X(departed)                                                                                     \
-  X(fresh)                                                                                        \
-  X(reward)                                                                                       \
-  X(closest)        /* distance to the closest aircraft at the end of the step / departure [nm] */ \
-  X(los_step)       /* 1 = the acting aircraft was in LOS at some sub-step of this step */        \
-  X(pending_remove) /* on_conflict = remove: leaves at the end of this sub-step */                \
-  X(t_spawn)        /* spawn time [s] */                                                          \
-  X(tas_init)       /* initial TAS [kt], for the delay */                                         \
-  X(dep_along)                                                                                    \
-  X(dep_x)                                                                                        \
-  X(dep_y)                                                                                        \
-  X(dep_tas)                                                                                      \
-  X(dep_conflicted)
+// Every array of the state, one list (type, name, rows, initial value): it drives allocation,
+// checkpoint I/O, hashing and comparison. Each array is `rows` rows of n_env_pad lanes, element
+// [row * n_env_pad + env]; per-slot arrays have row = slot (index slot * n_env_pad + env).
+#define AIRLANE_SLOT_ARRAYS(X)                                                                           \
+  X(float, along, n_slot, 0.0f)          /* distance flown along the route [nm] */                      \
+  X(float, tas, n_slot, 0.0f)            /* true airspeed [kt] */                                        \
+  X(float, tas_cmd, n_slot, 0.0f)        /* commanded TAS [kt] */                                        \
+  X(float, x, n_slot, 0.0f)              /* position east [nm] */                                        \
+  X(float, y, n_slot, 0.0f)              /* position north [nm] */                                       \
+  X(float, accel, n_slot, 0.0f)          /* TAS change over the last sub-step [kt/s] */                  \
+  X(float, active, n_slot, 0.0f)         /* 1 = occupied */                                              \
+  X(float, conflicted, n_slot, 0.0f)     /* 1 = this aircraft was ever in LOS */                         \
+  X(float, acted, n_slot, 0.0f)          /* step output, see above */                                    \
+  X(float, departed, n_slot, 0.0f)                                                                       \
+  X(float, fresh, n_slot, 0.0f)                                                                          \
+  X(float, reward, n_slot, 0.0f)                                                                         \
+  X(float, closest, n_slot, kInfF)       /* distance to the closest aircraft, end of step / departure */ \
+  X(float, closest_nb, n_slot, kInfF)    /* scratch: to the closest filtered neighbour, end of step */   \
+  X(float, los_step, n_slot, 0.0f)       /* 1 = the acting aircraft was in LOS at some sub-step */       \
+  X(float, pending_remove, n_slot, 0.0f) /* on_conflict = remove: leaves at the end of this sub-step */  \
+  X(float, t_spawn, n_slot, 0.0f)        /* spawn time [s] */                                            \
+  X(float, tas_init, n_slot, 0.0f)       /* initial TAS [kt], for the delay */                           \
+  X(float, dep_along, n_slot, 0.0f)                                                                      \
+  X(float, dep_x, n_slot, 0.0f)                                                                          \
+  X(float, dep_y, n_slot, 0.0f)                                                                          \
+  X(float, dep_tas, n_slot, 0.0f)                                                                        \
+  X(float, dep_conflicted, n_slot, 0.0f)                                                                 \
+  X(int32_t, ac_id, n_slot, 0)           /* id unique within the episode, in spawn order */             \
+  X(int32_t, dep_ac_id, n_slot, 0)
 
-#define AIRLANE_SLOT_INT_FIELDS(X) \
-  X(ac_id)     /* id unique within the episode, in spawn order */ \
-  X(dep_ac_id)
+#define AIRLANE_BATCH_ARRAYS(X)                                                                              \
+  AIRLANE_SLOT_ARRAYS(X)                                                                                     \
+  /* observations, feature-major: obs[f * n_slot * n_env_pad + i] (a column-major (lanes x n_obs) matrix) */ \
+  X(float, obs, n_obs * n_slot, 0.0f)                                                                        \
+  X(float, nb_mask, n_nb * n_slot, 0.0f)        /* 1 = neighbour k is real */                                \
+  X(float, feat, kOwnFeat * n_slot, 0.0f)       /* scratch: own features of every slot */                    \
+  X(float, sub_index, 1, 0.0f)                  /* physics sub-steps elapsed in this episode */              \
+  X(int32_t, episode, 1, 0)                     /* episode counter of this instance */                       \
+  X(int32_t, n_active, 1, 0)                                                                                 \
+  X(int32_t, next_ac_id, 1, 0)                  /* = aircraft spawned so far this episode */                 \
+  X(uint8_t, episode_done, 1, 0)                /* step output */                                            \
+  X(double, t_end_s, 1, 0.0)                    /* step output: time at the end of the step [s] */           \
+  X(int32_t, los_cp_current, n_cp + 1, 0)       /* LOS pairs per conflict point, last = along route */       \
+  X(int32_t, los_cp_finished, n_cp + 1, 0)                                                                   \
+  X(float, next_spawn_sub, n_route, kInfF)      /* next arrival as a sub-step index (+inf = none left) */    \
+  X(double, next_spawn_t, n_route, 0.0)         /* its exact time [s] */                                     \
+  X(int32_t, route_spawned, n_route, 0)                                                                      \
+  X(uint8_t, pair_los, n_slot* n_slot, 0)       /* LOS pairs already counted this episode, i < j */
+
+inline constexpr float kInfF = std::numeric_limits<float>::infinity();
 
 struct BatchState {
   int n_env = 0;      // sector instances in use
@@ -61,55 +84,33 @@ struct BatchState {
   int n_slot = 0;
   int n_route = 0;
   int n_cp = 0;
+  int n_obs = 0;  // observation width
+  int n_nb = 0;   // neighbours observed
+  static constexpr int kOwnFeat = Sector::kOwnFeatures;
   uint64_t seed = 0;
 
-#define AIRLANE_DECLARE(name) AlignedVec<float> name;
-  AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_DECLARE)
+#define AIRLANE_DECLARE(type, name, rows, init) AlignedVec<type> name;
+  AIRLANE_BATCH_ARRAYS(AIRLANE_DECLARE)
 #undef AIRLANE_DECLARE
-#define AIRLANE_DECLARE(name) AlignedVec<int32_t> name;
-  AIRLANE_SLOT_INT_FIELDS(AIRLANE_DECLARE)
-#undef AIRLANE_DECLARE
-
-  // observations, feature-major: obs[f * n_slot * n_env_pad + i], f < sector.n_obs; this is a
-  // column-major (n_slot * n_env_pad) x n_obs matrix. Zero for inactive slots.
-  AlignedVec<float> obs;
-  AlignedVec<float> nb_mask;  // (neighbours x n_slot x n_env_pad): 1 = neighbour k is real
-  AlignedVec<float> feat;     // scratch: own features of every slot (6 x n_slot x n_env_pad)
-
-  // per sector instance (n_env_pad)
-  AlignedVec<float> sub_index;      // physics sub-steps elapsed in this episode
-  AlignedVec<int32_t> episode;      // episode counter of this instance
-  AlignedVec<int32_t> n_active;
-  AlignedVec<int32_t> next_ac_id;   // = aircraft spawned so far this episode
-  AlignedVec<uint8_t> episode_done; // step output
-  AlignedVec<double> t_end_s;       // step output: time at the end of the step [s]
+  // per instance (n_env_pad): metrics of the episode running now, and of the one that just ended
   std::vector<EpisodeMetrics> current, finished;
-  AlignedVec<int32_t> los_cp_current, los_cp_finished;  // ((n_cp + 1) x n_env_pad), last = along route
-
-  // arrivals per (route, env): next spawn as a sub-step index (+inf = none left), its exact time
-  AlignedVec<float> next_spawn_sub;
-  AlignedVec<double> next_spawn_t;
-  AlignedVec<int32_t> route_spawned;
-
-  // LOS pairs already counted this episode: ((n_slot x n_slot) x n_env_pad), i < j
-  AlignedVec<uint8_t> pair_los;
 
   std::size_t slot_index(int s, int e) const { return std::size_t(s) * n_env_pad + e; }
   std::size_t n_lanes() const { return std::size_t(n_slot) * n_env_pad; }
   double time_s(const Sector& sec, int e) const { return double(sub_index[e]) * sec.scenario.substep_s; }
 };
 
-// allocates for n_env instances and resets every instance to episode 0 with `seed`
-void init_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed);
-// starts the next episode of instance e in place (episode counter must already be set)
-void reset_env(BatchState& b, const Sector& sec, int e);
-// every field, for checkpoints (restore into a batch made by init_batch with the same sector and
+// allocates every array for n_env instances, zeroed to the list's initial values (no aircraft:
+// kernels::init_batch then starts the episodes)
+void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed);
+// every array and metric, for checkpoints (restore into a batch allocated for the same sector and
 // n_env; throws std::runtime_error on a shape mismatch)
 std::string serialize_batch(const BatchState& b);
 void deserialize_batch(BatchState& b, const std::string& bytes);
-// FNV-1a over every state field of the real instances (determinism tests)
+// FNV-1a over every array and metric of the real instances (never the padding)
 uint64_t hash_state(const BatchState& b);
-// first field that differs, "" when equal bitwise ("along[slot 3, env 17]: 1.5 vs 1.25")
-std::string first_difference(const BatchState& a, const BatchState& b);
+// first difference of instances [0, n) of a against [off, off + n) of b over every array and metric
+// ("along[row 3, env 17]: 1.5 vs 1.25"), "" when equal bitwise; n < 0: all of a's instances
+std::string first_difference(const BatchState& a, const BatchState& b, int n = -1, int off = 0);
 
 }  // namespace airlane::core

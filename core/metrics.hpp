@@ -6,16 +6,22 @@
 
 namespace airlane::core {
 
+// every field of the metrics, one list: declaration, checkpoint I/O, hashing and comparison
+#define AIRLANE_METRIC_FIELDS(X)                                                                  \
+  X(int32_t, spawned)                                                                             \
+  X(int32_t, goals)         /* exited without ever being in LOS */                                \
+  X(int32_t, conflicted)    /* aircraft ever in LOS */                                            \
+  X(int32_t, exited)                                                                              \
+  X(int32_t, removed)       /* on_conflict = remove */                                            \
+  X(int32_t, los_pairs)     /* unordered pairs, each counted once per episode */                  \
+  X(int32_t, spawn_delayed) /* spawns postponed for want of a free slot (should stay 0) */        \
+  X(double, delay_sum_s)    /* sum over exited aircraft of (flight time - time at initial speed) */ \
+  X(int32_t, delay_n)
+
 struct EpisodeMetrics {
-  int32_t spawned = 0;
-  int32_t goals = 0;          // exited without ever being in LOS
-  int32_t conflicted = 0;     // aircraft ever in LOS
-  int32_t exited = 0;
-  int32_t removed = 0;        // on_conflict = remove
-  int32_t los_pairs = 0;      // unordered pairs, each counted once per episode
-  int32_t spawn_delayed = 0;  // spawns postponed for want of a free slot (should stay 0)
-  double delay_sum_s = 0;     // sum over exited aircraft of (flight time - time at initial speed)
-  int32_t delay_n = 0;
+#define AIRLANE_DECLARE(type, name) type name = 0;
+  AIRLANE_METRIC_FIELDS(AIRLANE_DECLARE)
+#undef AIRLANE_DECLARE
   double mean_delay_s() const { return delay_n ? delay_sum_s / delay_n : 0.0; }
 };
 

@@ -25,8 +25,16 @@ inline Philox4x32 philox4x32_10(Philox4x32 ctr, std::array<uint32_t, 2> key) {
   return ctr;
 }
 
-// what a draw is for; part of the key so streams never overlap
-enum class Stream : uint32_t { kSpawn = 1, kInitialSpeed = 2, kRandomPolicy = 3, kPolicySample = 4 };
+// what a draw is for; part of the key so streams never overlap, and every consumer has its own
+enum class Stream : uint32_t {
+  kSpawn = 1,         // (instance, episode, route << 32 | arrival)
+  kInitialSpeed = 2,  // (instance, episode, aircraft id)
+  kRandomPolicy = 3,  // (instance, episode, decision step * 64 + word)
+  kPolicySample = 4,  // (instance, episode, decision step * kMaxSlots + slot)
+  kWeightInit = 5,    // (0, tensor, element)
+  kShuffle = 6,       // (0, iteration, epoch << 40 | position)
+  kBenchInputs = 7,   // (0, 0, sample * 64 + feature)
+};
 
 struct RngKey {
   uint64_t seed;

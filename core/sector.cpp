@@ -99,16 +99,6 @@ double along_of(const std::vector<Leg>& legs, Point p) {
 
 }  // namespace
 
-Point Sector::position(int r, double along_nm) const {
-  const RouteGeom& g = routes[r];
-  std::size_t k = 0;
-  for (std::size_t i = 1; i < g.s0.size(); ++i) {
-    if (along_nm >= g.s0[i]) k = i;
-  }
-  double d = along_nm - g.s0[k];
-  return {g.x0[k] + g.ux[k] * d, g.y0[k] + g.uy[k] * d};
-}
-
 int Sector::los_bucket(int route_a, int route_b, double x_nm, double y_nm) const {
   int best = int(conflict_points.size());
   double best_d = std::numeric_limits<double>::infinity();

@@ -63,8 +63,6 @@ struct Sector {
 
   int n_route() const { return int(routes.size()); }
   const RoutePairRule& rule(int own, int other) const { return pair_rule[own * n_route() + other]; }
-  // position at `along` on route r (the same leg rule as the kernels, in double)
-  Point position(int r, double along_nm) const;
   // the conflict-point bucket of a LOS pair (index into conflict_points, or n_cp for "along route")
   int los_bucket(int route_a, int route_b, double x_nm, double y_nm) const;
 };

@@ -8,7 +8,7 @@ namespace airlane::kernels {
 std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl, const RunOptions& opt,
                                         const StepHook& hook) {
   core::BatchState b;
-  core::init_batch(b, sec, opt.envs, opt.seed);
+  kernels::init_batch(b, sec, opt.envs, opt.seed);
   observe_all(b, sec, opt.impl);
   core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
   std::vector<EpisodeRecord> out;

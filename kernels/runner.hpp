@@ -3,7 +3,7 @@
 #include <functional>
 #include <vector>
 
-#include "core/baselines.hpp"
+#include "kernels/control.hpp"
 #include "kernels/step.hpp"
 
 namespace airlane::kernels {
@@ -17,13 +17,13 @@ class Controller {
 
 class BaselineController : public Controller {
  public:
-  explicit BaselineController(core::Baseline which) : which_(which) {}
+  explicit BaselineController(kernels::Baseline which) : which_(which) {}
   void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) override {
-    core::baseline_actions(b, sec, which_, actions);
+    kernels::baseline_actions(b, sec, which_, actions);
   }
 
  private:
-  core::Baseline which_;
+  kernels::Baseline which_;
 };
 
 struct EpisodeRecord {

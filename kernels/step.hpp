@@ -1,12 +1,14 @@
-// The batch step: E sector instances advanced one decision interval. Every kernel has a scalar
-// reference and an xsimd variant with the same signature; the driver runs all kernels of one
-// block of instances back to back (the block stays in cache) and splits blocks over OpenMP
-// threads. Nothing here allocates.
+// The batch step: E sector instances advanced one decision interval. Every stage has a scalar
+// reference and an xsimd variant with the same signature, both instantiated from one template
+// body in the stage's own file (kinematics, spawn_exit, separation, observe, reward); step.cpp
+// runs the stages of one block of instances back to back and splits blocks over OpenMP threads.
+// Nothing here allocates.
 #pragma once
 #include <cstdint>
 
 #include "core/batch.hpp"
 #include "core/sector.hpp"
+#include "kernels/events.hpp"
 
 namespace airlane::kernels {
 
@@ -38,14 +40,18 @@ struct PairList {
   int32_t* pairs;
   uint8_t* slot_added;  // (n_slot)
   int n;
+  int capacity;  // of pairs (checked by AIRLANE_ASSERT in debug and sanitizer builds)
 };
 // loss of separation over the listed pairs (nullptr: every pair that can meet); removals when
 // on_conflict = remove
 void separation_scalar(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
 void separation_simd(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
-// end of step: own features, N closest allowed neighbours, observations, rewards
+// end of step: own features, N closest allowed neighbours, observations, closest distances
 void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
 void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// end of step, after observe: the reward of every aircraft that acted and stayed
+void reward_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
+void reward_simd(core::BatchState& b, const core::Sector& sec, Block blk);
 // episode end and in-place reset of finished instances (scalar: per-instance bookkeeping)
 void finish_episodes(core::BatchState& b, const core::Sector& sec, Block blk);
 

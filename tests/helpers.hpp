@@ -7,9 +7,10 @@
 #include <vector>
 
 #include "core/batch.hpp"
-#include "core/events.hpp"
+#include "kernels/events.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "kernels/rules.hpp"
 #include "kernels/step.hpp"
 
 namespace airlane::test {
@@ -37,7 +38,7 @@ inline void place(core::BatchState& b, const core::Sector& sec, int s, int e, do
   REQUIRE(b.active[i] == 1.0f);
   b.along[i] = float(along);
   b.tas[i] = b.tas_cmd[i] = float(tas_kt);
-  core::Point p = sec.position(sec.slot_route[s], along);
+  core::Point p = kernels::position(sec, sec.slot_route[s], along);
   b.x[i] = float(p.x_nm);
   b.y[i] = float(p.y_nm);
 }

@@ -1,54 +1,13 @@
 // `airlane bench`: agent-steps per second of the scalar and the vectorized step on the same work
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <chrono>
 #include <nlohmann/json.hpp>
 
-#include "core/baselines.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
-#include "train/bench_learner.hpp"
+#include "bench/rates.hpp"
 
 namespace airlane::tools {
-
-namespace {
-
-struct StepRate {
-  double agent_steps_per_s = 0;
-  double agent_steps_per_step = 0;
-};
-
-// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
-// `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
-// over `reps` runs is reported. Actions come from the random policy, outside the timed region.
-StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
-                      uint64_t seed) {
-  core::BatchState b;
-  core::AlignedVec<int32_t> actions;
-  std::vector<double> rates;
-  double agents = 0;
-  for (int r = 0; r < reps; ++r) {
-    core::init_batch(b, sec, envs, seed);
-    kernels::observe_all(b, sec, impl);
-    actions.assign(b.n_lanes(), 1);
-    double secs = 0, acted = 0;
-    for (int t = 0; t < steps; ++t) {
-      core::random_actions(b, sec, actions.data());
-      auto t0 = std::chrono::steady_clock::now();
-      kernels::step(b, sec, actions.data(), impl, threads);
-      secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      for (int s = 0; s < b.n_slot; ++s)
-        for (int e = 0; e < b.n_env; ++e) acted += b.acted[b.slot_index(s, e)];
-    }
-    rates.push_back(acted / secs);
-    agents = acted;
-  }
-  std::sort(rates.begin(), rates.end());
-  return {rates[rates.size() / 2], agents / (double(steps) * envs)};
-}
-
-}  // namespace
 
 void add_bench(CLI::App& app) {
   struct Opts {
@@ -70,8 +29,8 @@ void add_bench(CLI::App& app) {
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
     core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
-    auto simd = measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed);
-    auto scalar = measure_step(sec, o->envs, o->threads, kernels::Impl::kScalar, o->steps, o->reps, o->seed);
+    auto simd = bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed);
+    auto scalar = bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kScalar, o->steps, o->reps, o->seed);
     nlohmann::json j;
     j["scenario"] = sec.scenario.name;
     j["envs"] = o->envs;
@@ -86,7 +45,7 @@ void add_bench(CLI::App& app) {
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
     if (!o->no_learner) {
-      train::LearnerRates lr = train::measure_learner(sec, o->batch, o->threads, o->seed);
+      bench::LearnerRates lr = bench::measure_learner(sec, o->batch, o->threads, o->seed);
       j["learner_batch"] = o->batch;
       j["inference_samples_per_s"] = lr.inference_samples_per_s;
       j["update_samples_per_s"] = lr.update_samples_per_s;

@@ -36,8 +36,8 @@ void add_eval(CLI::App& app) {
     std::vector<ControllerResult> res = {
         {"learned (" + mode + ")", train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};
     if (!o->no_baselines) {
-      res.push_back({"rule", train::evaluate_baseline(sec, core::Baseline::kRule, o->episodes, o->seed, o->threads)});
-      res.push_back({"hold", train::evaluate_baseline(sec, core::Baseline::kHold, o->episodes, o->seed, o->threads)});
+      res.push_back({"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->episodes, o->seed, o->threads)});
+      res.push_back({"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->episodes, o->seed, o->threads)});
     }
     if (o->json) {
       fmt::print("{}\n", episode_json(sec, res));

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "core/io.hpp"
-#include "core/svg.hpp"
+#include "tools/svg.hpp"
 #include "tools/commands.hpp"
 
 namespace airlane::tools {
@@ -64,9 +64,9 @@ void add_plot(CLI::App& app) {
   c->add_option("RUNS", *runs, "run directories (with metrics.csv and episodes.csv)")->required();
   c->add_option("-o,--out", *out, "output .svg")->required();
   c->callback([runs, out] {
-    core::Chart goals{"goals per training episode (30-episode rolling mean)", "training episode", "goals", {}};
-    core::Chart los{"LOS rate per iteration", "iteration", "conflicted aircraft / spawned", {}};
-    core::Chart speed{"training throughput", "iteration", "agent-steps/s", {}};
+    tools::Chart goals{"goals per training episode (30-episode rolling mean)", "training episode", "goals", {}};
+    tools::Chart los{"LOS rate per iteration", "iteration", "conflicted aircraft / spawned", {}};
+    tools::Chart speed{"training throughput", "iteration", "agent-steps/s", {}};
     int k = 0;
     for (const auto& dir : *runs) {
       std::string name = std::filesystem::path(dir).filename().string();
@@ -80,7 +80,7 @@ void add_plot(CLI::App& app) {
         x.push_back(double(i + 1));
         g.push_back(ep.rows[i][gc]);
       }
-      goals.series.push_back({name, x, core::rolling_mean(g, 30), color, 2.0, 1.0});
+      goals.series.push_back({name, x, tools::rolling_mean(g, 30), color, 2.0, 1.0});
       std::vector<double> it, lr, sp;
       int ic = me.col("iteration", dir + "/metrics.csv"), lc = me.col("los_rate", dir + "/metrics.csv"),
           sc = me.col("agent_steps_per_s", dir + "/metrics.csv");
@@ -92,7 +92,7 @@ void add_plot(CLI::App& app) {
       los.series.push_back({name, it, lr, color, 1.5, 1.0});
       speed.series.push_back({name, it, sp, color, 1.5, 1.0});
     }
-    core::write_file_atomic(*out, core::svg_document({goals, los, speed}));
+    core::write_file_atomic(*out, tools::svg_document({goals, los, speed}));
     fmt::print("wrote {}\n", *out);
   });
 }

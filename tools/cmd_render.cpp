@@ -91,7 +91,7 @@ void add_render(CLI::App& app) {
     ro.seed = o->seed;
     // the first hook call follows the first step; the initial frame comes from a fresh batch
     core::BatchState b0;
-    core::init_batch(b0, sec, 1, o->seed);
+    kernels::init_batch(b0, sec, 1, o->seed);
     rec.start(b0);
     kernels::run_episodes(sec, *ctl, ro, [&](const core::BatchState& b, const int32_t* a) { rec.on_step(b, a); });
     json routes = json::array();

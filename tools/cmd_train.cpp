@@ -49,8 +49,8 @@ void add_train(CLI::App& app) {
     uint64_t eval_seed = 2024;
     std::vector<ControllerResult> res = {
         {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, o->eval_episodes, eval_seed, true, cfg.threads)},
-        {"rule", train::evaluate_baseline(sec, core::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},
-        {"hold", train::evaluate_baseline(sec, core::Baseline::kHold, o->eval_episodes, eval_seed, cfg.threads)}};
+        {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},
+        {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->eval_episodes, eval_seed, cfg.threads)}};
     fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training), {} episodes, seed {}\n",
                r.best_checkpoint, lp.iteration, r.seconds_to_best, o->eval_episodes, eval_seed);
     fmt::print("{}", episode_table(sec, res));

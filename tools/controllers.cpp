@@ -1,6 +1,6 @@
 #include <fmt/format.h>
 
-#include "core/baselines.hpp"
+#include "kernels/control.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
 #include "train/evaluate.hpp"
@@ -27,7 +27,7 @@ class CheckpointController : public kernels::Controller {
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec, bool greedy,
                                                      uint64_t seed) {
   if (policy == "hold" || policy == "random" || policy == "rule") {
-    return std::make_unique<kernels::BaselineController>(core::parse_baseline(policy));
+    return std::make_unique<kernels::BaselineController>(kernels::parse_baseline(policy));
   }
   if (policy.find('/') == std::string::npos && policy.find('.') == std::string::npos) {
     throw std::invalid_argument("unknown baseline \"" + policy + "\" (expected hold, random, rule or a checkpoint file)");

@@ -47,7 +47,7 @@ std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Pol
   return one_episode_each(sec, ctl, episodes, seed, threads);
 }
 
-std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, core::Baseline which, int episodes,
+std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, kernels::Baseline which, int episodes,
                                                       uint64_t seed, int threads) {
   kernels::BaselineController ctl(which);
   return one_episode_each(sec, ctl, episodes, seed, threads);

@@ -23,7 +23,7 @@ NetShape shape_for(const core::Sector& sec);
 // `episodes` episodes, one per sector instance
 std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
                                                     bool greedy, int threads);
-std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, core::Baseline which, int episodes,
+std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, kernels::Baseline which, int episodes,
                                                       uint64_t seed, int threads);
 
 }  // namespace airlane::train

@@ -109,7 +109,7 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
     // Fisher-Yates with counter-based draws keyed by (iteration, epoch)
     for (std::size_t q = 0; q < n; ++q) perm_[q] = int32_t(q);
     for (std::size_t q = n - 1; q > 0; --q) {
-      double u = core::draw_uniform({seed_, core::Stream::kPolicySample}, 0xFFFFFFFEu, uint32_t(iteration),
+      double u = core::draw_uniform({seed_, core::Stream::kShuffle}, 0, uint32_t(iteration),
                                     (uint64_t(ep) << 40) | q);
       std::size_t j = std::min(q, std::size_t(u * double(q + 1)));
       std::swap(perm_[q], perm_[j]);

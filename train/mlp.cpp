@@ -52,7 +52,7 @@ void init_params(const NetShape& s, float* params, uint64_t seed) {
     double gain = t.name == "policy.weight" ? 0.01 : 1.0;
     double limit = gain * std::sqrt(6.0 / double(t.rows + t.cols));
     for (std::size_t i = 0; i < t.size(); ++i) {
-      double u = core::draw_uniform({seed, core::Stream::kPolicySample}, 0xFFFFFFFFu, uint32_t(k), i);
+      double u = core::draw_uniform({seed, core::Stream::kWeightInit}, 0, uint32_t(k), i);
       params[t.offset + i] = bias ? 0.0f : float((2.0 * u - 1.0) * limit);
     }
   }

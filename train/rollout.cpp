@@ -15,7 +15,7 @@ void Rollout::reserve(std::size_t cap, int inputs) {
 
 Collector::Collector(const core::Sector& sec, int envs, uint64_t seed, kernels::Impl impl)
     : sec_(sec), seed_(seed), impl_(impl) {
-  core::init_batch(env_, sec, envs, seed);
+  kernels::init_batch(env_, sec, envs, seed);
   kernels::observe_all(env_, sec, impl);
   last_.assign(env_.n_lanes(), -1);
   actions_.assign(env_.n_lanes(), 1);

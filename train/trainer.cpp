@@ -14,7 +14,7 @@
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
-#include "core/svg.hpp"
+#include "tools/svg.hpp"
 #include "train/checkpoint.hpp"
 #include "train/evaluate.hpp"
 
@@ -90,9 +90,9 @@ std::vector<std::string> csv_rows_upto(const std::string& path, int64_t upto) {
 std::string learning_curve(const std::string& scenario, const std::vector<double>& goals, int total) {
   std::vector<double> x(goals.size());
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = double(i + 1);
-  core::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
-  core::Series mean{"30-episode rolling mean", x, core::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
-  return core::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
+  tools::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
+  tools::Series mean{"30-episode rolling mean", x, tools::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
+  return tools::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
                               "goals (aircraft exited without LOS)", {raw, mean});
 }
 

@@ -4,6 +4,7 @@
 
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "kernels/rules.hpp"
 
 using namespace airlane::core;
 
@@ -74,13 +75,13 @@ TEST_CASE("case3: four routes, crossings and a merge on a shared exit leg") {
 
 TEST_CASE("positions follow the route legs") {
   Sector s = build_sector(load_scenario("case2"));
-  Point p = s.position(0, 0);
+  Point p = airlane::kernels::position(s, 0, 0);
   CHECK(p.x_nm == doctest::Approx(-50));
   CHECK(p.y_nm == doctest::Approx(30));
-  Point m = s.position(0, std::hypot(50, 30));
+  Point m = airlane::kernels::position(s, 0, std::hypot(50, 30));
   CHECK(m.x_nm == doctest::Approx(0));
   CHECK(m.y_nm == doctest::Approx(0).epsilon(1e-9));
-  Point q = s.position(1, std::hypot(50, 30) + 10);
+  Point q = airlane::kernels::position(s, 1, std::hypot(50, 30) + 10);
   CHECK(q.x_nm == doctest::Approx(10));
   CHECK(q.y_nm == doctest::Approx(0).epsilon(1e-9));
 }

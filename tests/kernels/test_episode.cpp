@@ -4,7 +4,7 @@
 #include <set>
 
 #include "core/atmosphere.hpp"
-#include "core/baselines.hpp"
+#include "kernels/control.hpp"
 #include "kernels/runner.hpp"
 #include "tests/helpers.hpp"
 
@@ -29,7 +29,7 @@ int run_first_episode(core::BatchState& b, const core::Sector& sec, int action, 
 TEST_CASE("an episode spawns its 30 aircraft per the arrival rule and ends when all have exited") {
   core::Sector sec = core::build_sector(core::load_scenario("case1"));
   core::BatchState b;
-  core::init_batch(b, sec, 1, 5);
+  kernels::init_batch(b, sec, 1, 5);
   // t = 0: the first aircraft of every route
   CHECK(b.n_active[0] == 3);
   std::map<int, std::vector<double>> spawn_times;  // route -> times
@@ -66,7 +66,7 @@ TEST_CASE("flying everything slow shows its cost as delay; fast shows a gain") {
   core::Sector sec = core::build_sector(core::load_scenario("case2"));
   for (int action : {0, 2}) {
     core::BatchState b;
-    core::init_batch(b, sec, 1, 5);
+    kernels::init_batch(b, sec, 1, 5);
     REQUIRE(run_first_episode(b, sec, action, [](const core::BatchState&) {}) > 0);
     double d = b.finished[0].mean_delay_s();
     // 118.31 nm at 404.5 kt is 1053 s; at 207 kt ~2030 s with the deceleration
@@ -78,7 +78,7 @@ TEST_CASE("flying everything slow shows its cost as delay; fast shows a gain") {
 TEST_CASE("auto-reset: what a caller sees on the step an episode ends") {
   core::Sector sec = core::build_sector(core::load_scenario("case2"));
   core::BatchState b;
-  core::init_batch(b, sec, 2, 9);
+  kernels::init_batch(b, sec, 2, 9);
   int departed_on_last = 0;
   int steps = run_first_episode(b, sec, 1, [&](const core::BatchState& st) {
     if (!st.episode_done[0]) return;
@@ -109,10 +109,10 @@ TEST_CASE("same seed gives the same episodes; another seed different ones") {
   core::Sector sec = core::build_sector(core::load_scenario("case1"));
   auto hash_after = [&](uint64_t seed) {
     core::BatchState b;
-    core::init_batch(b, sec, 8, seed);
+    kernels::init_batch(b, sec, 8, seed);
     core::AlignedVec<int32_t> a(b.n_lanes(), 1);
     for (int t = 0; t < 150; ++t) {
-      core::random_actions(b, sec, a.data());
+      kernels::random_actions(b, sec, a.data());
       kernels::step(b, sec, a.data(), kernels::Impl::kSimd, 2);
     }
     return core::hash_state(b);
@@ -129,7 +129,7 @@ TEST_CASE("the rule-based baseline beats holding speed on case1") {
   ro.seed = 11;
   double goals[2] = {0, 0};
   int k = 0;
-  for (auto which : {core::Baseline::kHold, core::Baseline::kRule}) {
+  for (auto which : {kernels::Baseline::kHold, kernels::Baseline::kRule}) {
     kernels::BaselineController ctl(which);
     for (const auto& r : kernels::run_episodes(sec, ctl, ro)) goals[k] += r.m.goals;
     ++k;
@@ -150,7 +150,7 @@ TEST_CASE("initial speed uniform in a CAS range; exponential arrivals have the c
   core::Sector sec = core::build_sector(s);
   CHECK(sec.n_slot == 2 * 30);  // exponential gaps have no lower bound: a route may hold every aircraft
   core::BatchState b;
-  core::init_batch(b, sec, 64, 8);
+  kernels::init_batch(b, sec, 64, 8);
   double lo = core::cas_to_tas_kt(250, 250), hi = core::cas_to_tas_kt(300, 250);
   std::set<float> speeds;
   int spawns = 0;

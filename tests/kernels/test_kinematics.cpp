@@ -14,7 +14,7 @@ TEST_CASE("constant-deceleration speed change matches the analytic solution") {
   for (auto impl : {kernels::Impl::kScalar, kernels::Impl::kSimd}) {
     core::Sector sec = core::build_sector(make_scenario({{{0, 0}, {1000, 0}}}));
     core::BatchState b;
-    core::init_batch(b, sec, 1, 1);
+    kernels::init_batch(b, sec, 1, 1);
     const double v0 = sec.tas_init_kt, vmin = sec.tas_min_kt, a = sec.scenario.accel_kt_s;
     const double t_star = (v0 - vmin) / a;  // ~203.4 s
     for (int k = 1; k <= 40; ++k) {
@@ -48,7 +48,7 @@ TEST_CASE("speed response follows BlueSky's B744 at FL250 (data/bluesky_speedres
   REQUIRE(rows.size() == 601);
   core::Sector sec = core::build_sector(make_scenario({{{0, 0}, {1000, 0}}}));
   core::BatchState b;
-  core::init_batch(b, sec, 1, 1);
+  kernels::init_batch(b, sec, 1, 1);
   CHECK(b.tas[0] == doctest::Approx(rows[0][3]).epsilon(1e-6));
   int checked = 0;
   for (int k = 1; k <= 50; ++k) {
@@ -68,7 +68,7 @@ TEST_CASE("speed response follows BlueSky's B744 at FL250 (data/bluesky_speedres
 TEST_CASE("the commanded speed is the envelope's end or the current speed") {
   core::Sector sec = core::build_sector(make_scenario({{{0, 0}, {1000, 0}}}));
   core::BatchState b;
-  core::init_batch(b, sec, 1, 1);
+  kernels::init_batch(b, sec, 1, 1);
   test::step_all(b, sec, 2);
   CHECK(b.tas_cmd[0] == float(sec.tas_max_kt));
   float v = b.tas[0];

@@ -15,7 +15,7 @@ struct Fixture {
   // case1's R1 (east, y = 0) and R3 (north, x = 0), crossing at I1 = (0, 0): R1 at 56, R3 at 40
   Fixture() {
     sec = core::build_sector(make_scenario({{{-56, 0}, {56, 0}}, {{0, -40}, {0, 75}}}, 40, 240));
-    core::init_batch(b, sec, 1, 1);
+    kernels::init_batch(b, sec, 1, 1);
     test::clear_traffic(b, sec);
   }
   int slot(int route, int k) const { return sec.routes[route].first_slot + k; }

@@ -2,44 +2,26 @@
 // number of threads or the batch size
 #include <doctest/doctest.h>
 
-#include "core/baselines.hpp"
+#include "kernels/control.hpp"
 #include "tests/helpers.hpp"
 
 using namespace airlane;
 
 namespace {
 
-// every field of instances [0, n) of `a` against instances [off, off + n) of `b`
-std::string compare_instances(const core::BatchState& a, const core::BatchState& b, int n, int off) {
-  for (int s = 0; s < a.n_slot; ++s) {
-    for (int e = 0; e < n; ++e) {
-      std::size_t i = a.slot_index(s, e), k = b.slot_index(s, e + off);
-#define AIRLANE_CMP(name) \
-  if (std::memcmp(&a.name[i], &b.name[k], sizeof(a.name[i])) != 0) return #name;
-      AIRLANE_SLOT_FLOAT_FIELDS(AIRLANE_CMP)
-      AIRLANE_SLOT_INT_FIELDS(AIRLANE_CMP)
-#undef AIRLANE_CMP
-      for (std::size_t f = 0; f < a.obs.size() / a.n_lanes(); ++f)
-        if (std::memcmp(&a.obs[f * a.n_lanes() + i], &b.obs[f * b.n_lanes() + k], 4) != 0)
-          return fmt::format("obs[{}] slot {} env {}: {} vs {}", f, s, e, a.obs[f * a.n_lanes() + i], b.obs[f * b.n_lanes() + k]);
-    }
-  }
-  return "";
-}
-
 // runs `steps` decision steps of random actions on scalar and simd side by side, seed by seed
 void check_parity(const char* scenario, int seeds, int envs, int steps) {
   core::Sector sec = core::build_sector(core::load_scenario(scenario));
   for (int seed = 0; seed < seeds; ++seed) {
     core::BatchState sc, vc;
-    core::init_batch(sc, sec, envs, uint64_t(seed));
-    core::init_batch(vc, sec, envs, uint64_t(seed));
+    kernels::init_batch(sc, sec, envs, uint64_t(seed));
+    kernels::init_batch(vc, sec, envs, uint64_t(seed));
     kernels::observe_all(sc, sec, kernels::Impl::kScalar);
     kernels::observe_all(vc, sec, kernels::Impl::kSimd);
     core::AlignedVec<int32_t> a(sc.n_lanes(), 1);
     int episodes = 0;
     for (int t = 0; t < steps; ++t) {
-      core::random_actions(sc, sec, a.data());
+      kernels::random_actions(sc, sec, a.data());
       kernels::step(sc, sec, a.data(), kernels::Impl::kScalar, 1);
       kernels::step(vc, sec, a.data(), kernels::Impl::kSimd, 1);
       std::string d = core::first_difference(sc, vc);
@@ -65,12 +47,12 @@ TEST_CASE("scalar == simd with on_conflict = remove and closest over neighbours"
   s.closest_over = core::ClosestOver::kNeighbours;
   core::Sector sec = core::build_sector(s);
   core::BatchState sc, vc;
-  core::init_batch(sc, sec, 32, 77);
-  core::init_batch(vc, sec, 32, 77);
+  kernels::init_batch(sc, sec, 32, 77);
+  kernels::init_batch(vc, sec, 32, 77);
   core::AlignedVec<int32_t> a(sc.n_lanes(), 1);
   int removed = 0;
   for (int t = 0; t < 400; ++t) {
-    core::random_actions(sc, sec, a.data());
+    kernels::random_actions(sc, sec, a.data());
     kernels::step(sc, sec, a.data(), kernels::Impl::kScalar, 1);
     kernels::step(vc, sec, a.data(), kernels::Impl::kSimd, 1);
     REQUIRE(core::first_difference(sc, vc) == "");
@@ -82,10 +64,10 @@ TEST_CASE("scalar == simd with on_conflict = remove and closest over neighbours"
 TEST_CASE("results do not depend on thread count or batch size") {
   core::Sector sec = core::build_sector(core::load_scenario("case1"));
   auto run = [&](int envs, int threads, core::BatchState& b) {
-    core::init_batch(b, sec, envs, 123);
+    kernels::init_batch(b, sec, envs, 123);
     core::AlignedVec<int32_t> a(b.n_lanes(), 1);
     for (int t = 0; t < 300; ++t) {
-      core::random_actions(b, sec, a.data());
+      kernels::random_actions(b, sec, a.data());
       kernels::step(b, sec, a.data(), kernels::Impl::kSimd, threads);
     }
   };
@@ -95,7 +77,7 @@ TEST_CASE("results do not depend on thread count or batch size") {
   run(75, 2, big);  // a different batch size (and padding): instance e is the same sector
   CHECK(core::first_difference(one, two) == "");
   CHECK(core::hash_state(one) == core::hash_state(two));
-  CHECK(compare_instances(one, big, 40, 0) == "");
+  CHECK(core::first_difference(one, big, 40, 0) == "");
 }
 
 TEST_CASE("pair pruning by distance bound changes nothing") {
@@ -104,11 +86,11 @@ TEST_CASE("pair pruning by distance bound changes nothing") {
     core::Sector full = pruned;
     full.prune_pairs = false;
     core::BatchState a, b;
-    core::init_batch(a, pruned, 32, 5);
-    core::init_batch(b, full, 32, 5);
+    kernels::init_batch(a, pruned, 32, 5);
+    kernels::init_batch(b, full, 32, 5);
     core::AlignedVec<int32_t> act(a.n_lanes(), 1);
     for (int t = 0; t < 500; ++t) {
-      core::random_actions(a, pruned, act.data());
+      kernels::random_actions(a, pruned, act.data());
       kernels::step(a, pruned, act.data(), kernels::Impl::kSimd, 1);
       kernels::step(b, full, act.data(), kernels::Impl::kScalar, 1);
       REQUIRE(core::first_difference(a, b) == "");

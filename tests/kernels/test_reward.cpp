@@ -7,11 +7,11 @@ using airlane::test::make_scenario;
 
 TEST_CASE("reward at hand-computed distances (paper 3.1: alpha 0.1, beta 0.005)") {
   core::Sector sec = core::build_sector(make_scenario({{{0, 0}, {1, 0}}}));
-  CHECK(core::reward_of_distance(sec, 2.9f) == -1.0f);
-  CHECK(core::reward_of_distance(sec, 3.0f) == doctest::Approx(-0.1 + 0.005 * 3.0).epsilon(1e-6));   // -0.085
-  CHECK(core::reward_of_distance(sec, 9.99f) == doctest::Approx(-0.1 + 0.005 * 9.99).epsilon(1e-5)); // -0.05005
-  CHECK(core::reward_of_distance(sec, 10.0f) == 0.0f);
-  CHECK(core::reward_of_distance(sec, 50.0f) == 0.0f);
+  CHECK(kernels::reward_lane(sec.scenario, 2.9f) == -1.0f);
+  CHECK(kernels::reward_lane(sec.scenario, 3.0f) == doctest::Approx(-0.1 + 0.005 * 3.0).epsilon(1e-6));   // -0.085
+  CHECK(kernels::reward_lane(sec.scenario, 9.99f) == doctest::Approx(-0.1 + 0.005 * 9.99).epsilon(1e-5)); // -0.05005
+  CHECK(kernels::reward_lane(sec.scenario, 10.0f) == 0.0f);
+  CHECK(kernels::reward_lane(sec.scenario, 50.0f) == 0.0f);
 }
 
 TEST_CASE("the step's reward uses the closest aircraft at the end of the step") {
@@ -19,7 +19,7 @@ TEST_CASE("the step's reward uses the closest aircraft at the end of the step") 
     for (auto impl : {kernels::Impl::kScalar, kernels::Impl::kSimd}) {
       core::Sector sec = core::build_sector(make_scenario({{{-50, 0}, {50, 0}}, {{-50, d}, {50, d}}}));
       core::BatchState b;
-      core::init_batch(b, sec, 1, 1);
+      kernels::init_batch(b, sec, 1, 1);
       test::clear_traffic(b, sec);
       int s0 = sec.routes[0].first_slot, s1 = sec.routes[1].first_slot;
       test::add_aircraft(b, sec, s0, 0, 10, 400);
@@ -41,7 +41,7 @@ TEST_CASE("closest_over = neighbours scores only the filtered aircraft (the auth
     sc.closest_over = over;
     core::Sector sec = core::build_sector(sc);
     core::BatchState b;
-    core::init_batch(b, sec, 1, 1);
+    kernels::init_batch(b, sec, 1, 1);
     test::clear_traffic(b, sec);
     int s0 = sec.routes[0].first_slot, s1 = sec.routes[1].first_slot;
     test::add_aircraft(b, sec, s0, 0, 45, 300);  // (-5, 0)

@@ -14,7 +14,7 @@ core::BatchState pass_each_other(core::Sector& sec, double offset, double subste
   sc.substep_s = substep_s;
   sec = core::build_sector(sc);
   core::BatchState b;
-  core::init_batch(b, sec, 1, 1);
+  kernels::init_batch(b, sec, 1, 1);
   test::clear_traffic(b, sec);
   const double v = sec.tas_max_kt;
   const double half_gap = v / 3600 * 12;  // each flies this far in 12 s: they meet after 6 s
@@ -56,7 +56,7 @@ TEST_CASE("exactly 3.000 nmi is not a loss of separation; 2.999 is") {
       for (int i = 0; i < sec.n_slot; ++i)
         for (int j = i + 1; j < sec.n_slot; ++j) sec.los_pairs.emplace_back(i, j);
       core::BatchState b;
-      core::init_batch(b, sec, 1, 1);
+      kernels::init_batch(b, sec, 1, 1);
       test::clear_traffic(b, sec);
       int s0 = sec.routes[0].first_slot, s1 = sec.routes[1].first_slot;
       test::add_aircraft(b, sec, s0, 0, 10, 400);
@@ -73,7 +73,7 @@ TEST_CASE("exactly 3.000 nmi is not a loss of separation; 2.999 is") {
 TEST_CASE("a lone aircraft is never in conflict with itself") {
   core::Sector sec = core::build_sector(make_scenario({{{-50, 0}, {50, 0}}}));
   core::BatchState b;
-  core::init_batch(b, sec, 1, 1);
+  kernels::init_batch(b, sec, 1, 1);
   for (int k = 0; k < 10; ++k) test::step_all(b, sec, 1);
   CHECK(b.current[0].los_pairs == 0);
   CHECK(b.conflicted[0] == 0.0f);
@@ -87,7 +87,7 @@ TEST_CASE("on_conflict = remove takes both aircraft out at once, each scored -1"
   sc.on_conflict = core::OnConflict::kRemove;
   sec = core::build_sector(sc);
   core::BatchState b;
-  core::init_batch(b, sec, 1, 1);
+  kernels::init_batch(b, sec, 1, 1);
   test::clear_traffic(b, sec);
   const double v = sec.tas_max_kt, half_gap = v / 3600 * 12;
   int s0 = sec.routes[0].first_slot, s1 = sec.routes[1].first_slot;

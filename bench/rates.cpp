@@ -1,14 +1,50 @@
-#include "train/bench_learner.hpp"
+// The rates `airlane bench` reports: the step over whole episodes (scalar and vectorized, same
+// work) and the network's inference and PPO update, each the median of several timed runs.
+#include "bench/rates.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <vector>
 
 #include "core/rng.hpp"
+#include "kernels/control.hpp"
+#include "kernels/step.hpp"
 #include "train/evaluate.hpp"
 #include "train/learner.hpp"
 
-namespace airlane::train {
+namespace airlane::bench {
+
+using namespace train;
+
+
+// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
+// `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
+// over `reps` runs is reported. Actions come from the random policy, outside the timed region.
+StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
+                      uint64_t seed) {
+  core::BatchState b;
+  core::AlignedVec<int32_t> actions;
+  std::vector<double> rates;
+  double agents = 0;
+  for (int r = 0; r < reps; ++r) {
+    kernels::init_batch(b, sec, envs, seed);
+    kernels::observe_all(b, sec, impl);
+    actions.assign(b.n_lanes(), 1);
+    double secs = 0, acted = 0;
+    for (int t = 0; t < steps; ++t) {
+      kernels::random_actions(b, sec, actions.data());
+      auto t0 = std::chrono::steady_clock::now();
+      kernels::step(b, sec, actions.data(), impl, threads);
+      secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      for (int s = 0; s < b.n_slot; ++s)
+        for (int e = 0; e < b.n_env; ++e) acted += b.acted[b.slot_index(s, e)];
+    }
+    rates.push_back(acted / secs);
+    agents = acted;
+  }
+  std::sort(rates.begin(), rates.end());
+  return {rates[rates.size() / 2], agents / (double(steps) * envs)};
+}
 
 LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, int reps) {
   NetShape shape = shape_for(sec);
@@ -20,7 +56,7 @@ LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, ui
   ro.n = std::size_t(batch);
   for (std::size_t q = 0; q < ro.n; ++q) {
     for (int f = 0; f < shape.inputs(); ++f) {
-      ro.obs[q * shape.inputs() + f] = float(2 * core::draw_uniform({seed, core::Stream::kRandomPolicy}, 1, 2, q * 64 + f) - 1);
+      ro.obs[q * shape.inputs() + f] = float(2 * core::draw_uniform({seed, core::Stream::kBenchInputs}, 0, 0, q * 64 + f) - 1);
     }
     ro.action[q] = int32_t(q % 3);
     ro.logp[q] = -1.0986f;
@@ -60,4 +96,4 @@ LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, ui
   return {inf[inf.size() / 2], upd[upd.size() / 2]};
 }
 
-}  // namespace airlane::train
+}  // namespace airlane::bench

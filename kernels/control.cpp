@@ -1,11 +1,12 @@
-#include "core/baselines.hpp"
+#include "kernels/control.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
 #include "core/rng.hpp"
+#include "kernels/rules.hpp"
 
-namespace airlane::core {
+namespace airlane::kernels {
 
 Baseline parse_baseline(const std::string& name) {
   if (name == "hold") return Baseline::kHold;
@@ -26,10 +27,10 @@ const char* baseline_name(Baseline b) {
 void random_actions(const BatchState& b, const Sector& sec, int32_t* actions) {
   for (int e = 0; e < b.n_env_pad; ++e) {
     uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
-    Philox4x32 bits{};
+    core::Philox4x32 bits{};
     for (int s = 0; s < b.n_slot; ++s) {
       if (s % 80 == 0) {
-        bits = draw_bits({b.seed, Stream::kRandomPolicy}, uint32_t(e), uint32_t(b.episode[e]), step * 64 + s / 80);
+        bits = core::draw_bits({b.seed, core::Stream::kRandomPolicy}, uint32_t(e), uint32_t(b.episode[e]), step * 64 + s / 80);
       }
       uint32_t& w = bits[(s % 80) / 20];
       actions[b.slot_index(s, e)] = int32_t(w % 3);
@@ -48,11 +49,8 @@ struct Ac {
 
 // unit direction of route r's leg just before `along`
 void direction_before(const Sector& sec, int r, double along, double& ux, double& uy) {
-  const RouteGeom& g = sec.routes[r];
-  std::size_t k = 0;
-  for (std::size_t i = 1; i < g.s0.size(); ++i) {
-    if (along - 1e-6 >= g.s0[i]) k = i;
-  }
+  const core::RouteGeom& g = sec.routes[r];
+  int k = leg_index(legs_d(g), along - 1e-6);
   ux = g.ux[k];
   uy = g.uy[k];
 }
@@ -65,12 +63,12 @@ int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, cons
   bool slow = false;
   for (const Ac& j : all) {
     if (j.slot == o.slot || slow) continue;
-    const RoutePairRule& rule = sec.rule(o.route, j.route);
+    const core::RoutePairRule& rule = sec.rule(o.route, j.route);
     // in trail on one path (same route, or both past the merge of merging routes)
     double merge_o = 0, merge_j = 0;
     bool common = o.route == j.route;
     if (!common && rule.always) {
-      for (const ConflictPoint& c : sec.conflict_points) {
+      for (const core::ConflictPoint& c : sec.conflict_points) {
         if (!c.merge) continue;
         if (c.route_a == o.route && c.route_b == j.route) {
           merge_o = c.along_a_nm;
@@ -144,4 +142,4 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
   }
 }
 
-}  // namespace airlane::core
+}  // namespace airlane::kernels

@@ -1,21 +1,27 @@
-#include "core/events.hpp"
+#include "kernels/events.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/atmosphere.hpp"
 #include "core/rng.hpp"
+#include "kernels/rules.hpp"
 
-namespace airlane::core {
+namespace airlane::kernels {
+
+using core::BatchState;
+using core::Sector;
+using core::Stream;
 
 namespace {
 
 // gap to the next arrival of route r after its k-th aircraft [s]
 double draw_gap(const BatchState& b, const Sector& sec, int e, int r, int k) {
-  const Arrival& a = sec.scenario.routes[r].arrival;
-  double u = draw_uniform({b.seed, Stream::kSpawn}, uint32_t(e), uint32_t(b.episode[e]),
+  const core::Arrival& a = sec.scenario.routes[r].arrival;
+  double u = core::draw_uniform({b.seed, Stream::kSpawn}, uint32_t(e), uint32_t(b.episode[e]),
                           (uint64_t(r) << 32) | uint32_t(k));
-  if (a.kind == ArrivalKind::kChoice) {
+  if (a.kind == core::ArrivalKind::kChoice) {
     std::size_t i = std::min(a.choices_s.size() - 1, std::size_t(u * double(a.choices_s.size())));
     return a.choices_s[i];
   }
@@ -25,20 +31,13 @@ double draw_gap(const BatchState& b, const Sector& sec, int e, int r, int k) {
 float initial_tas(const BatchState& b, const Sector& sec, int e, int id) {
   if (!sec.scenario.initial_cas_uniform) return float(sec.tas_init_kt);
   // uniform in CAS; converted once per aircraft in double
-  double u = draw_uniform({b.seed, Stream::kInitialSpeed}, uint32_t(e), uint32_t(b.episode[e]), uint64_t(id));
-  const Scenario& s = sec.scenario;
+  double u = core::draw_uniform({b.seed, Stream::kInitialSpeed}, uint32_t(e), uint32_t(b.episode[e]), uint64_t(id));
+  const core::Scenario& s = sec.scenario;
   double cas = s.initial_cas_lo_kt + u * (s.initial_cas_hi_kt - s.initial_cas_lo_kt);
-  return float(cas_to_tas_kt(cas, s.flight_level));
+  return float(core::cas_to_tas_kt(cas, s.flight_level));
 }
 
 }  // namespace
-
-float reward_of_distance(const Sector& sec, float d) {
-  const Scenario& s = sec.scenario;
-  if (d < float(s.reward_los_nm)) return -1.0f;
-  if (d < float(s.reward_outer_nm)) return -float(s.reward_alpha) + float(s.reward_beta) * d;
-  return 0.0f;
-}
 
 float closest_d2(const BatchState& b, int s, int e) {
   float best = std::numeric_limits<float>::infinity();
@@ -46,8 +45,7 @@ float closest_d2(const BatchState& b, int s, int e) {
   for (int j = 0; j < b.n_slot; ++j) {
     std::size_t k = b.slot_index(j, e);
     if (j == s || (b.active[k] == 0.0f && b.pending_remove[k] == 0.0f)) continue;
-    float dx = b.x[i] - b.x[k], dy = b.y[i] - b.y[k];
-    float d2 = dx * dx + dy * dy;
+    float d2 = dist2_lane(b.x[i], b.y[i], b.x[k], b.y[k]);
     if (d2 < best) best = d2;
   }
   return best;
@@ -55,9 +53,9 @@ float closest_d2(const BatchState& b, int s, int e) {
 
 void spawn_due(BatchState& b, const Sector& sec, int e, int r) {
   std::size_t re = std::size_t(r) * b.n_env_pad + e;
-  const RouteGeom& g = sec.routes[r];
+  const core::RouteGeom& g = sec.routes[r];
   const int total = sec.scenario.aircraft_per_episode;
-  EpisodeMetrics& m = b.current[e];
+  core::EpisodeMetrics& m = b.current[e];
   while (b.next_spawn_sub[re] <= b.sub_index[e]) {
     if (b.next_ac_id[e] >= total) {
       b.next_spawn_sub[re] = std::numeric_limits<float>::infinity();
@@ -104,7 +102,7 @@ void spawn_due(BatchState& b, const Sector& sec, int e, int r) {
 
 void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
   std::size_t i = b.slot_index(s, e);
-  EpisodeMetrics& m = b.current[e];
+  core::EpisodeMetrics& m = b.current[e];
   if (b.fresh[i] != 0.0f) {
     // entered during this step and never acted: nothing to report for the step
     b.fresh[i] = 0.0f;
@@ -112,7 +110,7 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     float d = std::sqrt(closest_d2(b, s, e));
     b.departed[i] = 1.0f;
     b.closest[i] = d;
-    b.reward[i] = removed ? -1.0f : reward_of_distance(sec, d);
+    b.reward[i] = removed ? -1.0f : reward_lane(sec.scenario, d);
     b.dep_along[i] = b.along[i];
     b.dep_x[i] = b.x[i];
     b.dep_y[i] = b.y[i];
@@ -135,7 +133,7 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
 }
 
 void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
-  EpisodeMetrics& m = b.current[e];
+  core::EpisodeMetrics& m = b.current[e];
   for (int s : {i_slot, j_slot}) {
     std::size_t i = b.slot_index(s, e);
     if (b.conflicted[i] == 0.0f) {
@@ -143,7 +141,7 @@ void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
       m.conflicted++;
     }
     if (b.fresh[i] == 0.0f) b.los_step[i] = 1.0f;
-    if (sec.scenario.on_conflict == OnConflict::kRemove) b.pending_remove[i] = 1.0f;
+    if (sec.scenario.on_conflict == core::OnConflict::kRemove) b.pending_remove[i] = 1.0f;
   }
   uint8_t& seen = b.pair_los[(std::size_t(i_slot) * b.n_slot + j_slot) * b.n_env_pad + e];
   if (!seen) {
@@ -156,4 +154,31 @@ void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
   }
 }
 
-}  // namespace airlane::core
+void init_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed) {
+  core::allocate_batch(b, sec, n_env, seed);
+  for (int e = 0; e < n_env; ++e) reset_env(b, sec, e);
+}
+
+void reset_env(BatchState& b, const Sector& sec, int e) {
+  const std::size_t P = b.n_env_pad;
+  b.sub_index[e] = 0.0f;
+  b.n_active[e] = 0;
+  b.next_ac_id[e] = 0;
+  b.current[e] = core::EpisodeMetrics{};
+  for (int k = 0; k <= b.n_cp; ++k) b.los_cp_current[k * P + e] = 0;
+  for (int s = 0; s < b.n_slot; ++s) {
+    std::size_t i = b.slot_index(s, e);
+    b.active[i] = b.conflicted[i] = b.pending_remove[i] = 0.0f;
+  }
+  for (std::size_t p = 0; p < std::size_t(b.n_slot) * b.n_slot; ++p) b.pair_los[p * P + e] = 0;
+  // every route spawns its first aircraft at t = 0; routes are served in index order when the
+  // episode's total runs out
+  for (int r = 0; r < b.n_route; ++r) {
+    b.next_spawn_sub[r * P + e] = 0.0f;
+    b.next_spawn_t[r * P + e] = 0.0;
+    b.route_spawned[r * P + e] = 0;
+  }
+  for (int r = 0; r < b.n_route; ++r) spawn_due(b, sec, e, r);
+}
+
+}  // namespace airlane::kernels

@@ -1,4 +1,4 @@
-#include "core/svg.hpp"
+#include "tools/svg.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-namespace airlane::core {
+namespace airlane::tools {
 
 namespace {
 
@@ -126,4 +126,4 @@ std::string chart_group(const Chart& chart, int width, int height) {
   return o;
 }
 
-}  // namespace airlane::core
+}  // namespace airlane::tools

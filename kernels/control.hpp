@@ -1,11 +1,15 @@
-// Baseline controllers: what the learned policy has to beat.
+// Baseline controllers (hold, random, rule): what the learned policy has to beat.
 #pragma once
 #include <cstdint>
 #include <string>
 
 #include "core/batch.hpp"
+#include "core/sector.hpp"
 
-namespace airlane::core {
+namespace airlane::kernels {
+
+using core::BatchState;
+using core::Sector;
 
 enum class Baseline { kHold, kRandom, kRule };
 Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"; throws std::invalid_argument
@@ -25,4 +29,4 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
 // 32-bit Philox word
 void random_actions(const BatchState& b, const Sector& sec, int32_t* actions);
 
-}  // namespace airlane::core
+}  // namespace airlane::kernels

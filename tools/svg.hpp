@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-namespace airlane::core {
+namespace airlane::tools {
 
 struct Series {
   std::string name;
@@ -25,4 +25,4 @@ std::string line_chart_svg(const std::string& title, const std::string& xlabel, 
 // rolling mean over the last `window` values (shorter at the start)
 std::vector<double> rolling_mean(const std::vector<double>& v, int window);
 
-}  // namespace airlane::core
+}  // namespace airlane::tools

@@ -1,0 +1,27 @@
+// The rates `airlane bench` reports (bench/rates.cpp).
+#pragma once
+#include <cstdint>
+
+#include "core/sector.hpp"
+#include "kernels/step.hpp"
+
+namespace airlane::bench {
+
+struct StepRate {
+  double agent_steps_per_s = 0;
+  double agent_steps_per_step = 0;
+};
+
+// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
+// `steps` decision steps; the median over `reps` runs. Random actions, outside the timed region.
+StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
+                      uint64_t seed);
+
+struct LearnerRates {
+  double inference_samples_per_s = 0;
+  double update_samples_per_s = 0;  // forward + backward + Adam, one epoch
+};
+
+LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, int reps = 5);
+
+}  // namespace airlane::bench

@@ -1,0 +1,23 @@
+// Rare, per-lane events of the step (spawn, departure, loss of separation) and the per-instance
+// reset. Both kernel variants detect the events with vector compares and then call these same
+// scalar functions, so they cannot diverge.
+#pragma once
+#include "core/batch.hpp"
+
+namespace airlane::kernels {
+
+// allocates for n_env instances (core::allocate_batch) and starts episode 0 of every instance
+void init_batch(core::BatchState& b, const core::Sector& sec, int n_env, uint64_t seed);
+// starts the next episode of instance e in place (the episode counter must already be set)
+void reset_env(core::BatchState& b, const core::Sector& sec, int e);
+// due spawns of route r in instance e at the current sub-step (time sub_index * substep_s)
+void spawn_due(core::BatchState& b, const core::Sector& sec, int e, int r);
+// the aircraft in slot s of instance e leaves (exit, or removed after a LOS)
+void depart(core::BatchState& b, const core::Sector& sec, int s, int e, bool removed);
+// slots i < j of instance e are closer than the separation minimum at this sub-step
+void on_los(core::BatchState& b, const core::Sector& sec, int i, int j, int e);
+// squared distance from slot s to the closest other aircraft of instance e (inf if none); aircraft
+// pending removal still count
+float closest_d2(const core::BatchState& b, int s, int e);
+
+}  // namespace airlane::kernels

@@ -1,0 +1,78 @@
+// Kinematics: the action sets the commanded speed; each sub-step flies toward it at the
+// acceleration limit and along the route.
+#include <cmath>
+
+#include "kernels/block.hpp"
+#include "kernels/events.hpp"
+#include "kernels/rules.hpp"
+
+namespace airlane::kernels {
+
+namespace {
+
+using core::BatchState;
+using core::Sector;
+
+inline float load_action(const int32_t* a, float) { return float(*a); }
+#ifndef AIRLANE_NO_SIMD
+inline VF load_action(const int32_t* a, VF) { return xsimd::batch_cast<float>(VI::load_unaligned(a)); }
+#endif
+
+template <class T>
+void begin_step_t(BatchState& b, const Sector& sec, const int32_t* actions, Block blk) {
+  const T tmin(float(sec.tas_min_kt)), tmax(float(sec.tas_max_kt)), zero(0.0f), one(1.0f), two(2.0f);
+  for (int s = 0; s < b.n_slot; ++s) {
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+      std::size_t i = b.slot_index(s, e);
+      T act = ld<T>(b.active, i);
+      st<T>(b.acted, i, act);
+      st<T>(b.departed, i, zero);
+      st<T>(b.fresh, i, zero);
+      st<T>(b.los_step, i, zero);
+      st<T>(b.reward, i, zero);
+      st<T>(b.closest, i, T(kInf));
+      // the action sets the commanded speed; hold = the TAS flown now (constant level, so CAS too)
+      T a = load_action(actions + i, T());
+      T tas = ld<T>(b.tas, i);
+      T cmd = select(a == zero, tmin, select(a == two, tmax, tas));
+      st<T>(b.tas_cmd, i, select(act == one, cmd, ld<T>(b.tas_cmd, i)));
+    }
+  }
+  for (int e = blk.e0; e < blk.e1; ++e) b.episode_done[e] = 0;
+}
+
+template <class T>
+void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
+  const float dt = float(sec.scenario.substep_s);
+  const T max_dv(float(sec.scenario.accel_kt_s) * dt), dt_h(dt / 3600.0f), inv_dt(1.0f / dt), half(0.5f), one(1.0f);
+  for (int s = 0; s < b.n_slot; ++s) {
+    const LegTable<float> legs = legs_f(sec.routes[sec.slot_route[s]]);
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+      std::size_t i = b.slot_index(s, e);
+      auto act = ld<T>(b.active, i) == one;
+      if (!any(act)) continue;
+      T tas = ld<T>(b.tas, i), along = ld<T>(b.along, i);
+      // speed toward the command at no more than the acceleration limit; the trapezoid rule is
+      // exact for constant acceleration within the sub-step
+      T dv = vmin(vmax(ld<T>(b.tas_cmd, i) - tas, -max_dv), max_dv);
+      T along_n = along + (tas + half * dv) * dt_h;
+      T tas_n = tas + dv;
+      // position on the last leg that starts at or before along_n
+      T x, y;
+      position_lane(legs, along_n, x, y);
+      st<T>(b.along, i, select(act, along_n, along));
+      st<T>(b.tas, i, select(act, tas_n, tas));
+      st<T>(b.accel, i, select(act, dv * inv_dt, ld<T>(b.accel, i)));
+      st<T>(b.x, i, select(act, x, ld<T>(b.x, i)));
+      st<T>(b.y, i, select(act, y, ld<T>(b.y, i)));
+    }
+  }
+}
+
+}  // namespace
+
+void begin_step_scalar(BatchState& b, const Sector& sec, const int32_t* a, Block blk) { begin_step_t<float>(b, sec, a, blk); }
+void begin_step_simd(BatchState& b, const Sector& sec, const int32_t* a, Block blk) { begin_step_t<VF>(b, sec, a, blk); }
+void kinematics_scalar(BatchState& b, const Sector& sec, Block blk) { kinematics_t<float>(b, sec, blk); }
+void kinematics_simd(BatchState& b, const Sector& sec, Block blk) { kinematics_t<VF>(b, sec, blk); }
+}  // namespace airlane::kernels

@@ -1,0 +1,135 @@
+// Observation (paper 3.1): own features, the N closest allowed neighbours, the packed
+// observation and its mask; it also leaves each aircraft's closest distances for the reward stage.
+#include <cmath>
+
+#include "kernels/block.hpp"
+#include "kernels/events.hpp"
+#include "kernels/rules.hpp"
+
+namespace airlane::kernels {
+
+namespace {
+
+using core::BatchState;
+using core::Sector;
+
+template <class T>
+void observe_t(BatchState& b, const Sector& sec, Block blk) {
+  const core::Scenario& sc = sec.scenario;
+  const std::size_t SP = b.n_lanes();
+  const int P = b.n_env_pad;
+  const int N = sc.neighbours;
+  const T one(1.0f), zero(0.0f), inf(kInf);
+  const T inv_len(float(1.0 / sec.max_route_nm));
+  const float mid = float(0.5 * (sec.tas_max_kt + sec.tas_min_kt));
+  const float inv_half = float(2.0 / (sec.tas_max_kt - sec.tas_min_kt));
+  const T inv_amax(float(1.0 / sc.accel_kt_s));
+  const T half_sep(float(0.5 * sc.separation_nm / Sector::kSepScaleNm));
+  const T sep_feat(float(sc.separation_nm / Sector::kSepScaleNm));
+  const T inv_dist(float(1.0 / Sector::kDistScaleNm)), two(2.0f);
+  std::array<bool, Sector::kMaxSlots> used;
+  slots_in_use<T>(b, blk, used);
+  // raw pointers: stores into obs must not make the compiler reload the field pointers
+  const float* __restrict px = b.x.data();
+  const float* __restrict py = b.y.data();
+  const float* __restrict pactive = b.active.data();
+  const float* __restrict palong = b.along.data();
+
+  // own features I = (to exit, speed, acceleration, to next conflict point, route, half LOS)
+  for (int s = 0; s < b.n_slot; ++s) {
+    const core::RouteGeom& g = sec.routes[sec.slot_route[s]];
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+      std::size_t i = b.slot_index(s, e);
+      auto act = ld<T>(b.active, i) == one;
+      T along = ld<T>(b.along, i);
+      T next = inf;
+      for (int k = int(g.f_cp_along.size()) - 1; k >= 0; --k) {
+        next = select(along < T(g.f_cp_along[k]), T(g.f_cp_along[k]), next);
+      }
+      T f[Sector::kOwnFeatures] = {(T(g.f_length) - along) * inv_len,
+                                   (ld<T>(b.tas, i) - T(mid)) * T(inv_half),
+                                   ld<T>(b.accel, i) * inv_amax,
+                                   select(next == inf, one, (next - along) * inv_len),
+                                   T(g.f_code),
+                                   half_sep};
+      for (int k = 0; k < Sector::kOwnFeatures; ++k) {
+        T v = select(act, f[k], zero);
+        st<T>(b.feat, k * SP + i, v);
+        st<T>(b.obs, k * SP + i, v);
+      }
+    }
+  }
+
+  // the N closest allowed aircraft: same route (or merged), or a crossing neither has passed
+  for (int o = 0; o < b.n_slot; ++o) {
+    const int ro = sec.slot_route[o];
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+      std::size_t io = b.slot_index(o, e);
+      T nd[kMaxNeighbours], nj[kMaxNeighbours];
+      for (int k = 0; k < N; ++k) {
+        nd[k] = inf;
+        nj[k] = T(-1.0f);
+      }
+      T c2 = inf;
+      if (used[o]) {
+        T xo = ld<T>(b.x, io), yo = ld<T>(b.y, io), ao = ld<T>(b.along, io);
+        for (int j = 0; j < b.n_slot; ++j) {
+          if (j == o || !used[j]) continue;
+          std::size_t ij = b.slot_index(j, e);
+          auto aj = Lanes<T>::load(pactive + ij) == one;
+          T d2 = dist2_lane(xo, yo, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
+          c2 = select(mask_and(aj, d2 < c2), d2, c2);
+          const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
+          if (!rule.always && rule.cross_along_own_nm.empty()) continue;
+          auto allow = aj;
+          if (!rule.always) {
+            T other = Lanes<T>::load(palong + ij);
+            auto ahead = ao < T(rule.cross_along_own_nm[0]);
+            ahead = mask_and(ahead, other < T(rule.cross_along_other_nm[0]));
+            for (std::size_t c = 1; c < rule.cross_along_own_nm.size(); ++c) {
+              ahead = mask_or(ahead, mask_and(ao < T(rule.cross_along_own_nm[c]),
+                                              other < T(rule.cross_along_other_nm[c])));
+            }
+            allow = mask_and(allow, ahead);
+          }
+          // insertion into the sorted list; strict < keeps the lower slot first on ties
+          T dc = select(allow, d2, inf), jc = T(float(j));
+          if (!any(dc < nd[N - 1])) continue;
+          for (int k = 0; k < N; ++k) {
+            auto closer = dc < nd[k];
+            T kd = nd[k], kj = nj[k];
+            nd[k] = select(closer, dc, kd);
+            nj[k] = select(closer, jc, kj);
+            dc = select(closer, kd, dc);
+            jc = select(closer, kj, jc);
+          }
+        }
+      }
+      // neighbour blocks: (distance, separation minimum, the neighbour's I), zero when missing
+      // (and for a free ownship slot, whatever its lane computed)
+      auto own_active = ld<T>(b.active, io) == one;
+      for (int k = 0; k < N; ++k) {
+        auto valid = mask_and(own_active, nd[k] < inf);
+        std::size_t base = std::size_t(Sector::kOwnFeatures + Sector::kNeighbourFeatures * k) * SP + io;
+        T dfeat = vmin(vsqrt(nd[k]) * inv_dist, two) - one;
+        st<T>(b.obs, base, select(valid, dfeat, zero));
+        st<T>(b.obs, base + SP, select(valid, sep_feat, zero));
+        T slot = select(valid, nj[k], T(-1.0f));
+        for (int f = 0; f < Sector::kOwnFeatures; ++f) {
+          st<T>(b.obs, base + (2 + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
+        }
+        st<T>(b.nb_mask, k * SP + io, select(valid, one, zero));
+      }
+      // the closest aircraft (any, and among the filtered neighbours) for the reward stage
+      st<T>(b.closest_nb, io, select(own_active, vsqrt(nd[0]), inf));
+      auto stayed = mask_and(ld<T>(b.acted, io) == one, ld<T>(b.departed, io) == zero);
+      st<T>(b.closest, io, select(stayed, vsqrt(c2), ld<T>(b.closest, io)));
+    }
+  }
+}
+
+}  // namespace
+
+void observe_scalar(BatchState& b, const Sector& sec, Block blk) { observe_t<float>(b, sec, blk); }
+void observe_simd(BatchState& b, const Sector& sec, Block blk) { observe_t<VF>(b, sec, blk); }
+}  // namespace airlane::kernels

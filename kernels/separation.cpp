@@ -1,0 +1,100 @@
+// Separation: the pairs that can lose separation within a step (an exact distance bound), the
+// loss-of-separation check at every sub-step, and removals.
+#include <cmath>
+
+#include "kernels/block.hpp"
+#include "kernels/events.hpp"
+#include "kernels/rules.hpp"
+
+namespace airlane::kernels {
+
+namespace {
+
+using core::BatchState;
+using core::Sector;
+
+template <class T>
+int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
+  // each aircraft flies at most tas_max for one decision interval
+  const core::Scenario& sc = sec.scenario;
+  const double reach = sc.separation_nm + 2.0 * sec.tas_max_kt * sc.decision_interval_s / 3600.0 + 0.01;
+  const T reach2(float(reach * reach)), one(1.0f);
+  std::array<bool, Sector::kMaxSlots> used;
+  slots_in_use<T>(b, blk, used);
+  int n = 0;
+  for (std::size_t p = 0; p < sec.los_pairs.size(); ++p) {
+    auto [i_slot, j_slot] = sec.los_pairs[p];
+    if (!used[i_slot] || !used[j_slot]) continue;
+    bool near = false;
+    for (int e = blk.e0; e < blk.e1 && !near; e += kW<T>) {
+      std::size_t i = b.slot_index(i_slot, e), k = b.slot_index(j_slot, e);
+      T d2 = dist2_lane(ld<T>(b.x, i), ld<T>(b.y, i), ld<T>(b.x, k), ld<T>(b.y, k));
+      near = any(mask_and(mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one), d2 < reach2));
+    }
+    if (near) pairs[n++] = int32_t(p);
+  }
+  return n;
+}
+
+template <class T>
+void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
+  const T sep2(float(sec.scenario.separation_nm * sec.scenario.separation_nm)), one(1.0f);
+  std::array<bool, Sector::kMaxSlots> used;
+  slots_in_use<T>(b, blk, used);
+  if (list) {
+    // aircraft that entered during the step were not seen by near_pairs: add all their pairs once
+    for (int s = 0; s < b.n_slot; ++s) {
+      if (!used[s] || list->slot_added[s]) continue;
+      bool fresh = false;
+      for (int e = blk.e0; e < blk.e1; e += kW<T>) fresh = fresh || any(ld<T>(b.fresh, b.slot_index(s, e)) == one);
+      if (!fresh) continue;
+      list->slot_added[s] = 1;
+      AIRLANE_ASSERT(list->n + int(sec.slot_los_pairs[s].size()) <= list->capacity);
+      for (int p : sec.slot_los_pairs[s]) list->pairs[list->n++] = p;
+    }
+  }
+  auto check = [&](int p, int q) {
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+      std::size_t i = b.slot_index(p, e), k = b.slot_index(q, e);
+      T d2 = dist2_lane(ld<T>(b.x, i), ld<T>(b.y, i), ld<T>(b.x, k), ld<T>(b.y, k));
+      // strict < (DAIDALUS): 3.000 nmi is not LOS
+      auto m = mask_and(mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one), d2 < sep2);
+      if (any(m)) for_set_lanes(m, e, [&](int lane) { on_los(b, sec, p, q, lane); });
+    }
+  };
+  if (list) {
+    // a pair listed twice (near, and added for a fresh slot) is checked twice: on_los is idempotent
+    for (int k = 0; k < list->n; ++k) {
+      auto [p, q] = sec.los_pairs[list->pairs[k]];
+      if (used[p] && used[q]) check(p, q);
+    }
+  } else {
+    for (auto [p, q] : sec.los_pairs) {
+      if (used[p] && used[q]) check(p, q);
+    }
+  }
+  if (sec.scenario.on_conflict != core::OnConflict::kRemove) return;
+  // removals: every pending aircraft leaves; partners still count for each other's closest
+  // distance until the whole sub-step's removals are done
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int s = 0; s < b.n_slot; ++s) {
+      if (!used[s]) continue;
+      for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+        auto m = ld<T>(b.pending_remove, b.slot_index(s, e)) == one;
+        if (!any(m)) continue;
+        for_set_lanes(m, e, [&](int lane) {
+          if (pass == 0) depart(b, sec, s, lane, true);
+          else b.pending_remove[b.slot_index(s, lane)] = 0.0f;
+        });
+      }
+    }
+  }
+}
+
+}  // namespace
+
+int near_pairs_scalar(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) { return near_pairs_t<float>(b, sec, blk, pairs); }
+int near_pairs_simd(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) { return near_pairs_t<VF>(b, sec, blk, pairs); }
+void separation_scalar(BatchState& b, const Sector& sec, Block blk, PairList* l) { separation_t<float>(b, sec, blk, l); }
+void separation_simd(BatchState& b, const Sector& sec, Block blk, PairList* l) { separation_t<VF>(b, sec, blk, l); }
+}  // namespace airlane::kernels

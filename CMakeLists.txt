@@ -76,7 +76,7 @@ target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/trainer.cpp train/evaluate.cpp)
+  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/trainer.cpp train/evaluate.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen)
 # our own threads split the batch; Eigen must not start its own inside them
 target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)

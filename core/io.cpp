@@ -1,57 +1,120 @@
 #include "core/io.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <filesystem>
 
 namespace airlane::core {
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+IoError io_error(const std::string& path, const std::string& what, int err) {
+  return IoError(fmt::format("{}: {} ({})", path, what, std::strerror(err)));
+}
+
+namespace {
+
+// fsync of the directory holding `path`, so that a rename into it survives a power loss
+void sync_parent_dir(const std::string& path) {
+  std::string dir = std::filesystem::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) throw io_error(dir, "cannot open directory to sync", errno);
+  int rc = ::fsync(fd);
+  int err = errno;
+  ::close(fd);
+  // some filesystems cannot fsync a directory (EINVAL): the rename is as durable as they allow
+  if (rc != 0 && err != EINVAL) throw io_error(dir, "cannot sync directory", err);
+}
+
+}  // namespace
+
+OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
+  if (path_ == "-") {
+    f_ = stdout;
+    is_stdout_ = true;
+    return;
+  }
+  struct stat st {};
+  if (::stat(path_.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) throw io_error(path_, "cannot write", EISDIR);
+  if (::stat(path_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    // a FIFO, device or socket: written in place (replacing it would destroy the node)
+    f_ = std::fopen(path_.c_str(), "wb");
+    if (!f_) throw io_error(path_, "cannot open for writing", errno);
+    return;
+  }
   tmp_ = fmt::format("{}.tmp.{}", path_, ::getpid());
   f_ = std::fopen(tmp_.c_str(), "wb");
-  if (!f_) throw IoError(fmt::format("{}: cannot create ({})", tmp_, std::strerror(errno)));
+  if (!f_) throw io_error(path_, "cannot create", errno);
 }
 
-AtomicFile::~AtomicFile() {
-  if (f_) {
-    std::fclose(f_);
-    std::remove(tmp_.c_str());
-  }
-}
-
-void AtomicFile::write(const void* data, std::size_t n) {
-  if (n && std::fwrite(data, 1, n, f_) != n) throw IoError(fmt::format("{}: write failed ({})", tmp_, std::strerror(errno)));
-}
-
-void AtomicFile::commit() {
-  if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0) {
-    throw IoError(fmt::format("{}: flush failed ({})", tmp_, std::strerror(errno)));
-  }
+OutputFile::~OutputFile() {
+  if (!f_ || is_stdout_) return;
   std::fclose(f_);
-  f_ = nullptr;
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    std::string why = std::strerror(errno);
-    std::remove(tmp_.c_str());
-    throw IoError(fmt::format("{}: cannot rename into place ({})", path_, why));
+  if (!tmp_.empty()) std::remove(tmp_.c_str());
+}
+
+void OutputFile::write(const void* data, std::size_t n) {
+  if (n && std::fwrite(data, 1, n, f_) != n) throw io_error(path_, "write failed", errno);
+}
+
+void OutputFile::commit() {
+  if (std::fflush(f_) != 0) throw io_error(path_, "write failed", errno);
+  if (is_stdout_) return;
+  if (tmp_.empty()) {
+    std::FILE* f = f_;
+    f_ = nullptr;
+    if (std::fclose(f) != 0) throw io_error(path_, "write failed", errno);
+    return;
   }
+  if (::fsync(::fileno(f_)) != 0) throw io_error(path_, "cannot sync", errno);
+  std::FILE* f = f_;
+  f_ = nullptr;
+  if (std::fclose(f) != 0) {
+    int err = errno;
+    std::remove(tmp_.c_str());
+    throw io_error(path_, "write failed", err);
+  }
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    int err = errno;
+    std::remove(tmp_.c_str());
+    throw io_error(path_, "cannot rename into place", err);
+  }
+  sync_parent_dir(path_);
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
-  AtomicFile f(path);
+  OutputFile f(path);
   f.write(content);
   f.commit();
 }
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(fmt::format("{}: cannot open file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw io_error(path, "cannot open", errno);
+  std::string out;
+  char buf[1 << 16];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  bool bad = std::ferror(f);
+  int err = errno;
+  std::fclose(f);
+  if (bad) throw io_error(path, "read error", err == 0 ? EIO : err);
+  return out;
+}
+
+nlohmann::json parse_json(const std::string& text, const std::string& source) {
+  try {
+    return nlohmann::json::parse(text, nullptr, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    // nlohmann's message carries "line L, column C"
+    std::string what = e.what();
+    auto pos = what.find("parse error");
+    throw InputError(fmt::format("{}: {}", source, pos == std::string::npos ? what : what.substr(pos)));
+  }
 }
 
 }  // namespace airlane::core

@@ -1,5 +1,7 @@
 #include "core/scenario.hpp"
 
+#include "core/io.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -23,7 +25,7 @@ class Reader {
   explicit Reader(std::string source) : source_(std::move(source)) {}
 
   [[noreturn]] void fail(const std::string& field, const std::string& what) const {
-    throw ScenarioError(fmt::format("{}: {}: {}", source_, field, what));
+    throw InputError(fmt::format("{}: {}: {}", source_, field, what));
   }
 
   void only_keys(const json& obj, const std::string& field, std::set<std::string> allowed) const {
@@ -198,26 +200,10 @@ Scenario read_scenario(const Reader& r, const json& doc) {
 
 Scenario parse_scenario(const std::string& json_text, const std::string& source) {
   Reader r(source);
-  json doc;
-  try {
-    doc = json::parse(json_text, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
-    // nlohmann's message carries "line L, column C"
-    std::string what = e.what();
-    auto pos = what.find("parse error");
-    throw ScenarioError(fmt::format("{}: {}", source, pos == std::string::npos ? what : what.substr(pos)));
-  }
-  return read_scenario(r, doc);
+  return read_scenario(r, parse_json(json_text, source));
 }
 
-Scenario load_scenario_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(fmt::format("{}: cannot open file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw ScenarioError(fmt::format("{}: read error", path));
-  return parse_scenario(ss.str(), path);
-}
+Scenario load_scenario_file(const std::string& path) { return parse_scenario(read_file(path), path); }
 
 std::vector<std::string> builtin_scenario_names() {
   std::vector<std::string> names;
@@ -232,7 +218,7 @@ Scenario load_scenario(const std::string& name_or_path) {
   if (name_or_path.find('/') == std::string::npos && name_or_path.find(".json") == std::string::npos) {
     std::string list;
     for (const auto& n : builtin_scenario_names()) list += (list.empty() ? "" : ", ") + n;
-    throw ScenarioError(fmt::format("{}: not a built-in scenario ({}) nor a .json file", name_or_path, list));
+    throw InputError(fmt::format("{}: not a built-in scenario ({}) nor a .json file", name_or_path, list));
   }
   return load_scenario_file(name_or_path);
 }

@@ -5,12 +5,9 @@
 #include <string>
 #include <vector>
 
-namespace airlane::core {
+#include "core/error.hpp"
 
-// a file or field error: "FILE: FIELD: what was expected" (the command exits 2 on it)
-struct ScenarioError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+namespace airlane::core {
 
 struct Point {
   double x_nm = 0, y_nm = 0;

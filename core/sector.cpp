@@ -70,7 +70,7 @@ bool meet(const Leg& la, const Leg& lb, Meeting& m, const std::string& names) {
       return false;
     }
     if ((sx * rx + sy * ry) < 0) {
-      throw ScenarioError(fmt::format("{}: share a leg in opposite directions (head-on on one path), which "
+      throw InputError(fmt::format("{}: share a leg in opposite directions (head-on on one path), which "
                                       "this model cannot separate; expected crossing or merging routes", names));
     }
     m.overlap = true;
@@ -165,7 +165,7 @@ Sector build_sector(const Scenario& s) {
       }
       bool merged = merge_end >= 0;
       if (merged && std::fabs(merge_end - sec.routes[a].length_nm) > 1e-6) {
-        throw ScenarioError(fmt::format("{}: share a stretch and then split again; expected routes that, "
+        throw InputError(fmt::format("{}: share a stretch and then split again; expected routes that, "
                                         "once joined, share the rest of their path", names));
       }
       std::vector<ConflictPoint> found;
@@ -269,7 +269,7 @@ Sector build_sector(const Scenario& s) {
     g.f_code = nr > 1 ? float(2.0 * r / (nr - 1) - 1.0) : 0.0f;
   }
   if (sec.n_slot > Sector::kMaxSlots) {
-    throw ScenarioError(fmt::format("{}: routes: need {} aircraft slots, more than the {} supported; expected "
+    throw InputError(fmt::format("{}: routes: need {} aircraft slots, more than the {} supported; expected "
                                     "fewer routes, shorter routes or longer inter-arrival gaps",
                                     s.source, sec.n_slot, Sector::kMaxSlots));
   }

@@ -67,7 +67,7 @@ struct Sector {
   int los_bucket(int route_a, int route_b, double x_nm, double y_nm) const;
 };
 
-// derives geometry and the slot layout; throws ScenarioError on geometry it cannot model
+// derives geometry and the slot layout; throws InputError on geometry it cannot model
 Sector build_sector(const Scenario& s);
 
 }  // namespace airlane::core

@@ -12,7 +12,7 @@ Baseline parse_baseline(const std::string& name) {
   if (name == "hold") return Baseline::kHold;
   if (name == "random") return Baseline::kRandom;
   if (name == "rule") return Baseline::kRule;
-  throw std::invalid_argument("unknown baseline \"" + name + "\" (expected hold, random or rule)");
+  throw core::InputError("unknown baseline \"" + name + "\" (expected hold, random or rule)");
 }
 
 const char* baseline_name(Baseline b) {

@@ -12,7 +12,7 @@ using core::BatchState;
 using core::Sector;
 
 enum class Baseline { kHold, kRandom, kRule };
-Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"; throws std::invalid_argument
+Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"; throws core::InputError
 const char* baseline_name(Baseline b);
 
 struct RuleParams {

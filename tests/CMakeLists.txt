@@ -14,6 +14,7 @@ airlane_test(test_core unit core/test_atmosphere.cpp core/test_rng.cpp core/test
 airlane_test(test_kernels unit kernels/test_kinematics.cpp kernels/test_separation.cpp kernels/test_neighbours.cpp
   kernels/test_reward.cpp kernels/test_episode.cpp)
 airlane_test(test_parity parity kernels/test_parity.cpp)
+airlane_test(test_golden parity kernels/test_golden.cpp)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS cli)

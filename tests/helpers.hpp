@@ -54,7 +54,11 @@ inline std::string data_path(const std::string& rel) { return std::string(AIRLAN
 
 namespace airlane::test {
 
-// a new aircraft in slot s of instance e, as spawn_due would make it, at `along` with `tas_kt`
+// a new aircraft in slot s of instance e at `along` with `tas_kt`. Not kernels::spawn_due on
+// purpose: that one spawns at along 0 into the route's lowest free slot, at the arrival time the
+// keyed draws give, within the episode's aircraft budget; these tests need a chosen slot, place,
+// speed and moment. What the kernels read of a new aircraft is set here the same way (active, id,
+// initial TAS, counts); the spawn itself is tested on its own in test_episode.cpp.
 inline void add_aircraft(core::BatchState& b, const core::Sector& sec, int s, int e, double along, double tas_kt) {
   std::size_t i = b.slot_index(s, e);
   REQUIRE(b.active[i] == 0.0f);

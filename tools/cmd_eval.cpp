@@ -29,7 +29,7 @@ void add_eval(CLI::App& app) {
                                             : core::load_scenario(o->scenario);
     core::Sector sec = core::build_sector(sc);
     if (train::shape_for(sec).nb != lp.policy->shape().nb) {
-      throw std::invalid_argument(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", o->policy,
+      throw core::InputError(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", o->policy,
                                               lp.policy->shape().nb, sc.name, train::shape_for(sec).nb));
     }
     std::string mode = o->sample ? "sampled" : "greedy";

@@ -41,7 +41,7 @@ void add_sim(CLI::App& app) {
     std::unique_ptr<PolicyDump> pdump;
     if (!o->dump_policy.empty()) {
       train::PolicyController* pc = policy_controller(ctl.get());
-      if (!pc) throw std::invalid_argument("--dump-policy needs --policy CHECKPOINT");
+      if (!pc) throw core::InputError("--dump-policy needs --policy CHECKPOINT");
       pdump = std::make_unique<PolicyDump>(o->dump_policy, sec, o->episodes, *pc);
     }
     kernels::StepHook hook = [&](const core::BatchState& b, const int32_t* a) {

@@ -30,12 +30,12 @@ std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, 
     return std::make_unique<kernels::BaselineController>(kernels::parse_baseline(policy));
   }
   if (policy.find('/') == std::string::npos && policy.find('.') == std::string::npos) {
-    throw std::invalid_argument("unknown baseline \"" + policy + "\" (expected hold, random, rule or a checkpoint file)");
+    throw core::InputError("--policy: unknown baseline \"" + policy + "\" (expected hold, random, rule or a checkpoint file)");
   }
   auto lp = train::load_policy(policy, 0);
   train::NetShape want = train::shape_for(sec);
   if (lp.policy->shape().nb != want.nb) {
-    throw std::invalid_argument(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", policy,
+    throw core::InputError(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", policy,
                                             lp.policy->shape().nb, sec.scenario.name, want.nb));
   }
   return std::make_unique<CheckpointController>(std::move(lp), greedy, seed);

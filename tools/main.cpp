@@ -7,7 +7,6 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
-#include "train/checkpoint.hpp"
 
 namespace airlane::tools {
 int g_exit_code = 0;
@@ -34,13 +33,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;
-  } catch (const core::ScenarioError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
-  } catch (const train::CheckpointError& e) {
+  } catch (const core::InputError& e) {  // scenarios, configs, options, checkpoints
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const core::IoError& e) {

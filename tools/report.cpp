@@ -83,7 +83,7 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
 }
 
 struct TrajectoryDump::Impl {
-  core::AtomicFile file;
+  core::OutputFile file;
   const core::Sector& sec;
   int max_episode;
   std::string buf;
@@ -123,7 +123,7 @@ void TrajectoryDump::on_step(const core::BatchState& b, const int32_t* actions) 
 }
 
 struct PolicyDump::Impl {
-  core::AtomicFile file;
+  core::OutputFile file;
   const core::Sector& sec;
   int max_episode;
   train::PolicyController& pc;

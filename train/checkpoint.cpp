@@ -37,29 +37,71 @@ void put_section(std::string& out, uint32_t tag, const void* data, std::size_t n
 
 }  // namespace
 
-nlohmann::json checkpoint_conf(const Checkpoint& ck, const std::string& path) {
+ObsScales ObsScales::of(const core::Sector& sec) {
+  ObsScales o;
+  o.route_nm = sec.max_route_nm;
+  o.tas_min_kt = sec.tas_min_kt;
+  o.tas_max_kt = sec.tas_max_kt;
+  o.accel_kt_s = sec.scenario.accel_kt_s;
+  return o;
+}
+
+nlohmann::json CheckpointMeta::to_json() const {
+  const ObsScales& o = obs_scales;
+  return {{"config", config_to_json(config)},
+          {"scenario", scenario},
+          {"shape", {{"own", shape.own}, {"nb", shape.nb}, {"enc", shape.enc}, {"hidden", shape.hidden},
+                     {"actions", shape.actions}}},
+          {"iteration", iteration},
+          {"best_score", best_score},
+          {"elapsed_s", elapsed_s},
+          {"seconds_to_best", seconds_to_best},
+          {"agent_steps", agent_steps},
+          {"obs_scales", {{"distance_nm", o.distance_nm}, {"separation_nm", o.separation_nm}, {"route_nm", o.route_nm},
+                          {"tas_min_kt", o.tas_min_kt}, {"tas_max_kt", o.tas_max_kt}, {"accel_kt_s", o.accel_kt_s}}}};
+}
+
+CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::string& path) {
+  nlohmann::json j;
   try {
-    return nlohmann::json::parse(ck.conf_json);
+    j = nlohmann::json::parse(text);
   } catch (const std::exception&) {
     throw CheckpointError(path + ": corrupted configuration section");
   }
-}
-
-NetShape checkpoint_shape(const Checkpoint& ck, const std::string& path) {
-  nlohmann::json conf = checkpoint_conf(ck, path);
-  NetShape s;
+  CheckpointMeta m;
+  const char* field = "config";
   try {
-    const auto& j = conf.at("shape");
-    s.own = j.at("own");
-    s.nb = j.at("nb");
-    s.enc = j.at("enc");
-    s.hidden = j.at("hidden");
-    s.actions = j.at("actions");
+    m.config = preset_config("default");
+    apply_config(m.config, j.at("config"), path + ": configuration section: config");
+    field = "scenario";
+    m.scenario = j.at("scenario");
+    field = "shape";
+    const auto& s = j.at("shape");
+    m.shape.own = s.at("own");
+    m.shape.nb = s.at("nb");
+    m.shape.enc = s.at("enc");
+    m.shape.hidden = s.at("hidden");
+    m.shape.actions = s.at("actions");
+    field = "iteration";
+    m.iteration = j.at("iteration");
+    field = "best_score";
+    m.best_score = j.at("best_score");
+    field = "elapsed_s";
+    m.elapsed_s = j.at("elapsed_s");
+    field = "seconds_to_best";
+    m.seconds_to_best = j.at("seconds_to_best");
+    field = "agent_steps";
+    m.agent_steps = j.at("agent_steps");
+    field = "obs_scales";
+    const auto& o = j.at("obs_scales");
+    m.obs_scales = {o.at("distance_nm"), o.at("separation_nm"), o.at("route_nm"),
+                    o.at("tas_min_kt"),  o.at("tas_max_kt"),    o.at("accel_kt_s")};
+  } catch (const core::InputError&) {
+    throw;
   } catch (const std::exception&) {
-    throw CheckpointError(path + ": configuration section lacks the network shape");
+    throw CheckpointError(fmt::format("{}: configuration section: {}: missing or malformed", path, field));
   }
-  if (ParamLayout(s).total != ck.params.size()) throw CheckpointError(path + ": parameter count does not match the shape");
-  return s;
+  return m;
 }
 
 uint32_t crc32(const void* data, std::size_t n, uint32_t crc) {
@@ -71,8 +113,8 @@ uint32_t crc32(const void* data, std::size_t n, uint32_t crc) {
 }
 
 void save_checkpoint(const std::string& path, const Checkpoint& ck) {
-  std::string payload;
-  put_section(payload, kConf, ck.conf_json.data(), ck.conf_json.size());
+  std::string payload, conf = ck.meta.to_json().dump();
+  put_section(payload, kConf, conf.data(), conf.size());
   put_section(payload, kParm, ck.params.data(), ck.params.size() * 4);
   put_section(payload, kLive, ck.live_params.data(), ck.live_params.size() * 4);
   std::string adam(8, '\0');
@@ -88,19 +130,14 @@ void save_checkpoint(const std::string& path, const Checkpoint& ck) {
   head.append(reinterpret_cast<const char*>(&version), 4);
   head.append(reinterpret_cast<const char*>(&crc), 4);
   head.append(reinterpret_cast<const char*>(&len), 8);
-  core::AtomicFile f(path);
+  core::OutputFile f(path);
   f.write(head);
   f.write(payload);
   f.commit();
 }
 
 Checkpoint load_checkpoint(const std::string& path) {
-  std::string bytes;
-  try {
-    bytes = core::read_file(path);
-  } catch (const core::IoError& e) {
-    throw CheckpointError(e.what());
-  }
+  std::string bytes = core::read_file(path);
   auto fail = [&](const std::string& what) { throw CheckpointError(fmt::format("{}: {}", path, what)); };
   if (bytes.size() < 24 || std::memcmp(bytes.data(), kMagic, 8) != 0) {
     if (bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) == 0) fail("truncated header");
@@ -131,7 +168,7 @@ Checkpoint load_checkpoint(const std::string& path) {
     if (n > bytes.size() - pos) fail("corrupted section length");
     const char* d = bytes.data() + pos;
     if (tag == kConf) {
-      ck.conf_json.assign(d, n);
+      ck.meta = CheckpointMeta::from_json(std::string(d, n), path);
       seen[0] = true;
     } else if (tag == kParm) {
       if (n % 4) fail("corrupted parameter section");
@@ -166,6 +203,7 @@ Checkpoint load_checkpoint(const std::string& path) {
   if (ck.live_params.size() != ck.params.size() || ck.adam.m.size() != ck.params.size()) {
     fail("optimiser state does not match the parameters");
   }
+  if (ParamLayout(ck.meta.shape).total != ck.params.size()) fail("parameter count does not match the shape");
   return ck;
 }
 

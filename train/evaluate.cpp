@@ -1,7 +1,5 @@
 #include "train/evaluate.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include "core/scenario.hpp"
 #include "train/checkpoint.hpp"
 
@@ -16,13 +14,12 @@ NetShape shape_for(const core::Sector& sec) {
 
 LoadedPolicy load_policy(const std::string& path, int threads) {
   Checkpoint ck = load_checkpoint(path);
-  nlohmann::json conf = checkpoint_conf(ck, path);
   LoadedPolicy lp;
-  lp.policy = std::make_unique<Policy>(checkpoint_shape(ck, path), threads);
+  lp.policy = std::make_unique<Policy>(ck.meta.shape, threads);
   lp.policy->params = ck.params;
-  lp.scenario_json = conf["scenario"].dump();
-  lp.scenario_name = conf["scenario"]["name"];
-  lp.iteration = conf["iteration"];
+  lp.scenario_json = ck.meta.scenario.dump();
+  lp.scenario_name = ck.meta.scenario_name();
+  lp.iteration = ck.meta.iteration;
   return lp;
 }
 

@@ -10,8 +10,8 @@ namespace airlane::train {
 
 void export_safetensors(const std::string& checkpoint, const std::string& out_path) {
   Checkpoint ck = load_checkpoint(checkpoint);
-  nlohmann::json conf = checkpoint_conf(ck, checkpoint);
-  NetShape s = checkpoint_shape(ck, checkpoint);
+  const CheckpointMeta& meta = ck.meta;
+  const NetShape& s = meta.shape;
   ParamLayout layout(s);
   // the export order is PyTorch's module order; offsets into the data block in that order
   const char* order[] = {"encoder.weight", "encoder.bias", "fc1.weight", "fc1.bias", "fc2.weight",
@@ -28,9 +28,9 @@ void export_safetensors(const std::string& checkpoint, const std::string& out_pa
                             {"ownship_size", std::to_string(s.own)},
                             {"neighbour_size", std::to_string(s.nb)},
                             {"input_order", "ownship, neighbours; fc1 takes [ownship, encoder(neighbours)]"},
-                            {"observation_scales", conf["obs_scales"].dump()},
-                            {"scenario", conf["scenario"]["name"].get<std::string>()},
-                            {"iteration", std::to_string(conf["iteration"].get<int64_t>())}};
+                            {"observation_scales", meta.to_json()["obs_scales"].dump()},
+                            {"scenario", meta.scenario_name()},
+                            {"iteration", std::to_string(meta.iteration)}};
   std::string h = header.dump();
   while (h.size() % 8) h += ' ';
   uint64_t n = h.size();

@@ -5,47 +5,80 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
-#include <fstream>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
-#include "tools/svg.hpp"
 #include "train/checkpoint.hpp"
 #include "train/evaluate.hpp"
+#include "train/learner.hpp"
+#include "train/rollout.hpp"
+#include "train/runlog.hpp"
 
 namespace airlane::train {
 
+void average_params(std::vector<float>& avg, const std::vector<float>& live, float ema, int64_t it) {
+  float d = std::min(ema, float(1 + it) / float(10 + it));
+  for (std::size_t k = 0; k < avg.size(); ++k) avg[k] = d * avg[k] + (1.0f - d) * live[k];
+}
+
+SelectionScore selection_score(const core::Sector& sec, Policy& pol, const TrainConfig& cfg, double best_so_far) {
+  auto score_of = [](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
+    SelectionScore s;
+    for (const auto& r : eps) {
+      s.goals += r.m.goals;
+      s.los_pairs += r.m.los_pairs;
+      s.delay_s += r.m.mean_delay_s();
+    }
+    s.episodes = int(eps.size());
+    s.goals /= s.episodes;
+    s.los_pairs /= s.episodes;
+    s.delay_s /= s.episodes;
+    s.score = s.goals - 1e-4 * std::max(0.0, s.delay_s);
+    s.confirmed = confirmed;
+    return s;
+  };
+  auto eps = evaluate_policy(sec, pol, cfg.eval_episodes, cfg.seed + kScreenSeed, true, cfg.threads);
+  SelectionScore s = score_of(eps, false);
+  if (s.score < best_so_far || cfg.confirm_episodes <= 0) return s;
+  auto more = evaluate_policy(sec, pol, cfg.confirm_episodes, cfg.seed + kConfirmSeed, true, cfg.threads);
+  eps.insert(eps.end(), more.begin(), more.end());
+  SelectionScore c = score_of(eps, true);
+  // the logged evaluation stays the screening's, comparable across iterations
+  c.goals = s.goals, c.los_pairs = s.los_pairs, c.delay_s = s.delay_s;
+  return c;
+}
+
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_sigint(int) { g_stop = true; }
+std::atomic<int> g_signal{0};
+extern "C" void on_stop_signal(int sig) { g_signal = sig; }
 
-using nlohmann::json;
+// SIGINT and SIGTERM (what batch schedulers send) ask the run to save and stop; the previous
+// handlers come back when the guard goes, also when an exception leaves the run
+class StopSignals {
+ public:
+  StopSignals() {
+    g_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  static int caught() { return g_signal.load(); }
 
-json to_json(const TrainConfig& c) {
-  const UpdateConfig& u = c.update;
-  return {{"scenario", c.scenario},       {"preset", c.preset},
-          {"envs", c.envs},               {"horizon", c.horizon},
-          {"iterations", c.iterations},   {"max_minutes", c.max_minutes},
-          {"seed", c.seed},               {"threads", c.threads},
-          {"epochs", u.epochs},           {"minibatch", u.minibatch},
-          {"gamma", u.gamma},             {"lambda", u.lambda},
-          {"normalize_adv", u.normalize_adv}, {"max_grad_norm", u.max_grad_norm},
-          {"clip", u.ppo.clip},           {"vf_coef", u.ppo.vf_coef},
-          {"adam_beta1", u.adam.beta1},   {"adam_beta2", u.adam.beta2},
-          {"adam_eps", u.adam.eps},       {"lr", c.lr},
-          {"lr_final", c.lr_final},       {"ent_coef", c.ent_coef},
-          {"ent_final", c.ent_final},     {"anneal_iterations", c.anneal_iterations},
-          {"param_ema", c.param_ema},
-          {"eval_every", c.eval_every},   {"eval_episodes", c.eval_episodes},
-          {"confirm_episodes", c.confirm_episodes},
-          {"save_every", c.save_every},   {"stop_goals", c.stop_goals}};
-}
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
 
 // schedules run on the iteration count, never on the clock, so a resumed run equals an uninterrupted one
 float anneal(float from, float to, int64_t it, int64_t n) {
@@ -53,369 +86,245 @@ float anneal(float from, float to, int64_t it, int64_t n) {
   return float(from + (to - from) * f);
 }
 
-}  // namespace
-
-void average_params(std::vector<float>& avg, const std::vector<float>& live, float ema, int64_t it) {
-  float d = std::min(ema, float(1 + it) / float(10 + it));
-  for (std::size_t k = 0; k < avg.size(); ++k) avg[k] = d * avg[k] + (1.0f - d) * live[k];
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-namespace {
+class Trainer {
+ public:
+  Trainer(const TrainConfig& cfg, const std::string& out, bool quiet)
+      : cfg_(cfg),
+        out_(out),
+        quiet_(quiet),
+        scenario_(core::load_scenario(cfg.scenario)),
+        sec_(core::build_sector(scenario_)),
+        shape_(shape_for(sec_)),
+        pol_(shape_, cfg.threads),
+        avg_(shape_, cfg.threads),
+        learner_(pol_, cfg.seed),
+        col_(sec_, cfg.envs, cfg.seed) {
+    init_params(shape_, pol_.params.data(), cfg.seed);
+    avg_.params = pol_.params;
+  }
 
-struct EpisodeRow {
-  int64_t iteration;
-  int env, episode;
-  core::EpisodeMetrics m;
+  void resume();
+  TrainResult run();
+
+ private:
+  std::string path(const char* name) const { return out_ + "/" + name; }
+  double elapsed() const { return seconds_before_ + seconds_since(start_); }
+  bool out_of_budget() const {
+    return cfg_.iterations > 0 ? iteration_ >= cfg_.iterations : elapsed() >= cfg_.max_minutes * 60;
+  }
+  bool iterate(MetricsRow& row);  // false: a non-finite value stopped the run
+  void evaluate(MetricsRow& row);
+  void save(const std::string& file);
+  void progress(const MetricsRow& row, double secs) const;
+  int fail(const std::string& what) const;
+
+  TrainConfig cfg_;
+  std::string out_;
+  bool quiet_;
+  core::Scenario scenario_;
+  core::Sector sec_;
+  NetShape shape_;
+  Policy pol_;  // the live weights the optimiser works on
+  Policy avg_;  // their moving average: evaluated, kept, exported
+  Learner learner_;
+  Collector col_;
+  Rollout ro_;
+  std::vector<FinishedEpisode> done_;
+  RunLog log_;
+  int64_t iteration_ = 0;
+  double best_score_ = -1e300, seconds_before_ = 0, seconds_to_best_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-const char* kMetricsHeader =
-    "iteration,elapsed_s,agent_steps,agent_steps_per_s,episodes,mean_goals,mean_conflicted,mean_los_pairs,"
-    "mean_delay_s,los_rate,policy_loss,value_loss,entropy,approx_kl,clip_frac,explained_var,grad_norm,lr,ent_coef,"
-    "eval_goals,eval_los_pairs,eval_delay_s";
-const char* kEpisodesHeader = "iteration,env,episode,goals,conflicted,los_pairs,spawned,delay_s";
-
-// lines of a CSV whose first column (iteration) is <= upto; the header is dropped
-std::vector<std::string> csv_rows_upto(const std::string& path, int64_t upto) {
-  std::vector<std::string> rows;
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    if (std::stoll(line.substr(0, line.find(','))) <= upto) rows.push_back(line);
+void Trainer::resume() {
+  const std::string last = path("ckpt_last.bin");
+  Checkpoint ck = load_checkpoint(last);
+  const CheckpointMeta& m = ck.meta;
+  if (m.scenario != nlohmann::json::parse(core::scenario_to_json(scenario_))) {
+    throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\"", last,
+                                      m.scenario_name(), scenario_.name));
   }
-  return rows;
+  if (m.config.envs != cfg_.envs || m.config.seed != cfg_.seed) {
+    throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {}; resume with the same", last, m.config.envs,
+                                      m.config.seed));
+  }
+  if (ck.params.size() != pol_.params.size()) throw CheckpointError(last + ": network shape mismatch");
+  pol_.params = ck.live_params;
+  avg_.params = ck.params;
+  learner_.adam = ck.adam;
+  try {
+    core::deserialize_batch(col_.env(), ck.env_state);
+  } catch (const std::runtime_error& e) {
+    throw CheckpointError(last + ": " + e.what());
+  }
+  iteration_ = m.iteration;
+  best_score_ = m.best_score;
+  seconds_before_ = m.elapsed_s;
+  seconds_to_best_ = m.seconds_to_best;
+  col_.agent_steps = m.agent_steps;
+  log_.load(out_, iteration_);
 }
 
-std::string learning_curve(const std::string& scenario, const std::vector<double>& goals, int total) {
-  std::vector<double> x(goals.size());
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = double(i + 1);
-  tools::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
-  tools::Series mean{"30-episode rolling mean", x, tools::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
-  return tools::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
-                              "goals (aircraft exited without LOS)", {raw, mean});
+void Trainer::save(const std::string& file) {
+  Checkpoint ck;
+  CheckpointMeta& m = ck.meta;
+  m.config = cfg_;
+  m.scenario = nlohmann::json::parse(core::scenario_to_json(scenario_));
+  m.shape = shape_;
+  m.iteration = iteration_;
+  m.best_score = best_score_;
+  m.elapsed_s = elapsed();
+  m.seconds_to_best = seconds_to_best_;
+  m.agent_steps = col_.agent_steps;
+  m.obs_scales = ObsScales::of(sec_);
+  ck.params = avg_.params;
+  ck.live_params = pol_.params;
+  ck.adam = learner_.adam;
+  ck.env_state = core::serialize_batch(col_.env());
+  save_checkpoint(file, ck);
+}
+
+int Trainer::fail(const std::string& what) const {
+  fmt::print(stderr, "error: non-finite {} at iteration {}; stopping, {} keeps the last good state\n", what, iteration_,
+             path("ckpt_last.bin"));
+  return 1;
+}
+
+// one rollout and one update; the episode columns of the row
+bool Trainer::iterate(MetricsRow& row) {
+  auto t0 = std::chrono::steady_clock::now();
+  double steps_before = col_.agent_steps;
+  done_.clear();
+  col_.collect(pol_, cfg_.horizon, ro_, done_);
+  for (std::size_t q = 0; q < ro_.n * std::size_t(ro_.n_in); ++q) {
+    if (!std::isfinite(ro_.obs[q])) return fail("observation"), false;
+  }
+  row.rollout_s = seconds_since(t0);
+  auto t1 = std::chrono::steady_clock::now();
+  row.lr = anneal(cfg_.lr, cfg_.lr_final, iteration_, cfg_.anneal_iterations);
+  row.ent_coef = anneal(cfg_.ent_coef, cfg_.ent_final, iteration_, cfg_.anneal_iterations);
+  std::vector<float> params_before = pol_.params;
+  AdamState adam_before = learner_.adam;
+  UpdateStats us = learner_.update(ro_, cfg_.update, float(row.lr), float(row.ent_coef), iteration_);
+  if (!us.nonfinite.empty()) {
+    pol_.params = params_before;
+    learner_.adam = adam_before;
+    return fail(us.nonfinite), false;
+  }
+  ++iteration_;
+  average_params(avg_.params, pol_.params, cfg_.param_ema, iteration_);
+  row.update_s = seconds_since(t1);
+  const PpoStats& p = us.ppo;
+  double pn = std::max(1.0, p.n);
+  row.iteration = double(iteration_);
+  row.agent_steps = col_.agent_steps;
+  row.agent_steps_per_s = (col_.agent_steps - steps_before) / seconds_since(t0);
+  row.policy_loss = p.policy_loss / pn, row.value_loss = p.value_loss / pn, row.entropy = p.entropy / pn;
+  row.approx_kl = p.approx_kl / pn, row.clip_frac = p.clip_frac / pn;
+  row.explained_var = us.explained_var, row.grad_norm = us.grad_norm;
+  // the episodes that finished during this rollout (nan when none)
+  double g = 0, c = 0, l = 0, d = 0, spawned = 0;
+  for (const auto& f : done_) {
+    g += f.m.goals, c += f.m.conflicted, l += f.m.los_pairs, d += f.m.mean_delay_s(), spawned += f.m.spawned;
+    log_.episodes.push_back({iteration_, f.env, f.episode, f.m.goals, f.m.conflicted, f.m.los_pairs, f.m.spawned,
+                             f.m.mean_delay_s()});
+  }
+  double ne = done_.empty() ? NAN : double(done_.size());
+  row.episodes = double(done_.size());
+  row.mean_goals = g / ne, row.mean_conflicted = c / ne, row.mean_los_pairs = l / ne, row.mean_delay_s = d / ne;
+  row.los_rate = spawned > 0 ? c / spawned : 0.0;
+  return true;
+}
+
+// greedy evaluation of the averaged policy on held-out seeds; the best one is kept
+void Trainer::evaluate(MetricsRow& row) {
+  row.eval_goals = row.eval_los_pairs = row.eval_delay_s = NAN;
+  if (iteration_ % cfg_.eval_every != 0 && !out_of_budget()) return;
+  auto t0 = std::chrono::steady_clock::now();
+  SelectionScore s = selection_score(sec_, avg_, cfg_, best_score_);
+  row.eval_goals = s.goals, row.eval_los_pairs = s.los_pairs, row.eval_delay_s = s.delay_s;
+  // a tie goes to the later (longer trained) policy
+  if (s.score >= best_score_) {
+    best_score_ = s.score;
+    seconds_to_best_ = elapsed();
+    save(path("ckpt_best.bin"));
+  }
+  row.eval_s = seconds_since(t0);
+}
+
+void Trainer::progress(const MetricsRow& r, double secs) const {
+  if (quiet_) return;
+  double remaining = cfg_.iterations > 0 ? double(cfg_.iterations - iteration_) * secs : cfg_.max_minutes * 60 - elapsed();
+  remaining = std::max(0.0, remaining);
+  std::string line = fmt::format(
+      "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | ETA {:>4.0f}:{:02.0f}",
+      iteration_, log_.episodes.size(), r.agent_steps_per_s / 1e6,
+      std::isnan(r.mean_goals) ? std::string("-") : fmt::format("{:.2f}", r.mean_goals),
+      r.episodes > 0 ? fmt::format("{:.2f}%", 100 * r.los_rate) : std::string("-"),
+      std::isnan(r.eval_goals) ? std::string("-") : fmt::format("{:.2f}", r.eval_goals), std::floor(remaining / 60),
+      std::fmod(remaining, 60.0));
+  if (::isatty(STDOUT_FILENO)) fmt::print("\r{}", line);
+  else fmt::print("{}\n", line);
+  std::fflush(stdout);
+}
+
+TrainResult Trainer::run() {
+  TrainResult result;
+  core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
+  core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario_) + "\n");
+  if (!quiet_) {
+    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {} threads, seed {}{}\n", out_,
+               scenario_.name, cfg_.preset, cfg_.envs, cfg_.horizon, pol_.threads(), cfg_.seed,
+               iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
+  }
+  StopSignals signals;
+  start_ = std::chrono::steady_clock::now();
+  while (!out_of_budget() && !StopSignals::caught()) {
+    auto t0 = std::chrono::steady_clock::now();
+    MetricsRow row;
+    if (!iterate(row)) return result.exit_code = 1, result;
+    evaluate(row);
+    auto t1 = std::chrono::steady_clock::now();
+    if (iteration_ % cfg_.save_every == 0 || out_of_budget()) {
+      log_.write(out_, scenario_.name, scenario_.aircraft_per_episode);
+      save(path("ckpt_last.bin"));
+    }
+    row.save_s = seconds_since(t1);
+    row.elapsed_s = elapsed();
+    log_.metrics.push_back(row);
+    progress(row, seconds_since(t0));
+    if (cfg_.stop_goals > 0 && !std::isnan(row.eval_goals) && row.eval_goals >= cfg_.stop_goals) break;
+  }
+  log_.write(out_, scenario_.name, scenario_.aircraft_per_episode);
+  save(path("ckpt_last.bin"));
+  if (!quiet_ && ::isatty(STDOUT_FILENO)) fmt::print("\n");
+  result.best_checkpoint = path("ckpt_best.bin");
+  result.best_score = best_score_;
+  result.seconds_to_best = seconds_to_best_;
+  if (int sig = StopSignals::caught()) {
+    fmt::print(stderr, "{}: saved {} at iteration {}; continue with --resume\n",
+               sig == SIGTERM ? "terminated" : "interrupted", path("ckpt_last.bin"), iteration_);
+    result.exit_code = 128 + sig;
+  } else if (!quiet_) {
+    fmt::print("done: {} iterations in {:.1f} s; best evaluation {:.3f} goals at {:.1f} s ({})\n", iteration_, elapsed(),
+               best_score_, seconds_to_best_, result.best_checkpoint);
+  }
+  return result;
 }
 
 }  // namespace
 
-TrainConfig preset_config(const std::string& name) {
-  TrainConfig c;
-  c.preset = name;
-  if (name == "default") return c;
-  if (name == "paper") {
-    // Brittain & Wei 2019 / the authors' code: lr 1e-4, gamma 0.99, clip 0.2, Monte-Carlo returns
-    // (lambda = 1), advantages normalised, 8 epochs over all transitions of ~5 episodes, entropy 1e-4
-    c.envs = 5;
-    c.horizon = 400;
-    c.update.epochs = 8;
-    c.update.minibatch = 1 << 30;  // one minibatch: all transitions
-    c.update.lambda = 1.0f;
-    c.update.max_grad_norm = 1e9;
-    c.update.adam.eps = 1e-7f;  // Keras' default
-    c.lr = c.lr_final = 1e-4f;
-    c.ent_coef = c.ent_final = 1e-4f;
-    c.param_ema = 0;  // the weights as trained
-    c.update.ppo.vf_coef = 0.5f;
-    return c;
-  }
-  throw std::invalid_argument("unknown preset \"" + name + "\" (expected default or paper)");
-}
-
-void apply_config_json(TrainConfig& c, const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text, nullptr, true, true);
-  } catch (const json::parse_error& e) {
-    std::string w = e.what();
-    throw core::ScenarioError(fmt::format("{}: {}", source, w.substr(w.find("parse error"))));
-  }
-  if (!j.is_object()) throw core::ScenarioError(source + ": (top level): expected a JSON object");
-  json known = to_json(c);
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    if (!known.contains(k)) throw core::ScenarioError(fmt::format("{}: {}: unknown field", source, k));
-    const json& v = *it;
-    bool want_string = known[k].is_string(), want_bool = known[k].is_boolean();
-    if ((want_string && !v.is_string()) || (want_bool && !v.is_boolean()) || (!want_string && !want_bool && !v.is_number())) {
-      throw core::ScenarioError(fmt::format("{}: {}: expected a {}, got {}", source, k,
-                                            want_string ? "string" : want_bool ? "boolean" : "number", v.dump()));
-    }
-    if (v.is_number() && (!std::isfinite(v.get<double>()) || v.get<double>() < 0)) {
-      throw core::ScenarioError(fmt::format("{}: {}: expected a non-negative number, got {}", source, k, v.dump()));
-    }
-    known[k] = v;
-  }
-  auto& u = c.update;
-  c.scenario = known["scenario"];
-  c.preset = known["preset"];
-  c.envs = known["envs"];
-  c.horizon = known["horizon"];
-  c.iterations = known["iterations"];
-  c.max_minutes = known["max_minutes"];
-  c.seed = known["seed"];
-  c.threads = known["threads"];
-  u.epochs = known["epochs"];
-  u.minibatch = known["minibatch"];
-  u.gamma = known["gamma"];
-  u.lambda = known["lambda"];
-  u.normalize_adv = known["normalize_adv"];
-  u.max_grad_norm = known["max_grad_norm"];
-  u.ppo.clip = known["clip"];
-  u.ppo.vf_coef = known["vf_coef"];
-  u.adam.beta1 = known["adam_beta1"];
-  u.adam.beta2 = known["adam_beta2"];
-  u.adam.eps = known["adam_eps"];
-  c.lr = known["lr"];
-  c.lr_final = known["lr_final"];
-  c.ent_coef = known["ent_coef"];
-  c.ent_final = known["ent_final"];
-  c.anneal_iterations = known["anneal_iterations"];
-  c.param_ema = known["param_ema"];
-  c.eval_every = known["eval_every"];
-  c.eval_episodes = known["eval_episodes"];
-  c.confirm_episodes = known["confirm_episodes"];
-  c.save_every = known["save_every"];
-  c.stop_goals = known["stop_goals"];
-  if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.eval_episodes < 1) {
-    throw core::ScenarioError(source + ": envs, horizon, epochs, minibatch, eval_episodes: expected at least 1");
-  }
-  if (c.param_ema >= 1) {
-    throw core::ScenarioError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
-  }
-}
-
-std::string config_to_json(const TrainConfig& cfg) { return to_json(cfg).dump(2); }
-
-TrainResult run_training(const TrainConfig& cfg_in, const std::string& out, bool resume, bool quiet) {
-  namespace fs = std::filesystem;
-  TrainConfig cfg = cfg_in;
-  fs::create_directories(out);
-  const std::string last_path = out + "/ckpt_last.bin", best_path = out + "/ckpt_best.bin";
-  core::Scenario scenario = core::load_scenario(cfg.scenario);
-  core::Sector sec = core::build_sector(scenario);
-  NetShape shape = shape_for(sec);
-  Policy pol(shape, cfg.threads);
-  Learner learner(pol, cfg.seed);
-  init_params(shape, pol.params.data(), cfg.seed);
-  Policy eval_pol(shape, cfg.threads);  // holds the averaged weights
-  eval_pol.params = pol.params;
-  Collector col(sec, cfg.envs, cfg.seed);
-  int64_t iteration = 0;
-  double best_score = -1e300, seconds_before = 0, seconds_to_best = 0, agent_steps = 0;
-  std::vector<std::string> metric_rows, episode_rows;
-  std::vector<double> episode_goals;
-
-  if (resume) {
-    Checkpoint ck = load_checkpoint(last_path);
-    json conf = json::parse(ck.conf_json);
-    TrainConfig saved = preset_config("default");
-    apply_config_json(saved, conf["config"].dump(), last_path);
-    std::string saved_scenario = conf["scenario"].dump();
-    if (saved_scenario != json::parse(core::scenario_to_json(scenario)).dump()) {
-      throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\"", last_path,
-                                        conf["scenario"]["name"].get<std::string>(), scenario.name));
-    }
-    if (saved.envs != cfg.envs || saved.seed != cfg.seed) {
-      throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {}; resume with the same", last_path, saved.envs,
-                                        saved.seed));
-    }
-    if (ck.params.size() != pol.params.size()) throw CheckpointError(last_path + ": network shape mismatch");
-    pol.params = ck.live_params;
-    eval_pol.params = ck.params;
-    learner.adam = ck.adam;
-    try {
-      core::deserialize_batch(col.env(), ck.env_state);
-    } catch (const std::runtime_error& e) {
-      throw CheckpointError(last_path + ": " + e.what());
-    }
-    iteration = conf["iteration"];
-    best_score = conf["best_score"];
-    seconds_before = conf["elapsed_s"];
-    seconds_to_best = conf["seconds_to_best"];
-    agent_steps = conf["agent_steps"];
-    col.agent_steps = agent_steps;
-    metric_rows = csv_rows_upto(out + "/metrics.csv", iteration);
-    episode_rows = csv_rows_upto(out + "/episodes.csv", iteration);
-    for (const auto& r : episode_rows) {
-      std::stringstream ss(r);
-      std::string f;
-      for (int k = 0; k < 4; ++k) std::getline(ss, f, ',');
-      episode_goals.push_back(std::stod(f));
-    }
-  }
-  core::write_file_atomic(out + "/config.json", config_to_json(cfg) + "\n");
-  core::write_file_atomic(out + "/scenario.json", core::scenario_to_json(scenario) + "\n");
-
-  auto save = [&](const std::string& path, double elapsed) {
-    Checkpoint ck;
-    json conf = {{"config", to_json(cfg)},
-                 {"scenario", json::parse(core::scenario_to_json(scenario))},
-                 {"shape", {{"own", shape.own}, {"nb", shape.nb}, {"enc", shape.enc}, {"hidden", shape.hidden},
-                            {"actions", shape.actions}}},
-                 {"iteration", iteration},
-                 {"best_score", best_score},
-                 {"elapsed_s", elapsed},
-                 {"seconds_to_best", seconds_to_best},
-                 {"agent_steps", col.agent_steps},
-                 {"obs_scales", {{"distance_nm", core::Sector::kDistScaleNm}, {"separation_nm", core::Sector::kSepScaleNm},
-                                 {"route_nm", sec.max_route_nm}, {"tas_min_kt", sec.tas_min_kt},
-                                 {"tas_max_kt", sec.tas_max_kt}, {"accel_kt_s", scenario.accel_kt_s}}}};
-    ck.conf_json = conf.dump();
-    ck.params = eval_pol.params;
-    ck.live_params = pol.params;
-    ck.adam = learner.adam;
-    ck.env_state = core::serialize_batch(col.env());
-    save_checkpoint(path, ck);
-  };
-  auto write_logs = [&]() {
-    std::string m = std::string(kMetricsHeader) + "\n", e = std::string(kEpisodesHeader) + "\n";
-    for (const auto& r : metric_rows) m += r + "\n";
-    for (const auto& r : episode_rows) e += r + "\n";
-    core::write_file_atomic(out + "/metrics.csv", m);
-    core::write_file_atomic(out + "/episodes.csv", e);
-    core::write_file_atomic(out + "/curve.svg", learning_curve(scenario.name, episode_goals, scenario.aircraft_per_episode));
-  };
-
-  g_stop = false;
-  auto old_handler = std::signal(SIGINT, on_sigint);
-  const bool tty = ::isatty(STDOUT_FILENO) && !quiet;
-  const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  Rollout ro;
-  std::vector<FinishedEpisode> done;
-  TrainResult result;
-  if (!quiet) {
-    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {} threads, seed {}{}\n", out,
-               scenario.name, cfg.preset, cfg.envs, cfg.horizon, pol.threads(), cfg.seed,
-               resume ? fmt::format(", resumed at iteration {}", iteration) : "");
-  }
-  while (true) {
-    if (cfg.iterations > 0 && iteration >= cfg.iterations) break;
-    if (cfg.iterations == 0 && elapsed() >= cfg.max_minutes * 60) break;
-    if (g_stop) break;
-    auto t0 = std::chrono::steady_clock::now();
-    double steps_before = col.agent_steps;
-    done.clear();
-    col.collect(pol, cfg.horizon, ro, done);
-    for (std::size_t q = 0; q < ro.n * std::size_t(ro.n_in); ++q) {
-      if (!std::isfinite(ro.obs[q])) {
-        fmt::print(stderr, "error: non-finite observation at iteration {}; stopping, {} keeps the last good state\n",
-                   iteration, last_path);
-        result.exit_code = 1;
-        std::signal(SIGINT, old_handler);
-        return result;
-      }
-    }
-    float lr = anneal(cfg.lr, cfg.lr_final, iteration, cfg.anneal_iterations);
-    float ent = anneal(cfg.ent_coef, cfg.ent_final, iteration, cfg.anneal_iterations);
-    std::vector<float> params_before = pol.params;
-    AdamState adam_before = learner.adam;
-    UpdateStats us = learner.update(ro, cfg.update, lr, ent, iteration);
-    if (!us.nonfinite.empty()) {
-      pol.params = params_before;
-      learner.adam = adam_before;
-      fmt::print(stderr, "error: non-finite {} at iteration {}; stopping, {} keeps the last good state\n", us.nonfinite,
-                 iteration, last_path);
-      result.exit_code = 1;
-      std::signal(SIGINT, old_handler);
-      return result;
-    }
-    ++iteration;
-    average_params(eval_pol.params, pol.params, cfg.param_ema, iteration);
-    double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    double sps = (col.agent_steps - steps_before) / secs;
-    // episode metrics of the episodes that finished during this rollout
-    double g = 0, c = 0, l = 0, d = 0, spawned = 0;
-    for (const auto& f : done) {
-      g += f.m.goals;
-      c += f.m.conflicted;
-      l += f.m.los_pairs;
-      d += f.m.mean_delay_s();
-      spawned += f.m.spawned;
-      episode_goals.push_back(f.m.goals);
-      episode_rows.push_back(fmt::format("{},{},{},{},{},{},{},{:.3f}", iteration, f.env, f.episode, f.m.goals,
-                                         f.m.conflicted, f.m.los_pairs, f.m.spawned, f.m.mean_delay_s()));
-    }
-    // NaN when no episode finished in this rollout (written as nan, shown as -)
-    double ne = done.empty() ? NAN : double(done.size());
-    // greedy evaluation on held-out seeds; the best one is kept
-    double eval_goals = NAN, eval_los = NAN, eval_delay = NAN;
-    bool last_iteration = (cfg.iterations > 0 && iteration >= cfg.iterations) ||
-                          (cfg.iterations == 0 && elapsed() >= cfg.max_minutes * 60);
-    if (iteration % cfg.eval_every == 0 || last_iteration) {
-      auto mean_of = [](const std::vector<kernels::EpisodeRecord>& eps, double& goals, double& los, double& delay) {
-        goals = los = delay = 0;
-        for (const auto& r : eps) {
-          goals += r.m.goals;
-          los += r.m.los_pairs;
-          delay += r.m.mean_delay_s();
-        }
-        goals /= double(eps.size());
-        los /= double(eps.size());
-        delay /= double(eps.size());
-      };
-      auto eps = evaluate_policy(sec, eval_pol, cfg.eval_episodes, cfg.seed + 1000003, true, cfg.threads);
-      mean_of(eps, eval_goals, eval_los, eval_delay);
-      // goals first; among equals, less delay; a tie goes to the later (longer trained) policy
-      auto score_of = [](double goals, double delay) { return goals - 1e-4 * std::max(0.0, delay); };
-      double score = score_of(eval_goals, eval_delay);
-      if (score >= best_score && cfg.confirm_episodes > 0) {
-        // a candidate: scored again over more held-out episodes, so that one lucky screening does
-        // not win (the last LOS events are rarer than one per hundred episodes)
-        auto more = evaluate_policy(sec, eval_pol, cfg.confirm_episodes, cfg.seed + 2000003, true, cfg.threads);
-        eps.insert(eps.end(), more.begin(), more.end());
-        double goals, los, delay;
-        mean_of(eps, goals, los, delay);
-        score = score_of(goals, delay);
-      }
-      if (score >= best_score) {
-        best_score = score;
-        seconds_to_best = elapsed();
-        save(best_path, elapsed());
-      }
-    }
-    const PpoStats& p = us.ppo;
-    double pn = std::max(1.0, p.n);
-    metric_rows.push_back(fmt::format(
-        "{},{:.2f},{:.0f},{:.0f},{},{:.4f},{:.4f},{:.4f},{:.2f},{:.5f},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.4f},"
-        "{:.3g},{:.3g},{:.4f},{:.4f},{:.2f}",
-        iteration, elapsed(), col.agent_steps, sps, done.size(), g / ne, c / ne, l / ne, d / ne,
-        spawned > 0 ? c / spawned : 0.0, p.policy_loss / pn, p.value_loss / pn, p.entropy / pn, p.approx_kl / pn,
-        p.clip_frac / pn, us.explained_var, us.grad_norm, lr, ent, eval_goals, eval_los, eval_delay));
-    if (iteration % cfg.save_every == 0 || last_iteration) {
-      write_logs();
-      save(last_path, elapsed());
-    }
-    if (!quiet) {
-      double remaining = cfg.iterations > 0 ? (cfg.iterations - iteration) * secs : cfg.max_minutes * 60 - elapsed();
-      std::string line = fmt::format(
-          "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | "
-          "ETA {:>4.0f}:{:02.0f}",
-          iteration, episode_goals.size(), sps / 1e6, done.empty() ? std::string("-") : fmt::format("{:.2f}", g / ne),
-          spawned > 0 ? fmt::format("{:.2f}%", 100 * c / spawned) : std::string("-"),
-          std::isnan(eval_goals) ? std::string("-") : fmt::format("{:.2f}", eval_goals), std::floor(std::max(0.0, remaining) / 60),
-          std::fmod(std::max(0.0, remaining), 60.0));
-      if (tty) fmt::print("\r{}", line);
-      else fmt::print("{}\n", line);
-      std::fflush(stdout);
-    }
-    if (cfg.stop_goals > 0 && !std::isnan(eval_goals) && eval_goals >= cfg.stop_goals) break;
-  }
-  write_logs();
-  save(last_path, elapsed());
-  std::signal(SIGINT, old_handler);
-  if (tty) fmt::print("\n");
-  result.best_checkpoint = best_path;
-  result.best_score = best_score;
-  result.seconds_to_best = seconds_to_best;
-  if (g_stop) {
-    fmt::print(stderr, "interrupted: saved {} at iteration {}; continue with --resume\n", last_path, iteration);
-    result.exit_code = 130;
-  } else if (!quiet) {
-    fmt::print("done: {} iterations in {:.1f} s; best evaluation {:.3f} goals at {:.1f} s ({})\n", iteration, elapsed(),
-               best_score, seconds_to_best, best_path);
-  }
-  return result;
+TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool resume, bool quiet) {
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw core::io_error(out, "cannot create the run directory", ec.value());
+  Trainer t(cfg, out, quiet);
+  if (resume) t.resume();
+  return t.run();
 }
 
 }  // namespace airlane::train

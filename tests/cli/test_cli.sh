@@ -21,7 +21,8 @@ printf '{\n "routes": [\n  {"waypoints": [[0, 0], [1, 0]]},\n ]\n}\n' > "$tmp/co
 expect 2 "$tmp/comma.json: parse error at line 4" -- "$bin" scenario check "$tmp/comma.json"
 printf '{"routes": [{"waypoints": [[0, 0], [1, 0]], "arrival": {"choice_s": []}}]}' > "$tmp/empty.json"
 expect 2 "$tmp/empty.json: routes[0].arrival.choice_s: expected a non-empty array of gaps in seconds" -- "$bin" scenario check "$tmp/empty.json"
-expect 2 "/nonexistent.json: cannot open file" -- "$bin" scenario check /nonexistent.json
+expect 1 "/nonexistent.json: cannot open (No such file or directory)" -- "$bin" scenario check /nonexistent.json
+expect 1 "/nonexistent-config.json: cannot open (No such file or directory)" -- "$bin" train --config /nonexistent-config.json --out "$tmp/x"
 expect 2 "not a built-in scenario" -- "$bin" sim --scenario case7
 expect 2 "unknown baseline \"fast\"" -- "$bin" sim --policy fast --envs 1 --episodes 1
 expect 2 "--envs" -- "$bin" sim --envs 0
@@ -38,6 +39,31 @@ ids=$(awk -F, 'NR > 1 && $1 == 0 {print $4}' "$tmp/a.csv" | sort -un | wc -l)
 [ "$ids" -eq 30 ] || { echo "FAIL: instance 0 dumped $ids aircraft, want 30"; fail=1; }
 ls "$tmp" | grep -q tmp && { echo "FAIL: temporary file left behind"; fail=1; }
 
+# targets that are not regular files are written in place, never replaced: a FIFO streams, a
+# device node stays a device (nodes made here, never the real /dev entries), "-" is stdout
+mkfifo "$tmp/fifo"
+cat "$tmp/fifo" > "$tmp/fifo.out" &
+reader=$!
+"$bin" sim --scenario case2 --envs 3 --episodes 1 --policy random --seed 4 --dump "$tmp/fifo" > /dev/null \
+  || { echo "FAIL: dump into a FIFO"; fail=1; }
+wait $reader
+[ -p "$tmp/fifo" ] || { echo "FAIL: the FIFO was replaced"; fail=1; }
+cmp -s "$tmp/fifo.out" "$tmp/a.csv" || { echo "FAIL: FIFO stream differs from the file dump"; fail=1; }
+"$bin" sim --scenario case2 --envs 3 --episodes 1 --policy random --seed 4 --dump - > "$tmp/stdout.out" \
+  || { echo "FAIL: dump to stdout"; fail=1; }
+grep -qx "env,episode,t_s,ac,route,along_nm,x_nm,y_nm,cas_kt,tas_kt,action,reward,los,closest_nm,conflicted" "$tmp/stdout.out" \
+  || { echo "FAIL: --dump - did not write the dump to stdout"; fail=1; }
+if mknod "$tmp/null" c 1 3 2>/dev/null && mknod "$tmp/full" c 1 7 2>/dev/null && echo x > "$tmp/null" 2>/dev/null; then
+  "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp/null" > /dev/null || { echo "FAIL: dump into a device"; fail=1; }
+  [ -c "$tmp/null" ] || { echo "FAIL: the device node was replaced by a file"; fail=1; }
+  expect 1 "$tmp/full: write failed (No space left on device)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp/full"
+  [ -c "$tmp/full" ] || { echo "FAIL: the full device node was replaced"; fail=1; }
+else
+  echo "note: cannot make device nodes here (not root, or nodev); device checks skipped"
+fi
+expect 1 "$tmp/nodir/x.csv: cannot create (No such file or directory)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp/nodir/x.csv"
+expect 1 "$tmp: cannot write (Is a directory)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp"
+
 # training: Ctrl-C saves a checkpoint and exits 130; --resume continues; a bad config is refused
 "$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" > "$tmp/train.log" 2>&1 &
 pid=$!
@@ -53,6 +79,19 @@ it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
   || { echo "FAIL: resume"; cat "$tmp/resume.log"; fail=1; }
 grep -q "resumed at iteration $it" "$tmp/resume.log" || { echo "FAIL: resume did not start at $it"; fail=1; }
 [ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 2)) ] || { echo "FAIL: metrics after resume"; fail=1; }
+# SIGTERM (what batch schedulers send) saves like Ctrl-C and exits 143; the run resumes
+"$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" --resume > "$tmp/term.log" 2>&1 &
+pid=$!
+sleep 3
+kill -TERM $pid
+wait $pid
+rc=$?
+[ $rc -eq 143 ] || { echo "FAIL: SIGTERM exit code $rc, want 143"; cat "$tmp/term.log"; fail=1; }
+grep -q "terminated: saved $tmp/run/ckpt_last.bin" "$tmp/term.log" || { echo "FAIL: no save message on SIGTERM"; fail=1; }
+it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
+"$bin" train --scenario case2 --envs 8 --iterations $((it + 1)) --out "$tmp/run" --resume > "$tmp/resume2.log" 2>&1 \
+  || { echo "FAIL: resume after SIGTERM"; cat "$tmp/resume2.log"; fail=1; }
+[ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 1)) ] || { echo "FAIL: metrics after SIGTERM resume"; fail=1; }
 expect 2 "resume with the same" -- "$bin" train --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
 echo '{"lr": "fast"}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"

@@ -19,7 +19,7 @@ const std::string kGood = R"({
 std::string error_of(const std::string& text) {
   try {
     build_sector(parse_scenario(text, "f.json"));
-  } catch (const ScenarioError& e) {
+  } catch (const InputError& e) {
     return e.what();
   }
   return "";
@@ -99,16 +99,17 @@ TEST_CASE("geometry the model cannot fly is refused with the routes named") {
 }
 
 TEST_CASE("missing files and unknown names") {
+  // a file that cannot be opened is an I/O failure (exit 1), with the OS error
   try {
     load_scenario("/nonexistent/x.json");
     FAIL("no error");
-  } catch (const ScenarioError& e) {
-    CHECK(std::string(e.what()) == "/nonexistent/x.json: cannot open file");
+  } catch (const IoError& e) {
+    CHECK(std::string(e.what()) == "/nonexistent/x.json: cannot open (No such file or directory)");
   }
   try {
     load_scenario("case9");
     FAIL("no error");
-  } catch (const ScenarioError& e) {
+  } catch (const InputError& e) {
     CHECK(std::string(e.what()).find("case9: not a built-in scenario (case1, case2") == 0);
   }
 }

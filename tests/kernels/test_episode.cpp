@@ -100,9 +100,25 @@ TEST_CASE("auto-reset: what a caller sees on the step an episode ends") {
     }
   }
   CHECK(fresh == 2);
-  // the other instance is undisturbed: it runs its own first episode with its own draws
-  CHECK(b.episode[1] + b.episode_done[1] >= 0);
   CHECK(b.current[0].spawned == 2);
+  // the other instance is undisturbed by instance 0's reset and actions: flown beside an instance 0
+  // that does something else (slow throughout), it is the same bit for bit
+  core::BatchState c;
+  kernels::init_batch(c, sec, 2, 9);
+  core::AlignedVec<int32_t> a(c.n_lanes(), 1);
+  for (int s = 0; s < c.n_slot; ++s) a[c.slot_index(s, 0)] = 0;
+  for (int t = 0; t < steps; ++t) kernels::step(c, sec, a.data(), kernels::Impl::kSimd, 1);
+  CHECK(c.episode[0] == 0);  // instance 0 really was different: slow, it has not finished yet
+  for (int s = 0; s < b.n_slot; ++s) {
+    std::size_t i = b.slot_index(s, 1);
+    CHECK(b.active[i] == c.active[i]);
+    CHECK(b.along[i] == c.along[i]);
+    CHECK(b.tas[i] == c.tas[i]);
+    CHECK(b.ac_id[i] == c.ac_id[i]);
+  }
+  CHECK(b.episode[1] == c.episode[1]);
+  CHECK(b.current[1].spawned == c.current[1].spawned);
+  CHECK(b.sub_index[1] == c.sub_index[1]);
 }
 
 TEST_CASE("same seed gives the same episodes; another seed different ones") {

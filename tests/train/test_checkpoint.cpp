@@ -66,7 +66,7 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   CHECK(ca.adam.m == cb.adam.m);
   CHECK(ca.adam.t == cb.adam.t);
   CHECK(ca.env_state == cb.env_state);
-  CHECK(nlohmann::json::parse(ca.conf_json)["iteration"] == 4);
+  CHECK(ca.meta.iteration == 4);
   // the logs carry every iteration once
   std::ifstream m(b + "/metrics.csv");
   int lines = 0;
@@ -110,11 +110,17 @@ TEST_CASE("the best checkpoint's score is over the screening and the confirmatio
   auto cfg = small_config(1);  // one evaluation: always a candidate, always confirmed
   REQUIRE(train::run_training(cfg, d, false, true).exit_code == 0);
   train::Checkpoint ck = train::load_checkpoint(d + "/ckpt_best.bin");
-  double saved = nlohmann::json::parse(ck.conf_json)["best_score"];
+  double saved = ck.meta.best_score;
   core::Sector sec = core::build_sector(core::load_scenario("case2"));
   auto lp = train::load_policy(d + "/ckpt_best.bin", 2);
-  auto eps = train::evaluate_policy(sec, *lp.policy, cfg.eval_episodes, cfg.seed + 1000003, true, 2);
-  auto more = train::evaluate_policy(sec, *lp.policy, cfg.confirm_episodes, cfg.seed + 2000003, true, 2);
+  // the selection function the trainer uses gives the saved score for this policy
+  train::SelectionScore sel = train::selection_score(sec, *lp.policy, cfg, -1e300);
+  CHECK(sel.confirmed);
+  CHECK(sel.episodes == cfg.eval_episodes + cfg.confirm_episodes);
+  CHECK(sel.score == saved);
+  // and that score is the one of the screening and confirmation episodes together, recomputed here
+  auto eps = train::evaluate_policy(sec, *lp.policy, cfg.eval_episodes, cfg.seed + train::kScreenSeed, true, 2);
+  auto more = train::evaluate_policy(sec, *lp.policy, cfg.confirm_episodes, cfg.seed + train::kConfirmSeed, true, 2);
   eps.insert(eps.end(), more.begin(), more.end());
   double goals = 0, delay = 0;
   for (const auto& r : eps) {
@@ -146,15 +152,17 @@ TEST_CASE("every corruption class gets its own clear error") {
   flipped[flipped.size() / 2] ^= 0x01;
   p = write("flipped.bin", flipped);
   CHECK(error_loading(p) == p + ": CRC-32 mismatch: the file is corrupted");
-  std::string v3 = good;
-  v3[8] = 3;
-  p = write("version.bin", v3);
-  CHECK(error_loading(p) == p + ": checkpoint format version 3, this airlane reads version 2");
+  std::string v2 = good;
+  v2[8] = 2;
+  p = write("version.bin", v2);
+  CHECK(error_loading(p) == p + ": checkpoint format version 2, this airlane reads version 3");
   p = write("notckpt.bin", "hello world, this is not a checkpoint file");
   CHECK(error_loading(p) == p + ": not an airlane checkpoint (bad magic)");
   p = write("short.bin", good.substr(0, 12));
   CHECK(error_loading(p) == p + ": truncated header");
-  CHECK(error_loading(d + "/missing.bin").find("cannot open file") != std::string::npos);
+  // a file that cannot be read is an I/O failure (exit 1), not a damaged checkpoint
+  CHECK_THROWS_WITH_AS(train::load_checkpoint(d + "/missing.bin"),
+                       (d + "/missing.bin: cannot open (No such file or directory)").c_str(), core::IoError);
   // resuming with another scenario
   auto cfg = small_config(2);
   cfg.scenario = "case1";

@@ -1,0 +1,56 @@
+// Golden hashes: a fixed rollout of case1 and case2 (seed, instances, steps, random actions) must
+// hash to the committed values on every build (default, portable, scalar presets) and thread
+// count. A change here means the simulator's results changed: update the values only on purpose,
+// and say so in the commit.
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+
+#include "kernels/control.hpp"
+#include "tests/helpers.hpp"
+
+using namespace airlane;
+
+namespace {
+
+struct Golden {
+  const char* scenario;
+  uint64_t seed;
+  int envs, steps;
+  uint64_t hash;
+};
+
+// 420 (case1) and 520 (case2) decision steps: every instance finishes its first episode and starts the next (auto-reset)
+constexpr Golden kGolden[] = {
+    {"case1", 2024, 37, 420, 0x4f2ac14c348b0282ull},
+    {"case2", 7, 21, 520, 0x632c98b638be6f57ull},
+};
+
+uint64_t rollout_hash(const Golden& g, int threads, kernels::Impl impl) {
+  core::Sector sec = core::build_sector(core::load_scenario(g.scenario));
+  core::BatchState b;
+  kernels::init_batch(b, sec, g.envs, g.seed);
+  kernels::observe_all(b, sec, impl);
+  core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+  for (int t = 0; t < g.steps; ++t) {
+    kernels::random_actions(b, sec, a.data());
+    kernels::step(b, sec, a.data(), impl, threads);
+  }
+  for (int e = 0; e < g.envs; ++e) REQUIRE(b.episode[e] >= 1);
+  return core::hash_state(b);
+}
+
+}  // namespace
+
+TEST_CASE("golden hash of fixed case1 and case2 rollouts, 1 and 2 threads, scalar and SIMD") {
+  for (const Golden& g : kGolden) {
+    for (int threads : {1, 2}) {
+      for (kernels::Impl impl : {kernels::Impl::kScalar, kernels::Impl::kSimd}) {
+        uint64_t h = rollout_hash(g, threads, impl);
+        INFO(fmt::format("{} threads {} {}: got 0x{:016x}", g.scenario, threads,
+                         impl == kernels::Impl::kSimd ? "simd" : "scalar", h));
+        CHECK(h == g.hash);
+      }
+    }
+  }
+}

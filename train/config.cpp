@@ -1,0 +1,103 @@
+#include "train/config.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "core/io.hpp"
+#include "core/scenario.hpp"
+
+namespace airlane::train {
+
+using nlohmann::json;
+
+TrainConfig preset_config(const std::string& name) {
+  TrainConfig c;
+  c.preset = name;
+  if (name == "default") return c;
+  if (name == "paper") {
+    // Brittain & Wei 2019 / the authors' code: lr 1e-4, gamma 0.99, clip 0.2, Monte-Carlo returns
+    // (lambda = 1), advantages normalised, 8 epochs over all transitions of ~5 episodes, entropy 1e-4
+    c.envs = 5;
+    c.horizon = 400;
+    c.update.epochs = 8;
+    c.update.minibatch = 1 << 30;  // one minibatch: all transitions
+    c.update.lambda = 1.0f;
+    c.update.max_grad_norm = 1e9;
+    c.update.adam.eps = 1e-7f;  // Keras' default
+    c.lr = c.lr_final = 1e-4f;
+    c.ent_coef = c.ent_final = 1e-4f;
+    c.param_ema = 0;  // the weights as trained
+    c.update.ppo.vf_coef = 0.5f;
+    return c;
+  }
+  throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default or paper)");
+}
+
+json config_to_json(const TrainConfig& c) {
+  json j;
+#define AIRLANE_PUT(key, member) j[#key] = c.member;
+  AIRLANE_TRAIN_CONFIG_FIELDS(AIRLANE_PUT)
+#undef AIRLANE_PUT
+  return j;
+}
+
+namespace {
+
+// v into field (a string, a boolean or a non-negative number, as the field's type says)
+template <class F>
+void read_field(F& field, const json& v, const std::string& source, const char* key) {
+  auto bad = [&](const char* want) {
+    return core::InputError(fmt::format("{}: {}: expected {}, got {}", source, key, want, v.dump()));
+  };
+  if constexpr (std::is_same_v<F, std::string>) {
+    if (!v.is_string()) throw bad("a string");
+    field = v.get<std::string>();
+  } else if constexpr (std::is_same_v<F, bool>) {
+    if (!v.is_boolean()) throw bad("a boolean");
+    field = v.get<bool>();
+  } else {
+    if (!v.is_number()) throw bad("a number");
+    double d = v.get<double>();
+    if (!std::isfinite(d) || d < 0) throw bad("a non-negative number");
+    if constexpr (std::is_integral_v<F>) {
+      if (d != std::floor(d)) throw bad("a whole number");
+      field = F(v.get<int64_t>());
+    } else {
+      field = F(d);
+    }
+  }
+}
+
+}  // namespace
+
+void apply_config(TrainConfig& c, const json& j, const std::string& source) {
+  if (!j.is_object()) throw core::InputError(source + ": (top level): expected a JSON object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& k = it.key();
+    bool known = false;
+#define AIRLANE_GET(key, member)                       \
+  if (k == #key) {                                     \
+    read_field(c.member, *it, source, #key);           \
+    known = true;                                      \
+  }
+    AIRLANE_TRAIN_CONFIG_FIELDS(AIRLANE_GET)
+#undef AIRLANE_GET
+    if (!known) throw core::InputError(fmt::format("{}: {}: unknown field", source, k));
+  }
+  const auto& u = c.update;
+  if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.eval_episodes < 1 || c.eval_every < 1 ||
+      c.save_every < 1) {
+    throw core::InputError(source +
+                           ": envs, horizon, epochs, minibatch, eval_episodes, eval_every, save_every: expected at least 1");
+  }
+  if (c.param_ema >= 1) {
+    throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
+  }
+}
+
+void apply_config_json(TrainConfig& c, const std::string& text, const std::string& source) {
+  apply_config(c, core::parse_json(text, source), source);
+}
+
+}  // namespace airlane::train

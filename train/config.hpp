@@ -1,0 +1,57 @@
+// Training settings: one struct, its presets, and its JSON form (RUN/config.json, --config, the
+// checkpoint's metadata). The JSON keys are listed once, in AIRLANE_TRAIN_CONFIG_FIELDS.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "train/learner.hpp"
+
+namespace airlane::train {
+
+struct TrainConfig {
+  std::string scenario = "case1";
+  std::string preset = "default";
+  int envs = 128;
+  int horizon = 64;              // decision steps per rollout
+  int64_t iterations = 0;        // 0: until max_minutes
+  double max_minutes = 15;
+  uint64_t seed = 1;
+  int threads = 0;
+  UpdateConfig update;
+  float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations
+  float ent_coef = 0.01f, ent_final = 0.0f;
+  // the evaluated, kept and exported policy is an exponential moving average of the weights the
+  // optimiser produces (decay per iteration, warmed up by average_params); 0 = the weights as is
+  float param_ema = 0.99f;
+  int64_t anneal_iterations = 400;
+  int eval_every = 20;           // iterations
+  int eval_episodes = 256;       // greedy, held-out seeds, for the best checkpoint
+  int confirm_episodes = 1024;   // a candidate for best is scored again with these many more (0: off)
+  int save_every = 10;
+  double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
+};
+
+// every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
+#define AIRLANE_TRAIN_CONFIG_FIELDS(X)                                                              \
+  X(scenario, scenario) X(preset, preset) X(envs, envs) X(horizon, horizon) X(iterations, iterations) \
+  X(max_minutes, max_minutes) X(seed, seed) X(threads, threads) X(epochs, update.epochs)              \
+  X(minibatch, update.minibatch) X(gamma, update.gamma) X(lambda, update.lambda)                     \
+  X(normalize_adv, update.normalize_adv) X(max_grad_norm, update.max_grad_norm)                      \
+  X(clip, update.ppo.clip) X(vf_coef, update.ppo.vf_coef) X(adam_beta1, update.adam.beta1)            \
+  X(adam_beta2, update.adam.beta2) X(adam_eps, update.adam.eps) X(lr, lr) X(lr_final, lr_final)       \
+  X(ent_coef, ent_coef) X(ent_final, ent_final) X(anneal_iterations, anneal_iterations)               \
+  X(param_ema, param_ema) X(eval_every, eval_every) X(eval_episodes, eval_episodes)                   \
+  X(confirm_episodes, confirm_episodes) X(save_every, save_every) X(stop_goals, stop_goals)
+
+// "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
+TrainConfig preset_config(const std::string& name);
+nlohmann::json config_to_json(const TrainConfig& cfg);
+// applies the keys of a JSON object onto cfg (unknown keys, wrong types and out-of-range values
+// throw core::InputError naming `source` and the field)
+void apply_config(TrainConfig& cfg, const nlohmann::json& j, const std::string& source);
+// the same from a file's text (parse errors name the file, line and column)
+void apply_config_json(TrainConfig& cfg, const std::string& json_text, const std::string& source);
+
+}  // namespace airlane::train

@@ -1,0 +1,103 @@
+#include "train/runlog.hpp"
+
+#include <fmt/format.h>
+
+#include <sstream>
+
+#include "core/io.hpp"
+#include "tools/svg.hpp"
+
+namespace airlane::train {
+
+namespace {
+
+constexpr const char* kEpisodesHeader = "iteration,env,episode,goals,conflicted,los_pairs,spawned,delay_s";
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, ',')) out.push_back(f);
+  return out;
+}
+
+// rows of a CSV as name -> value maps in column order, the header checked against `want`
+template <class F>
+void read_rows(const std::string& path, const std::string& want_header, F&& row) {
+  std::stringstream in(core::read_file(path));
+  std::string line;
+  std::getline(in, line);
+  if (line != want_header) throw core::InputError(fmt::format("{}: line 1: unexpected header (not written by this airlane)", path));
+  std::vector<std::string> names = split(want_header);
+  for (int no = 2; std::getline(in, line); ++no) {
+    if (line.empty()) continue;
+    std::vector<std::string> f = split(line);
+    if (f.size() != names.size()) throw core::InputError(fmt::format("{}: line {}: expected {} columns", path, no, names.size()));
+    try {
+      row(f);
+    } catch (const std::logic_error&) {
+      throw core::InputError(fmt::format("{}: line {}: expected numbers", path, no));
+    }
+  }
+}
+
+std::string learning_curve(const std::string& scenario, const std::vector<double>& goals, int total) {
+  std::vector<double> x(goals.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = double(i + 1);
+  tools::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
+  tools::Series mean{"30-episode rolling mean", x, tools::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
+  return tools::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
+                               "goals (aircraft exited without LOS)", {raw, mean});
+}
+
+}  // namespace
+
+std::string RunLog::metrics_header() {
+  std::string h;
+#define AIRLANE_NAME(name, spec) h += (h.empty() ? "" : ",") + std::string(#name);
+  AIRLANE_METRICS_COLUMNS(AIRLANE_NAME)
+#undef AIRLANE_NAME
+  return h;
+}
+
+std::string RunLog::metrics_line(const MetricsRow& r) {
+  std::string s;
+#define AIRLANE_FMT(name, spec) s += (s.empty() ? "" : ",") + fmt::format(spec, r.name);
+  AIRLANE_METRICS_COLUMNS(AIRLANE_FMT)
+#undef AIRLANE_FMT
+  return s;
+}
+
+void RunLog::load(const std::string& dir, int64_t upto) {
+  metrics.clear();
+  episodes.clear();
+  read_rows(dir + "/metrics.csv", metrics_header(), [&](const std::vector<std::string>& f) {
+    MetricsRow r;
+    std::size_t k = 0;
+#define AIRLANE_PARSE(name, spec) r.name = std::stod(f[k++]);
+    AIRLANE_METRICS_COLUMNS(AIRLANE_PARSE)
+#undef AIRLANE_PARSE
+    if (r.iteration <= double(upto)) metrics.push_back(r);
+  });
+  read_rows(dir + "/episodes.csv", kEpisodesHeader, [&](const std::vector<std::string>& f) {
+    EpisodeRow e{std::stoll(f[0]), std::stoi(f[1]), std::stoi(f[2]), std::stoi(f[3]),
+                 std::stoi(f[4]),  std::stoi(f[5]), std::stoi(f[6]), std::stod(f[7])};
+    if (e.iteration <= upto) episodes.push_back(e);
+  });
+}
+
+void RunLog::write(const std::string& dir, const std::string& scenario, int aircraft_per_episode) const {
+  std::string m = metrics_header() + "\n", e = std::string(kEpisodesHeader) + "\n";
+  std::vector<double> goals;
+  for (const auto& r : metrics) m += metrics_line(r) + "\n";
+  for (const auto& r : episodes) {
+    e += fmt::format("{},{},{},{},{},{},{},{:.3f}\n", r.iteration, r.env, r.episode, r.goals, r.conflicted, r.los_pairs,
+                     r.spawned, r.delay_s);
+    goals.push_back(r.goals);
+  }
+  core::write_file_atomic(dir + "/metrics.csv", m);
+  core::write_file_atomic(dir + "/episodes.csv", e);
+  core::write_file_atomic(dir + "/curve.svg", learning_curve(scenario, goals, aircraft_per_episode));
+}
+
+}  // namespace airlane::train

@@ -21,6 +21,8 @@ find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+# oneDNN (Debian libdnnl-dev 2.6, built with the OpenMP runtime: it shares libgomp with our threads)
+find_package(dnnl REQUIRED)
 
 # the flags every target shares: same rounding on every path
 add_library(airlane_flags INTERFACE)
@@ -43,6 +45,8 @@ endif()
 if(AIRLANE_SANITIZE)
   target_compile_options(airlane_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(airlane_flags INTERFACE -fsanitize=address,undefined)
+  # invariant checks (core/assert.hpp) stay on in the sanitizer build
+  target_compile_definitions(airlane_flags INTERFACE AIRLANE_CHECKS=1)
 endif()
 target_include_directories(airlane_flags INTERFACE ${PROJECT_SOURCE_DIR})
 
@@ -76,8 +80,8 @@ target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/trainer.cpp train/evaluate.cpp)
-target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen)
+  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp)
+target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
 # our own threads split the batch; Eigen must not start its own inside them
 target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 

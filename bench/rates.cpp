@@ -46,9 +46,9 @@ StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::I
   return {rates[rates.size() / 2], agents / (double(steps) * envs)};
 }
 
-LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, int reps) {
+LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, NetImpl impl, int reps) {
   NetShape shape = shape_for(sec);
-  Policy pol(shape, threads);
+  Policy pol(shape, threads, impl);
   init_params(shape, pol.params.data(), seed);
   // a synthetic rollout of `batch` transitions with observation-like inputs in [-1, 1]
   Rollout ro;

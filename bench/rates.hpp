@@ -4,6 +4,7 @@
 
 #include "core/sector.hpp"
 #include "kernels/step.hpp"
+#include "train/policy.hpp"
 
 namespace airlane::bench {
 
@@ -22,6 +23,7 @@ struct LearnerRates {
   double update_samples_per_s = 0;  // forward + backward + Adam, one epoch
 };
 
-LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, int reps = 5);
+LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, train::NetImpl impl,
+                             int reps = 5);
 
 }  // namespace airlane::bench

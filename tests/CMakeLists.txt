@@ -20,7 +20,7 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TAR
 set_tests_properties(cli PROPERTIES LABELS cli)
 
 set(AIRLANE_TEST_LIBS airlane_train)
-airlane_test(test_train train train/test_network.cpp train/test_rollout.cpp train/test_checkpoint.cpp)
+airlane_test(test_train train train/test_network.cpp train/test_dnnl.cpp train/test_rollout.cpp train/test_checkpoint.cpp)
 airlane_test(test_learning learning train/test_learning.cpp)
 airlane_test(test_case2_score slow train/test_case2_score.cpp)
 

@@ -6,8 +6,14 @@
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
 #include "bench/rates.hpp"
+#include "train/dnnl_net.hpp"
+#include "train/policy.hpp"
 
 namespace airlane::tools {
+
+namespace {
+constexpr double kForwardFlop = 154e3, kUpdateFlop = 458e3;  // per sample, the paper's network
+}
 
 void add_bench(CLI::App& app) {
   struct Opts {
@@ -45,10 +51,22 @@ void add_bench(CLI::App& app) {
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
     if (!o->no_learner) {
-      bench::LearnerRates lr = bench::measure_learner(sec, o->batch, o->threads, o->seed);
+      // every implementation on the same inputs in this one run; the unsuffixed keys are the default (fp32)
       j["learner_batch"] = o->batch;
-      j["inference_samples_per_s"] = lr.inference_samples_per_s;
-      j["update_samples_per_s"] = lr.update_samples_per_s;
+      j["bf16_native"] = train::cpu_has_bf16();
+      for (train::NetImpl impl : {train::NetImpl::kEigen, train::NetImpl::kFp32, train::NetImpl::kBf16}) {
+        bench::LearnerRates lr = bench::measure_learner(sec, o->batch, o->threads, o->seed, impl);
+        std::string name = train::net_impl_name(impl);
+        j["inference_samples_per_s_" + name] = lr.inference_samples_per_s;
+        j["update_samples_per_s_" + name] = lr.update_samples_per_s;
+        // forward 154 kFLOP, forward + backward 458 kFLOP per sample (the paper's network)
+        j["inference_gflop_per_s_" + name] = lr.inference_samples_per_s * kForwardFlop / 1e9;
+        j["update_gflop_per_s_" + name] = lr.update_samples_per_s * kUpdateFlop / 1e9;
+      }
+      j["inference_samples_per_s"] = j["inference_samples_per_s_fp32"];
+      j["update_samples_per_s"] = j["update_samples_per_s_fp32"];
+      j["update_fp32_over_eigen"] = double(j["update_samples_per_s_fp32"]) / double(j["update_samples_per_s_eigen"]);
+      j["update_bf16_over_eigen"] = double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]);
     }
     if (o->json) {
       fmt::print("{}\n", j.dump(2));
@@ -61,9 +79,14 @@ void add_bench(CLI::App& app) {
     fmt::print("  step simd   : {:>14.0f} agent-steps/s   ({:.2f}x scalar)\n", simd.agent_steps_per_s,
                simd.agent_steps_per_s / scalar.agent_steps_per_s);
     if (!o->no_learner) {
-      fmt::print("  inference   : {:>14.0f} samples/s (batch {})\n", double(j["inference_samples_per_s"]), o->batch);
-      fmt::print("  PPO update  : {:>14.0f} samples/s per epoch (forward + backward + Adam, batch {})\n",
-                 double(j["update_samples_per_s"]), o->batch);
+      for (const char* name : {"eigen", "fp32", "bf16"}) {
+        fmt::print("  inference {:<5}: {:>12.0f} samples/s (batch {}, {:.0f} GFLOP/s)\n", name,
+                   double(j[fmt::format("inference_samples_per_s_{}", name)]), o->batch,
+                   double(j[fmt::format("inference_gflop_per_s_{}", name)]));
+        fmt::print("  update {:<5}   : {:>12.0f} samples/s per epoch (forward + backward + Adam, {:.0f} GFLOP/s)\n", name,
+                   double(j[fmt::format("update_samples_per_s_{}", name)]),
+                   double(j[fmt::format("update_gflop_per_s_{}", name)]));
+      }
     }
   });
 }

@@ -10,7 +10,7 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string scenario, preset = "default", config, out;
+    std::string scenario, preset = "default", config, out, precision;
     int envs = 0, threads = 0, eval_episodes = 0;
     int64_t iterations = -1;
     double max_minutes = -1;
@@ -24,6 +24,8 @@ void add_train(CLI::App& app) {
   c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
   c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
   c->add_option("--threads", o->threads, "threads (0 = all)");
+  c->add_option("--precision", o->precision, "the network's products: fp32 (oneDNN, default) | bf16 | eigen (reference)")
+      ->check(CLI::IsMember({"fp32", "bf16", "eigen"}));
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
   c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
@@ -37,6 +39,7 @@ void add_train(CLI::App& app) {
     if (!o->scenario.empty()) cfg.scenario = o->scenario;
     if (o->envs > 0) cfg.envs = o->envs;
     if (o->threads > 0) cfg.threads = o->threads;
+    if (!o->precision.empty()) cfg.precision = o->precision;
     cfg.seed = o->seed;
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;

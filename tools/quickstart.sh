@@ -15,7 +15,7 @@ case "$mode" in
 esac
 
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
-          libcli11-dev nlohmann-json3-dev libfmt-dev)
+          libcli11-dev nlohmann-json3-dev libfmt-dev libdnnl-dev ocl-icd-opencl-dev)
 [ "$mode" = test ] && packages+=(chromium python3)
 
 missing=()
@@ -45,6 +45,15 @@ fi
 
 echo "== tests"
 (cd "$build" && ctest --output-on-failure -j "$jobs" -LE slow)
+
+# the golden hashes and the scalar == SIMD parity must hold on every build: portable (no
+# -march=native) and scalar (the SIMD variants on plain floats) as well
+for preset in portable scalar; do
+  echo "== $preset build: golden hashes and parity"
+  cmake --preset "$preset" -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_WERROR=$werror > /dev/null
+  cmake --build "build-$preset" -j "$jobs" --target test_golden test_parity
+  (cd "build-$preset" && ctest --output-on-failure -R "^(test_golden|test_parity)$")
+done
 
 echo "== ASan + UBSan build of the tests"
 cmake -S . -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_SANITIZE=ON \

@@ -91,6 +91,9 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
     throw core::InputError(source +
                            ": envs, horizon, epochs, minibatch, eval_episodes, eval_every, save_every: expected at least 1");
   }
+  if (c.precision != "fp32" && c.precision != "bf16" && c.precision != "eigen") {
+    throw core::InputError(fmt::format("{}: precision: expected fp32, bf16 or eigen, got \"{}\"", source, c.precision));
+  }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }

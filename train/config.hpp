@@ -19,6 +19,7 @@ struct TrainConfig {
   double max_minutes = 15;
   uint64_t seed = 1;
   int threads = 0;
+  std::string precision = "fp32";  // the network's products: fp32 | bf16 (oneDNN) | eigen (the reference)
   UpdateConfig update;
   float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations
   float ent_coef = 0.01f, ent_final = 0.0f;
@@ -36,7 +37,7 @@ struct TrainConfig {
 // every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
 #define AIRLANE_TRAIN_CONFIG_FIELDS(X)                                                              \
   X(scenario, scenario) X(preset, preset) X(envs, envs) X(horizon, horizon) X(iterations, iterations) \
-  X(max_minutes, max_minutes) X(seed, seed) X(threads, threads) X(epochs, update.epochs)              \
+  X(max_minutes, max_minutes) X(seed, seed) X(threads, threads) X(precision, precision) X(epochs, update.epochs)              \
   X(minibatch, update.minibatch) X(gamma, update.gamma) X(lambda, update.lambda)                     \
   X(normalize_adv, update.normalize_adv) X(max_grad_norm, update.max_grad_norm)                      \
   X(clip, update.ppo.clip) X(vf_coef, update.ppo.vf_coef) X(adam_beta1, update.adam.beta1)            \

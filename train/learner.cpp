@@ -18,33 +18,45 @@ Learner::Learner(Policy& pol, uint64_t seed) : pol_(pol), seed_(seed) {
   for (auto& w : ws_) w.resize(pol.shape(), kChunk);
   thread_stats_.resize(pol.threads());
   thread_loss_.resize(pol.threads());
+  chunk_io_.assign(pol.threads(), std::vector<float>(std::size_t(kChunk) * pol.shape().outputs()));
 }
 
 double Learner::loss_and_grad(const Rollout& ro, const int32_t* rows, int n, const UpdateConfig& cfg,
                               const PpoConfig& ppo, PpoStats& st) {
-  const int F = ro.n_in;
-  if (x_.rows() < n) x_.resize(n, F);
-  act_.resize(std::max<std::size_t>(act_.size(), n));
-  logp_.resize(act_.size());
-  adv_.resize(act_.size());
-  ret_.resize(act_.size());
-  // gather the minibatch, normalising its advantages
-  double mean = 0, sq = 0;
+  const int F = ro.n_in, O = pol_.shape().outputs();
+  const bool eigen = pol_.impl() == NetImpl::kEigen;
+  if (std::size_t(n) > act_.size()) {  // grows to the largest minibatch, then never again
+    act_.resize(n);
+    logp_.resize(n);
+    adv_.resize(n);
+    ret_.resize(n);
+    if (eigen) x_.resize(n, F);
+    else xr_.resize(std::size_t(n) * F);
+  }
+  const int T = pol_.threads();
+  // gather the minibatch (samples as rows: column-major for Eigen, row-major for oneDNN)
+#pragma omp parallel for schedule(static) num_threads(T)
   for (int r = 0; r < n; ++r) {
     std::size_t q = std::size_t(rows[r]);
-    for (int f = 0; f < F; ++f) x_(r, f) = ro.obs[q * F + f];
+    const float* src = ro.obs.data() + q * F;
+    if (eigen) {
+      for (int f = 0; f < F; ++f) x_(r, f) = src[f];
+    } else {
+      std::copy(src, src + F, xr_.data() + std::size_t(r) * F);
+    }
     act_[r] = ro.action[q];
     logp_[r] = ro.logp[q];
     adv_[r] = ro.adv[q];
     ret_[r] = ro.ret[q];
-    mean += ro.adv[q];
   }
+  // normalise its advantages (in sample order: one exact result)
+  double mean = 0, sq = 0;
+  for (int r = 0; r < n; ++r) mean += adv_[r];
   mean /= n;
   for (int r = 0; r < n; ++r) sq += (adv_[r] - mean) * (adv_[r] - mean);
   double sd = std::sqrt(sq / n);
   if (cfg.normalize_adv)
     for (int r = 0; r < n; ++r) adv_[r] = float((adv_[r] - mean) / (sd + 1e-8));
-  const int T = pol_.threads();
   const int n_chunk = (n + kChunk - 1) / kChunk;
   const double weight = 1.0 / n;
 #pragma omp parallel num_threads(T)
@@ -53,14 +65,29 @@ double Learner::loss_and_grad(const Rollout& ro, const int32_t* rows, int n, con
     std::fill(thread_grad_[t].begin(), thread_grad_[t].end(), 0.0f);
     thread_stats_[t] = PpoStats{};
     thread_loss_[t] = 0;
+    Workspace<float>& ws = ws_[t];
+    DnnlNet* net = pol_.net(t);
+    if (net) net->set_params(pol_.params.data());
+    float* io = chunk_io_[t].data();
 #pragma omp for schedule(static)
     for (int c = 0; c < n_chunk; ++c) {
       int r0 = c * kChunk, m = std::min(kChunk, n - r0);
-      auto xs = x_.middleRows(r0, m);
-      forward<float>(pol_.shape(), pol_.params.data(), xs, ws_[t], m);
-      thread_loss_[t] += ppo_loss_grad<float>(ppo, ws_[t], m, act_.data() + r0, logp_.data() + r0, adv_.data() + r0,
+      if (eigen) {
+        forward<float>(pol_.shape(), pol_.params.data(), x_.middleRows(r0, m), ws, m);
+      } else {
+        net->forward(xr_.data() + std::size_t(r0) * F, m, io);
+        for (int r = 0; r < m; ++r)
+          for (int k = 0; k < O; ++k) ws.out(r, k) = io[std::size_t(r) * O + k];
+      }
+      thread_loss_[t] += ppo_loss_grad<float>(ppo, ws, m, act_.data() + r0, logp_.data() + r0, adv_.data() + r0,
                                               ret_.data() + r0, weight, thread_stats_[t]);
-      backward<float>(pol_.shape(), pol_.params.data(), xs, ws_[t], m, thread_grad_[t].data());
+      if (eigen) {
+        backward<float>(pol_.shape(), pol_.params.data(), x_.middleRows(r0, m), ws, m, thread_grad_[t].data());
+      } else {
+        for (int r = 0; r < m; ++r)
+          for (int k = 0; k < O; ++k) io[std::size_t(r) * O + k] = ws.d_out(r, k);
+        net->backward(io, m, thread_grad_[t].data());
+      }
     }
   }
   // sum in thread order: deterministic for a thread count

@@ -51,7 +51,9 @@ class Learner {
   std::vector<Workspace<float>> ws_;
   std::vector<PpoStats> thread_stats_;
   std::vector<double> thread_loss_;
-  MatX<float> x_;
+  MatX<float> x_;                             // the minibatch, Eigen path
+  std::vector<float> xr_;                     // the minibatch as row-major samples, oneDNN path
+  std::vector<std::vector<float>> chunk_io_;  // per thread: a chunk's outputs / output gradients
   std::vector<int32_t> perm_, act_;
   std::vector<float> logp_, adv_, ret_;
 };

@@ -3,26 +3,69 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/rng.hpp"
 #include "train/ppo.hpp"
 
 namespace airlane::train {
 
-Policy::Policy(const NetShape& shape, int threads) : shape_(shape), threads_(threads > 0 ? threads : omp_get_max_threads()) {
+NetImpl parse_net_impl(const std::string& name) {
+  if (name == "eigen") return NetImpl::kEigen;
+  if (parse_precision(name) == Precision::kFp32) return NetImpl::kFp32;
+  if (!cpu_has_bf16()) {
+    std::fprintf(stderr, "note: this CPU has no AVX512_BF16; running fp32 instead of bf16\n");
+    return NetImpl::kFp32;
+  }
+  return NetImpl::kBf16;
+}
+
+const char* net_impl_name(NetImpl i) {
+  switch (i) {
+    case NetImpl::kFp32: return "fp32";
+    case NetImpl::kBf16: return "bf16";
+    case NetImpl::kEigen: return "eigen";
+  }
+  return "?";
+}
+
+Policy::Policy(const NetShape& shape, int threads, NetImpl impl)
+    : shape_(shape), threads_(threads > 0 ? threads : omp_get_max_threads()), impl_(impl) {
   params.assign(ParamLayout(shape).total, 0.0f);
   ws_.resize(threads_);
   for (auto& w : ws_) w.resize(shape_, kChunk);
+  if (impl_ != NetImpl::kEigen) {
+    for (int t = 0; t < threads_; ++t) nets_.emplace_back(shape_, impl_ == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32, kChunk);
+    rows_in_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.inputs()));
+    rows_out_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.outputs()));
+  }
 }
 
 void Policy::infer(const MatX<float>& x, int rows, MatX<float>& out) {
   const int n_chunk = (rows + kChunk - 1) / kChunk;
-#pragma omp parallel for schedule(static) num_threads(threads_)
-  for (int c = 0; c < n_chunk; ++c) {
-    Workspace<float>& ws = ws_[omp_get_thread_num()];
-    int r0 = c * kChunk, n = std::min(kChunk, rows - r0);
-    forward<float>(shape_, params.data(), x.middleRows(r0, n), ws, n);
-    out.middleRows(r0, n) = ws.out.topRows(n);
+  const int F = shape_.inputs(), O = shape_.outputs();
+#pragma omp parallel num_threads(threads_)
+  {
+    const int t = omp_get_thread_num();
+    if (!nets_.empty()) nets_[t].set_params(params.data());
+#pragma omp for schedule(static)
+    for (int c = 0; c < n_chunk; ++c) {
+      int r0 = c * kChunk, n = std::min(kChunk, rows - r0);
+      if (nets_.empty()) {
+        Workspace<float>& ws = ws_[t];
+        forward<float>(shape_, params.data(), x.middleRows(r0, n), ws, n);
+        out.middleRows(r0, n) = ws.out.topRows(n);
+        continue;
+      }
+      // the chunk as row-major samples, through oneDNN, back into the column-major output
+      float* in = rows_in_[t].data();
+      for (int f = 0; f < F; ++f)
+        for (int r = 0; r < n; ++r) in[std::size_t(r) * F + f] = x(r0 + r, f);
+      float* o = rows_out_[t].data();
+      nets_[t].forward(in, n, o);
+      for (int k = 0; k < O; ++k)
+        for (int r = 0; r < n; ++r) out(r0 + r, k) = o[std::size_t(r) * O + k];
+    }
   }
 }
 

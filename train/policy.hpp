@@ -6,25 +6,38 @@
 
 #include "core/batch.hpp"
 #include "kernels/runner.hpp"
+#include "train/dnnl_net.hpp"
 #include "train/mlp.hpp"
 
 namespace airlane::train {
 
-inline constexpr int kChunk = 256;  // rows per network call: activations stay in L2
+inline constexpr int kChunk = kDnnlRows;  // rows per network call: activations stay in L2
+
+// what runs the network's products: oneDNN in fp32 (the default) or bf16, or the Eigen reference
+enum class NetImpl { kFp32, kBf16, kEigen };
+// "fp32" | "bf16" | "eigen"; bf16 on a CPU without AVX512_BF16 runs fp32 (with a note on stderr)
+NetImpl parse_net_impl(const std::string& name);
+const char* net_impl_name(NetImpl i);
 
 class Policy {
  public:
-  Policy(const NetShape& shape, int threads);
+  Policy(const NetShape& shape, int threads, NetImpl impl = NetImpl::kFp32);
   const NetShape& shape() const { return shape_; }
   int threads() const { return threads_; }
+  NetImpl impl() const { return impl_; }
   std::vector<float> params;
   // out (rows x 4) = network(x), rows in parallel chunks; x and out have >= rows rows
   void infer(const MatX<float>& x, int rows, MatX<float>& out);
+  // thread t's oneDNN network (nullptr on the Eigen path), for the learner
+  DnnlNet* net(int t) { return nets_.empty() ? nullptr : &nets_[t]; }
 
  private:
   NetShape shape_;
   int threads_;
+  NetImpl impl_;
   std::vector<Workspace<float>> ws_;  // one per thread
+  std::vector<DnnlNet> nets_;         // one per thread (oneDNN paths)
+  std::vector<std::vector<float>> rows_in_, rows_out_;  // per thread: a chunk as row-major samples
 };
 
 // what act_batch produced: the compacted inputs and outputs, for storage and logging

@@ -99,8 +99,8 @@ class Trainer {
         scenario_(core::load_scenario(cfg.scenario)),
         sec_(core::build_sector(scenario_)),
         shape_(shape_for(sec_)),
-        pol_(shape_, cfg.threads),
-        avg_(shape_, cfg.threads),
+        pol_(shape_, cfg.threads, parse_net_impl(cfg.precision)),
+        avg_(shape_, cfg.threads, pol_.impl()),
         learner_(pol_, cfg.seed),
         col_(sec_, cfg.envs, cfg.seed) {
     init_params(shape_, pol_.params.data(), cfg.seed);
@@ -277,8 +277,8 @@ TrainResult Trainer::run() {
   core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
   core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario_) + "\n");
   if (!quiet_) {
-    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {} threads, seed {}{}\n", out_,
-               scenario_.name, cfg_.preset, cfg_.envs, cfg_.horizon, pol_.threads(), cfg_.seed,
+    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {} threads, {}, seed {}{}\n", out_,
+               scenario_.name, cfg_.preset, cfg_.envs, cfg_.horizon, pol_.threads(), net_impl_name(pol_.impl()), cfg_.seed,
                iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
   StopSignals signals;

@@ -1,0 +1,129 @@
+// The oneDNN network against the Eigen reference on the same inputs, per tensor as the relative
+// L2 difference ||got - want|| / ||want||.
+// fp32: products are summed in another order (oneDNN's blocking), so the two agree to float
+//   rounding, not bitwise: measured ~5e-7; bound 1e-5 (a wrong index, term or mask gives ~1).
+// bf16: every matmul input is rounded to 8 mantissa bits (2^-9 relative): outputs measured 3e-3,
+//   bound 1e-2. Gradients of the lower layers measured 3-6%: a pre-activation within rounding of
+//   zero takes the other side of its ReLU, and each such flip is a full-size difference in the
+//   gradient (~0.3% of the gates flip: sqrt(0.003) ~ 5%). Bound 0.1, still far below a bug.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "train/dnnl_net.hpp"
+#include "train/mlp.hpp"
+
+using namespace airlane::train;
+
+namespace {
+
+struct Ref {
+  std::vector<float> params, out, grad;
+};
+
+// the Eigen path's outputs and gradient for x (n rows) and a fixed d_out
+Ref eigen_ref(const NetShape& s, const std::vector<float>& params, const std::vector<float>& x, int n,
+              const std::vector<float>& d_out) {
+  MatX<float> xm(n, s.inputs());
+  for (int r = 0; r < n; ++r)
+    for (int f = 0; f < s.inputs(); ++f) xm(r, f) = x[std::size_t(r) * s.inputs() + f];
+  Workspace<float> ws;
+  ws.resize(s, n);
+  forward<float>(s, params.data(), xm, ws, n);
+  Ref ref;
+  ref.out.resize(std::size_t(n) * 4);
+  for (int r = 0; r < n; ++r)
+    for (int k = 0; k < 4; ++k) {
+      ref.out[std::size_t(r) * 4 + k] = ws.out(r, k);
+      ws.d_out(r, k) = d_out[std::size_t(r) * 4 + k];
+    }
+  ref.grad.assign(params.size(), 0.0f);
+  backward<float>(s, params.data(), xm, ws, n, ref.grad.data());
+  return ref;
+}
+
+double max_abs(const std::vector<float>& v) {
+  double m = 0;
+  for (float f : v) m = std::max(m, double(std::fabs(f)));
+  return m;
+}
+
+// || got - want || / || want || (L2 over the tensor)
+void check_close(const std::vector<float>& got, const std::vector<float>& want, double rel, const std::string& what) {
+  REQUIRE(got.size() == want.size());
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    num += (double(got[i]) - want[i]) * (double(got[i]) - want[i]);
+    den += double(want[i]) * want[i];
+  }
+  double r = std::sqrt(num / std::max(den, 1e-300));
+  INFO(what << ": relative L2 difference " << r);
+  CHECK(r <= rel);
+}
+
+void compare(Precision prec, double rel_out, double rel_grad, int n) {
+  NetShape s;
+  std::vector<float> params(ParamLayout(s).total);
+  init_params(s, params.data(), 3);
+  // non-zero biases, so that the bias terms are checked too
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1, 1);
+  ParamLayout L(s);
+  for (const char* b : {"encoder.bias", "fc1.bias", "fc2.bias", "policy.bias", "value.bias"})
+    for (std::size_t i = 0; i < L.get(b).size(); ++i) params[L.get(b).offset + i] = 0.1f * u(rng);
+  std::vector<float> x(std::size_t(n) * s.inputs()), d_out(std::size_t(n) * 4);
+  for (float& v : x) v = u(rng);
+  // output gradients with a non-zero mean: a bias gradient is a sum over rows, and a sum that
+  // cancels to near zero would make any summation order look wrong relative to it
+  for (float& v : d_out) v = 0.5f + u(rng);
+  Ref ref = eigen_ref(s, params, x, n, d_out);
+  DnnlNet net(s, prec, kDnnlRows);
+  net.set_params(params.data());
+  std::vector<float> out(std::size_t(n) * 4), grad(params.size(), 0.0f);
+  for (int r0 = 0; r0 < n; r0 += kDnnlRows) {
+    int m = std::min(kDnnlRows, n - r0);
+    net.forward(x.data() + std::size_t(r0) * s.inputs(), m, out.data() + std::size_t(r0) * 4);
+    net.backward(d_out.data() + std::size_t(r0) * 4, m, grad.data());
+  }
+  check_close(out, ref.out, rel_out, "outputs");
+  // per tensor: each has its own scale
+  for (const auto& t : L.tensors) {
+    std::vector<float> g(grad.begin() + t.offset, grad.begin() + t.offset + t.size());
+    std::vector<float> w(ref.grad.begin() + t.offset, ref.grad.begin() + t.offset + t.size());
+    check_close(g, w, rel_grad, t.name);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("oneDNN fp32 network == Eigen reference to float rounding (a partial last chunk included)") {
+  compare(Precision::kFp32, 1e-5, 1e-5, 3 * kDnnlRows + 37);
+}
+
+TEST_CASE("oneDNN bf16 network == Eigen reference within bf16 rounding") {
+  compare(Precision::kBf16, 1e-2, 0.1, 2 * kDnnlRows + 5);
+}
+
+TEST_CASE("oneDNN network: the same inputs give the same bits, call after call") {
+  NetShape s;
+  std::vector<float> params(ParamLayout(s).total);
+  init_params(s, params.data(), 9);
+  std::vector<float> x(std::size_t(kDnnlRows) * s.inputs(), 0.25f), d(std::size_t(kDnnlRows) * 4, 0.5f);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(std::sin(double(i)));
+  for (Precision p : {Precision::kFp32, Precision::kBf16}) {
+    DnnlNet a(s, p, kDnnlRows), b(s, p, kDnnlRows);
+    a.set_params(params.data());
+    b.set_params(params.data());
+    std::vector<float> oa(d.size()), ob(d.size()), ga(params.size(), 0.0f), gb(params.size(), 0.0f);
+    a.forward(x.data(), kDnnlRows, oa.data());
+    a.backward(d.data(), kDnnlRows, ga.data());
+    b.forward(x.data(), kDnnlRows, ob.data());
+    b.backward(d.data(), kDnnlRows, gb.data());
+    CHECK(oa == ob);
+    CHECK(ga == gb);
+  }
+  MESSAGE("oneDNN implementations: " << DnnlNet(s, Precision::kFp32, kDnnlRows).impl_info());
+  MESSAGE("bf16: " << DnnlNet(s, Precision::kBf16, kDnnlRows).impl_info() << (cpu_has_bf16() ? "" : " (emulated)"));
+}

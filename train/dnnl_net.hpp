@@ -1,0 +1,50 @@
+// The network's forward and backward on oneDNN matmul primitives, one chunk of kChunk rows at a
+// time, for one thread (the learner and the policy run one DnnlNet per thread inside their own
+// OpenMP loops; oneDNN runs a primitive sequentially when called inside a parallel region, so
+// thread-local results are summed in thread order as on the Eigen path and one seed + one thread
+// count + one ISA give one exact result). Primitives and buffers are made once; nothing allocates
+// per call. fp32: fp32 everywhere. bf16: the matmul inputs (activations, weights, gradients of
+// activations) are rounded to bf16, products accumulate in fp32, outputs, parameters and
+// parameter gradients stay fp32 (the standard mixed-precision recipe).
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "train/mlp.hpp"
+
+namespace airlane::train {
+
+enum class Precision { kFp32, kBf16 };
+Precision parse_precision(const std::string& name);  // "fp32" | "bf16"; throws core::InputError
+const char* precision_name(Precision p);
+// whether this CPU has native bf16 dot products (AVX512_BF16); oneDNN emulates them otherwise
+bool cpu_has_bf16();
+
+// rows per DnnlNet call: activations of a chunk stay in L2
+inline constexpr int kDnnlRows = 512;
+
+class DnnlNet {
+ public:
+  DnnlNet(const NetShape& s, Precision p, int rows);
+  ~DnnlNet();
+  DnnlNet(DnnlNet&&) noexcept;
+  DnnlNet& operator=(DnnlNet&&) noexcept;
+  int rows() const;
+  // the parameters the next calls use (train/mlp.hpp layout); bf16 rounds a copy of the weights
+  void set_params(const float* params);
+  // out (rows x 4, row-major) = network(x), x (n x inputs, row-major, n <= rows; rows beyond n
+  // are computed on zeros and not written)
+  void forward(const float* x, int n, float* out);
+  // after forward on the same x: grad += d(loss)/d(params) for d_out (n x 4, row-major)
+  void backward(const float* d_out, int n, float* grad);
+  // the implementations oneDNN picked ("gemm:jit", ...), for the README and the bench
+  std::string impl_info() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace airlane::train

@@ -1,6 +1,9 @@
 // `airlane bench`: agent-steps per second of the scalar and the vectorized step on the same work
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/scenario.hpp"
@@ -8,6 +11,7 @@
 #include "bench/rates.hpp"
 #include "train/dnnl_net.hpp"
 #include "train/policy.hpp"
+#include "train/trainer.hpp"
 
 namespace airlane::tools {
 
@@ -21,6 +25,7 @@ void add_bench(CLI::App& app) {
     int envs = 4096, threads = 2, steps = 400, reps = 3, batch = 4096;
     uint64_t seed = 1;
     bool json = false, no_learner = false;
+    int train_iterations = 40;
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("bench", "agent-steps/s of the scalar and vectorized step (and the learner)");
@@ -31,7 +36,10 @@ void add_bench(CLI::App& app) {
   c->add_option("--reps", o->reps, "timed runs (the median is reported)")->capture_default_str();
   c->add_option("--batch", o->batch, "learner batch size")->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
-  c->add_flag("--no-learner", o->no_learner, "skip the network benchmarks");
+  c->add_flag("--no-learner", o->no_learner, "skip the network and training benchmarks");
+  c->add_option("--train-iterations", o->train_iterations,
+                "iterations of the short default-preset training timed end to end (0: skip)")
+      ->capture_default_str();
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
     core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
@@ -67,6 +75,19 @@ void add_bench(CLI::App& app) {
       j["update_samples_per_s"] = j["update_samples_per_s_fp32"];
       j["update_fp32_over_eigen"] = double(j["update_samples_per_s_fp32"]) / double(j["update_samples_per_s_eigen"]);
       j["update_bf16_over_eigen"] = double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]);
+      if (o->train_iterations > 0) {
+        // a short default-preset training, evaluations (every 20 iterations) included, whole wall time
+        train::TrainConfig cfg = train::preset_config("default");
+        cfg.scenario = o->scenario;
+        cfg.threads = o->threads;
+        cfg.seed = o->seed;
+        cfg.iterations = o->train_iterations;
+        std::string dir = (std::filesystem::temp_directory_path() / fmt::format("airlane_bench_{}", ::getpid())).string();
+        train::TrainResult tr = train::run_training(cfg, dir, false, true);
+        std::filesystem::remove_all(dir);
+        j["train_iterations"] = o->train_iterations;
+        j["train_agent_steps_per_s"] = tr.agent_steps / tr.elapsed_s;
+      }
     }
     if (o->json) {
       fmt::print("{}\n", j.dump(2));
@@ -87,6 +108,9 @@ void add_bench(CLI::App& app) {
                    double(j[fmt::format("update_samples_per_s_{}", name)]),
                    double(j[fmt::format("update_gflop_per_s_{}", name)]));
       }
+      if (j.contains("train_agent_steps_per_s"))
+        fmt::print("  training     : {:>12.0f} agent-steps/s end to end ({} default-preset iterations, evaluations included)\n",
+                   double(j["train_agent_steps_per_s"]), o->train_iterations);
     }
   });
 }

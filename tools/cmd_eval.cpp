@@ -8,7 +8,7 @@ namespace airlane::tools {
 
 void add_eval(CLI::App& app) {
   struct Opts {
-    std::string policy, scenario;
+    std::string policy, scenario, precision = "fp32";
     int episodes = 200, threads = 0;
     uint64_t seed = 2024;
     bool json = false, sample = false, no_baselines = false;
@@ -20,11 +20,14 @@ void add_eval(CLI::App& app) {
   c->add_option("--episodes", o->episodes)->check(CLI::Range(1, 1 << 20))->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_option("--threads", o->threads);
+  c->add_option("--precision", o->precision, "the network's products: fp32 | bf16 | eigen")
+      ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
+      ->capture_default_str();
   c->add_flag("--sample", o->sample, "sample actions from the policy (default: greedy arg-max)");
   c->add_flag("--no-baselines", o->no_baselines, "only the policy");
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
-    auto lp = train::load_policy(o->policy, o->threads);
+    auto lp = train::load_policy(o->policy, o->threads, train::parse_net_impl(o->precision));
     core::Scenario sc = o->scenario.empty() ? core::parse_scenario(lp.scenario_json, o->policy + " (scenario)")
                                             : core::load_scenario(o->scenario);
     core::Sector sec = core::build_sector(sc);

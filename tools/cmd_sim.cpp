@@ -8,7 +8,7 @@ namespace airlane::tools {
 
 void add_sim(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd";
+    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32";
     int envs = 64, episodes = 4, threads = 0;
     uint64_t seed = 0;
     bool json = false, sample = false;
@@ -25,11 +25,14 @@ void add_sim(CLI::App& app) {
   c->add_option("--dump-policy", o->dump_policy,
                 "with a checkpoint policy: write the network's exact inputs and outputs per aircraft per step");
   c->add_option("--impl", o->impl, "simd | scalar")->check(CLI::IsMember({"simd", "scalar"}))->capture_default_str();
+  c->add_option("--precision", o->precision, "a checkpoint policy's products: fp32 | bf16 | eigen")
+      ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
+      ->capture_default_str();
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy arg-max)");
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
     core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
-    auto ctl = make_controller(o->policy, sec, !o->sample, o->seed);
+    auto ctl = make_controller(o->policy, sec, !o->sample, o->seed, train::parse_net_impl(o->precision));
     kernels::RunOptions ro;
     ro.envs = o->envs;
     ro.episodes = o->episodes;

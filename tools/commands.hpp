@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "kernels/runner.hpp"
+#include "train/policy.hpp"
 
 namespace airlane::train {
 class PolicyController;
@@ -35,7 +36,8 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
 
 // "hold" | "random" | "rule" | a checkpoint path
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec,
-                                                     bool greedy, uint64_t seed);
+                                                     bool greedy, uint64_t seed,
+                                                     train::NetImpl impl = train::NetImpl::kFp32);
 
 // the learned-policy controller inside c, or nullptr for a baseline
 airlane::train::PolicyController* policy_controller(kernels::Controller* c);

@@ -25,14 +25,14 @@ class CheckpointController : public kernels::Controller {
 }  // namespace
 
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec, bool greedy,
-                                                     uint64_t seed) {
+                                                     uint64_t seed, train::NetImpl impl) {
   if (policy == "hold" || policy == "random" || policy == "rule") {
     return std::make_unique<kernels::BaselineController>(kernels::parse_baseline(policy));
   }
   if (policy.find('/') == std::string::npos && policy.find('.') == std::string::npos) {
     throw core::InputError("--policy: unknown baseline \"" + policy + "\" (expected hold, random, rule or a checkpoint file)");
   }
-  auto lp = train::load_policy(policy, 0);
+  auto lp = train::load_policy(policy, 0, impl);
   train::NetShape want = train::shape_for(sec);
   if (lp.policy->shape().nb != want.nb) {
     throw core::InputError(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", policy,

@@ -137,13 +137,14 @@ PolicyDump::PolicyDump(const std::string& path, const core::Sector& sec, int max
   std::string& h = impl_->buf;
   h = "env,episode,t_s,ac";
   for (int k = 0; k < sec.n_obs; ++k) h += fmt::format(",in_{}", k);
-  h += ",p_0,p_1,p_2,value\n";
+  h += ",p_0,p_1,p_2,value,precision\n";
 }
 
 // called after each step: the controller's latest batch is the decision taken at the step's start
 void PolicyDump::on_step(const core::BatchState& b) {
   Impl& m = *impl_;
   const train::ActBatch& ab = m.pc.last;
+  const char* precision = train::net_impl_name(m.pc.policy().impl());
   const double dt = m.sec.scenario.decision_interval_s;
   for (int a = 0; a < ab.n; ++a) {
     std::size_t i = std::size_t(ab.lane[a]);
@@ -155,8 +156,8 @@ void PolicyDump::on_step(const core::BatchState& b) {
     for (int k = 0; k < m.sec.n_obs; ++k) fmt::format_to(std::back_inserter(m.buf), ",{:.7g}", ab.x(a, k));
     float z[3] = {ab.out(a, 0), ab.out(a, 1), ab.out(a, 2)}, lp[3];
     train::log_softmax(z, 3, lp);
-    fmt::format_to(std::back_inserter(m.buf), ",{:.6g},{:.6g},{:.6g},{:.6g}\n", std::exp(lp[0]), std::exp(lp[1]),
-                   std::exp(lp[2]), ab.out(a, 3));
+    fmt::format_to(std::back_inserter(m.buf), ",{:.6g},{:.6g},{:.6g},{:.6g},{}\n", std::exp(lp[0]), std::exp(lp[1]),
+                   std::exp(lp[2]), ab.out(a, 3), precision);
   }
   if (m.buf.size() > (1u << 20)) {
     m.file.write(m.buf);

@@ -12,10 +12,10 @@ NetShape shape_for(const core::Sector& sec) {
   return s;
 }
 
-LoadedPolicy load_policy(const std::string& path, int threads) {
+LoadedPolicy load_policy(const std::string& path, int threads, NetImpl impl) {
   Checkpoint ck = load_checkpoint(path);
   LoadedPolicy lp;
-  lp.policy = std::make_unique<Policy>(ck.meta.shape, threads);
+  lp.policy = std::make_unique<Policy>(ck.meta.shape, threads, impl);
   lp.policy->params = ck.params;
   lp.scenario_json = ck.meta.scenario.dump();
   lp.scenario_name = ck.meta.scenario_name();

@@ -16,7 +16,8 @@ struct LoadedPolicy {
   int64_t iteration = 0;
 };
 
-LoadedPolicy load_policy(const std::string& checkpoint, int threads);
+// the checkpoint's policy (its PARM weights), run with `impl`
+LoadedPolicy load_policy(const std::string& checkpoint, int threads, NetImpl impl = NetImpl::kFp32);
 // the network shape a sector's observations need
 NetShape shape_for(const core::Sector& sec);
 

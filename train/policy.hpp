@@ -60,6 +60,7 @@ class PolicyController : public kernels::Controller {
     act_batch(pol_, b, sec, greedy_, seed_, actions, last);
   }
   ActBatch last;  // the rows of the latest call (for --dump-policy)
+  const Policy& policy() const { return pol_; }
 
  private:
   Policy& pol_;

@@ -305,6 +305,8 @@ TrainResult Trainer::run() {
   result.best_checkpoint = path("ckpt_best.bin");
   result.best_score = best_score_;
   result.seconds_to_best = seconds_to_best_;
+  result.agent_steps = col_.agent_steps;
+  result.elapsed_s = elapsed();
   if (int sig = StopSignals::caught()) {
     fmt::print(stderr, "{}: saved {} at iteration {}; continue with --resume\n",
                sig == SIGTERM ? "terminated" : "interrupted", path("ckpt_last.bin"), iteration_);

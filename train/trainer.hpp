@@ -31,6 +31,7 @@ struct TrainResult {
   std::string best_checkpoint;
   double best_score = 0;
   double seconds_to_best = 0;
+  double agent_steps = 0, elapsed_s = 0;  // over the whole run (a resumed run: since its start)
 };
 
 // runs a training into directory `out`; resume continues ckpt_last.bin there. SIGINT and SIGTERM

@@ -64,34 +64,29 @@ fi
 expect 1 "$tmp/nodir/x.csv: cannot create (No such file or directory)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp/nodir/x.csv"
 expect 1 "$tmp: cannot write (Is a directory)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp"
 
-# training: Ctrl-C saves a checkpoint and exits 130; --resume continues; a bad config is refused
-"$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" > "$tmp/train.log" 2>&1 &
-pid=$!
-for _ in $(seq 1 100); do [ -f "$tmp/run/ckpt_best.bin" ] && break; sleep 0.2; done
-sleep 1
-kill -INT $pid
-wait $pid
-rc=$?
-[ $rc -eq 130 ] || { echo "FAIL: Ctrl-C exit code $rc, want 130"; cat "$tmp/train.log"; fail=1; }
-grep -q "interrupted: saved $tmp/run/ckpt_last.bin" "$tmp/train.log" || { echo "FAIL: no save message"; fail=1; }
-it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
-"$bin" train --scenario case2 --envs 8 --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
-  || { echo "FAIL: resume"; cat "$tmp/resume.log"; fail=1; }
-grep -q "resumed at iteration $it" "$tmp/resume.log" || { echo "FAIL: resume did not start at $it"; fail=1; }
-[ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 2)) ] || { echo "FAIL: metrics after resume"; fail=1; }
-# SIGTERM (what batch schedulers send) saves like Ctrl-C and exits 143; the run resumes
-"$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" --resume > "$tmp/term.log" 2>&1 &
-pid=$!
-sleep 3
-kill -TERM $pid
-wait $pid
-rc=$?
-[ $rc -eq 143 ] || { echo "FAIL: SIGTERM exit code $rc, want 143"; cat "$tmp/term.log"; fail=1; }
-grep -q "terminated: saved $tmp/run/ckpt_last.bin" "$tmp/term.log" || { echo "FAIL: no save message on SIGTERM"; fail=1; }
-it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
-"$bin" train --scenario case2 --envs 8 --iterations $((it + 1)) --out "$tmp/run" --resume > "$tmp/resume2.log" 2>&1 \
-  || { echo "FAIL: resume after SIGTERM"; cat "$tmp/resume2.log"; fail=1; }
-[ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 1)) ] || { echo "FAIL: metrics after SIGTERM resume"; fail=1; }
+# training: a stop signal saves a checkpoint and exits 128 + signal; --resume continues where it stopped
+#   stop_and_resume SIGNAL RC MESSAGE [--resume]
+stop_and_resume() {
+  local sig=$1 want=$2 msg=$3 resume=${4:-}
+  "$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" $resume > "$tmp/train.log" 2>&1 &
+  local pid=$!
+  for _ in $(seq 1 100); do [ -f "$tmp/run/ckpt_best.bin" ] && break; sleep 0.2; done
+  sleep 1
+  kill -"$sig" $pid
+  wait $pid
+  local rc=$?
+  [ $rc -eq "$want" ] || { echo "FAIL: $sig exit code $rc, want $want"; cat "$tmp/train.log"; fail=1; }
+  grep -q "$msg: saved $tmp/run/ckpt_last.bin" "$tmp/train.log" || { echo "FAIL: no save message on $sig"; fail=1; }
+  local it
+  it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
+  "$bin" train --scenario case2 --envs 8 --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
+    || { echo "FAIL: resume after $sig"; cat "$tmp/resume.log"; fail=1; }
+  grep -q "resumed at iteration $it" "$tmp/resume.log" || { echo "FAIL: resume after $sig did not start at $it"; fail=1; }
+  [ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 2)) ] || { echo "FAIL: metrics after $sig resume"; fail=1; }
+}
+stop_and_resume INT 130 interrupted
+# SIGTERM is what batch schedulers send
+stop_and_resume TERM 143 terminated --resume
 expect 2 "resume with the same" -- "$bin" train --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
 echo '{"lr": "fast"}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
@@ -103,7 +98,7 @@ expect 2 "truncated or padded" -- "$bin" eval --policy "$tmp/trunc.bin" --episod
 # a learned policy: the dump of its exact inputs and outputs, one row per acting aircraft per step
 "$bin" sim --scenario case2 --envs 2 --episodes 1 --policy "$tmp/run/ckpt_last.bin" --seed 3 \
   --dump "$tmp/p_traj.csv" --dump-policy "$tmp/p_pol.csv" > /dev/null || { echo "FAIL: sim with a checkpoint"; fail=1; }
-head -1 "$tmp/p_pol.csv" | grep -q "^env,episode,t_s,ac,in_0,in_1,.*,in_29,p_0,p_1,p_2,value$" || { echo "FAIL: policy dump header"; fail=1; }
+head -1 "$tmp/p_pol.csv" | grep -q "^env,episode,t_s,ac,in_0,in_1,.*,in_29,p_0,p_1,p_2,value,precision$" || { echo "FAIL: policy dump header"; fail=1; }
 [ "$(wc -l < "$tmp/p_pol.csv")" -eq "$(wc -l < "$tmp/p_traj.csv")" ] || { echo "FAIL: policy dump rows != trajectory rows"; fail=1; }
 awk -F, 'NR > 1 { s = $35 + $36 + $37; if (s < 0.999 || s > 1.001) bad = 1 } END { exit bad }' "$tmp/p_pol.csv" \
   || { echo "FAIL: probabilities do not sum to 1"; fail=1; }
@@ -112,6 +107,16 @@ for k in mean_goals std_goals median_goals mean_delay_s los_pairs; do
   grep -q "\"$k\"" "$tmp/eval.json" || { echo "FAIL: eval --json lacks $k"; fail=1; }
 done
 "$bin" export "$tmp/run/ckpt_last.bin" -o "$tmp/p.safetensors" > /dev/null || { echo "FAIL: export"; fail=1; }
+
+# the bench reports every figure in one run (a tiny run: keys and sanity, not speed)
+"$bin" bench --envs 16 --steps 5 --reps 1 --batch 512 --train-iterations 2 --json > "$tmp/bench.json" \
+  || { echo "FAIL: bench"; fail=1; }
+for k in step_simd_agent_steps_per_s step_scalar_agent_steps_per_s inference_samples_per_s_eigen \
+         inference_samples_per_s_fp32 inference_samples_per_s_bf16 update_samples_per_s_eigen update_samples_per_s_fp32 \
+         update_samples_per_s_bf16 inference_samples_per_s update_samples_per_s train_agent_steps_per_s; do
+  python3 -c "import json,sys; v=json.load(open(sys.argv[1]))[sys.argv[2]]; sys.exit(0 if v > 0 else 1)" "$tmp/bench.json" "$k" \
+    || { echo "FAIL: bench --json: $k missing or not positive"; fail=1; }
+done
 
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

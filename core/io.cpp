@@ -19,8 +19,8 @@ namespace {
 
 // fsync of the directory holding `path`, so that a rename into it survives a power loss
 void sync_parent_dir(const std::string& path) {
-  std::string dir = std::filesystem::path(path).parent_path().string();
-  if (dir.empty()) dir = ".";
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::string dir = parent.empty() ? std::string(".") : parent.string();
   int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
   if (fd < 0) throw io_error(dir, "cannot open directory to sync", errno);
   int rc = ::fsync(fd);

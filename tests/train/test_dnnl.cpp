@@ -44,12 +44,6 @@ Ref eigen_ref(const NetShape& s, const std::vector<float>& params, const std::ve
   return ref;
 }
 
-double max_abs(const std::vector<float>& v) {
-  double m = 0;
-  for (float f : v) m = std::max(m, double(std::fabs(f)));
-  return m;
-}
-
 // || got - want || / || want || (L2 over the tensor)
 void check_close(const std::vector<float>& got, const std::vector<float>& want, double rel, const std::string& what) {
   REQUIRE(got.size() == want.size());

@@ -15,6 +15,7 @@ airlane_test(test_kernels unit kernels/test_kinematics.cpp kernels/test_separati
   kernels/test_reward.cpp kernels/test_episode.cpp)
 airlane_test(test_parity parity kernels/test_parity.cpp)
 airlane_test(test_golden parity kernels/test_golden.cpp)
+airlane_test(test_extremes unit kernels/test_extremes.cpp)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS cli)

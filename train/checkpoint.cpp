@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <cmath>
 #include <cstring>
 
 #include "core/io.hpp"
@@ -204,6 +205,16 @@ Checkpoint load_checkpoint(const std::string& path) {
     fail("optimiser state does not match the parameters");
   }
   if (ParamLayout(ck.meta.shape).total != ck.params.size()) fail("parameter count does not match the shape");
+  // a NaN or inf would only spread through every action: refuse it here, naming the tensor
+  for (const auto* ps : {&ck.params, &ck.live_params}) {
+    for (std::size_t k = 0; k < ps->size(); ++k) {
+      if (std::isfinite((*ps)[k])) continue;
+      for (const auto& t : ParamLayout(ck.meta.shape).tensors)
+        if (k >= t.offset && k < t.offset + t.size())
+          fail(fmt::format("{} parameter {} of {} is {}", ps == &ck.params ? "policy" : "optimiser", k - t.offset,
+                           t.name, (*ps)[k]));
+    }
+  }
   return ck;
 }
 

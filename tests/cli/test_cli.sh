@@ -108,6 +108,22 @@ for k in mean_goals std_goals median_goals mean_delay_s los_pairs; do
 done
 "$bin" export "$tmp/run/ckpt_last.bin" -o "$tmp/p.safetensors" > /dev/null || { echo "FAIL: export"; fail=1; }
 
+# a full disk: training into a 3 MB tmpfs (root only) stops with the path and ENOSPC, exit 1,
+# leaves no temporary file and keeps the last good checkpoint loadable
+mkdir -p "$tmp/small"
+if mount -t tmpfs -o size=3m tmpfs "$tmp/small" 2>/dev/null; then
+  expect 1 "No space left on device" -- "$bin" train --scenario case2 --envs 8 --iterations 200 --out "$tmp/small/run"
+  ls "$tmp/small/run" | grep -q "tmp" && { echo "FAIL: temporary file left on the full disk"; fail=1; }
+  "$bin" eval --policy "$tmp/small/run/ckpt_last.bin" --episodes 2 --no-baselines > /dev/null \
+    || { echo "FAIL: the last good checkpoint on the full disk does not load"; fail=1; }
+  umount "$tmp/small"
+else
+  echo "note: cannot mount a tmpfs here (not root); full-disk check skipped"
+fi
+
+touch "$tmp/afile"
+expect 1 "$tmp/afile: cannot create the run directory (Not a directory)" -- "$bin" train --scenario case2 --iterations 1 --out "$tmp/afile"
+
 # the bench reports every figure in one run (a tiny run: keys and sanity, not speed)
 "$bin" bench --envs 16 --steps 5 --reps 1 --batch 512 --train-iterations 2 --json > "$tmp/bench.json" \
   || { echo "FAIL: bench"; fail=1; }

@@ -158,6 +158,12 @@ TEST_CASE("every corruption class gets its own clear error") {
   CHECK(error_loading(p) == p + ": checkpoint format version 2, this airlane reads version 3");
   p = write("notckpt.bin", "hello world, this is not a checkpoint file");
   CHECK(error_loading(p) == p + ": not an airlane checkpoint (bad magic)");
+  // a well-formed file whose weights are not finite (CRC and all): refused, naming the tensor
+  train::Checkpoint bad = train::load_checkpoint(d + "/ckpt_last.bin");
+  bad.params[train::ParamLayout(bad.meta.shape).get("fc2.weight").offset + 7] = std::nanf("");
+  p = d + "/nan.bin";
+  train::save_checkpoint(p, bad);
+  CHECK(error_loading(p) == p + ": policy parameter 7 of fc2.weight is nan");
   p = write("short.bin", good.substr(0, 12));
   CHECK(error_loading(p) == p + ": truncated header");
   // a file that cannot be read is an I/O failure (exit 1), not a damaged checkpoint

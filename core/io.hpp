@@ -31,6 +31,9 @@ class OutputFile {
 };
 
 void write_file_atomic(const std::string& path, const std::string& content);
+// removes the temporaries ("NAME.tmp.PID") that a process killed mid-write (SIGKILL, power loss)
+// left in `dir`, when that process is gone; returns how many
+int remove_stale_temporaries(const std::string& dir);
 std::string read_file(const std::string& path);  // throws IoError naming the path and the OS error
 // parses JSON (comments allowed); a syntax error throws InputError "SOURCE: parse error at line L, column C: ..."
 nlohmann::json parse_json(const std::string& text, const std::string& source);

@@ -27,3 +27,8 @@ airlane_test(test_case2_score slow train/test_case2_score.cpp)
 
 add_test(NAME render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_render.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(render PROPERTIES LABELS cli)
+
+# crash safety: SIGKILL at random moments, resume, bitwise equal to an uninterrupted run (about a
+# minute; out of the default suite: ctest -L soak)
+add_test(NAME soak COMMAND bash ${PROJECT_SOURCE_DIR}/tools/soak.sh ${PROJECT_BINARY_DIR} 20)
+set_tests_properties(soak PROPERTIES LABELS "soak;slow")

@@ -288,14 +288,16 @@ TrainResult Trainer::run() {
     MetricsRow row;
     if (!iterate(row)) return result.exit_code = 1, result;
     evaluate(row);
+    // the row goes into the log before the log and the checkpoint are written: a resume from this
+    // checkpoint must find this iteration's row (its save_s is filled in after, in memory)
+    row.elapsed_s = elapsed();
+    log_.metrics.push_back(row);
     auto t1 = std::chrono::steady_clock::now();
     if (iteration_ % cfg_.save_every == 0 || out_of_budget()) {
       log_.write(out_, scenario_.name, scenario_.aircraft_per_episode);
       save(path("ckpt_last.bin"));
     }
-    row.save_s = seconds_since(t1);
-    row.elapsed_s = elapsed();
-    log_.metrics.push_back(row);
+    log_.metrics.back().save_s = seconds_since(t1);
     progress(row, seconds_since(t0));
     if (cfg_.stop_goals > 0 && !std::isnan(row.eval_goals) && row.eval_goals >= cfg_.stop_goals) break;
   }
@@ -324,6 +326,8 @@ TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool re
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) throw core::io_error(out, "cannot create the run directory", ec.value());
+  // a run killed mid-write (kill -9) left its temporary behind; the real files are whole
+  core::remove_stale_temporaries(out);
   Trainer t(cfg, out, quiet);
   if (resume) t.resume();
   return t.run();

@@ -87,6 +87,16 @@ stop_and_resume() {
 stop_and_resume INT 130 interrupted
 # SIGTERM is what batch schedulers send
 stop_and_resume TERM 143 terminated --resume
+# a temporary left by a process killed mid-write (kill -9) is removed when the run starts again;
+# one of a live process is not
+echo partial > "$tmp/run/ckpt_last.bin.tmp.4194302"
+echo live > "$tmp/run/ckpt_last.bin.tmp.$$"
+it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
+"$bin" train --scenario case2 --envs 8 --iterations $((it + 1)) --out "$tmp/run" --resume > /dev/null 2>&1 \
+  || { echo "FAIL: resume beside a stale temporary"; fail=1; }
+[ -e "$tmp/run/ckpt_last.bin.tmp.4194302" ] && { echo "FAIL: stale temporary not removed"; fail=1; }
+[ -e "$tmp/run/ckpt_last.bin.tmp.$$" ] || { echo "FAIL: a live process's temporary was removed"; fail=1; }
+rm -f "$tmp/run/ckpt_last.bin.tmp.$$"
 expect 2 "resume with the same" -- "$bin" train --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
 echo '{"lr": "fast"}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"

@@ -116,8 +116,9 @@ struct DnnlNet::Impl {
   std::size_t enc_w, enc_b, fc1_w, fc1_b, fc2_w, fc2_b, head_w, head_b;
   const float* p = nullptr;
   std::vector<uint16_t> pb;  // bf16 copy of the parameters
-  Act x, e, z, h1, h2, d_out, d_h2, d_h1, d_e;
-  std::vector<float> out, d_z;
+  Act x, z, h1, h2, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
+  std::vector<float> e, out, d_z;            // only ever matmul outputs: fp32
+
   Mm f_enc, f_fc1, f_fc2, f_head, g_head, b_h2, g_fc2, b_h1, g_fc1, b_z, g_enc;
 
   Impl(const NetShape& shape, Precision prec, int rows)
@@ -129,7 +130,7 @@ struct DnnlNet::Impl {
     head_w = L.get("policy.weight").offset, head_b = L.get("policy.bias").offset;  // policy then value: one head
     const memory::dim I = s.inputs(), NB = s.nb, EN = s.enc, Z = s.own + s.enc, H = s.hidden, O = s.outputs(), m = M;
     x.resize(std::size_t(m) * I, bf16);
-    e.resize(std::size_t(m) * EN, bf16);
+    e.assign(std::size_t(m) * EN, 0.0f);
     z.resize(std::size_t(m) * Z, bf16);
     h1.resize(std::size_t(m) * H, bf16);
     h2.resize(std::size_t(m) * H, bf16);
@@ -170,11 +171,11 @@ struct DnnlNet::Impl {
     std::fill(x.f.begin() + std::size_t(n) * I, x.f.end(), 0.0f);  // padding rows: zeros
     void* sp = scratchpad.data();
     const void* xm = x.mm(bf16);
-    f_enc.run(stream, x_at(xm, s.own), w(enc_w), p + enc_b, e.f.data(), sp);
+    f_enc.run(stream, x_at(xm, s.own), w(enc_w), p + enc_b, e.data(), sp);
     // z = [own, e]: fc1 sees the concatenation
     for (int r = 0; r < M; ++r) {
       std::memcpy(z.f.data() + std::size_t(r) * Z, x.f.data() + std::size_t(r) * I, sizeof(float) * s.own);
-      std::memcpy(z.f.data() + std::size_t(r) * Z + s.own, e.f.data() + std::size_t(r) * EN, sizeof(float) * EN);
+      std::memcpy(z.f.data() + std::size_t(r) * Z + s.own, e.data() + std::size_t(r) * EN, sizeof(float) * EN);
     }
     f_fc1.run(stream, z.mm(bf16), w(fc1_w), p + fc1_b, h1.f.data(), sp);
     f_fc2.run(stream, h1.mm(bf16), w(fc2_w), p + fc2_b, h2.f.data(), sp);
@@ -183,8 +184,7 @@ struct DnnlNet::Impl {
   }
 
   void backward(const float* dy, int n, float* g) {
-    const int I = s.inputs(), EN = s.enc, Z = s.own + s.enc, H = s.hidden, O = s.outputs();
-    (void)I;
+    const int EN = s.enc, Z = s.own + s.enc, H = s.hidden, O = s.outputs();
     std::memcpy(d_out.f.data(), dy, sizeof(float) * std::size_t(n) * O);
     std::fill(d_out.f.begin() + std::size_t(n) * O, d_out.f.end(), 0.0f);  // padding rows add nothing
     void* sp = scratchpad.data();
@@ -216,7 +216,7 @@ struct DnnlNet::Impl {
     for (int r = 0; r < M; ++r)
       for (int c = 0; c < EN; ++c) {
         std::size_t k = std::size_t(r) * EN + c;
-        d_e.f[k] = e.f[k] > 0.0f ? d_z[std::size_t(r) * Z + s.own + c] : 0.0f;
+        d_e.f[k] = e[k] > 0.0f ? d_z[std::size_t(r) * Z + s.own + c] : 0.0f;
       }
     g_enc.run(stream, d_e.mm(bf16), x_at(x.last(bf16), s.own), nullptr, g + enc_w, sp);
     colsum(d_e.f.data(), EN, g + enc_b);

@@ -34,6 +34,7 @@ enum class Stream : uint32_t {
   kWeightInit = 5,    // (0, tensor, element)
   kShuffle = 6,       // (0, iteration, epoch << 40 | position)
   kBenchInputs = 7,   // (0, 0, sample * 64 + feature)
+  kGenerate = 8,      // (0, attempt, draw index): scenario generate
 };
 
 struct RngKey {

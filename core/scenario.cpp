@@ -152,7 +152,8 @@ Scenario read_scenario(const Reader& r, const json& doc) {
   if (doc.contains("reward")) {
     const json& w = doc["reward"];
     if (!w.is_object()) r.fail("reward", "expected an object");
-    r.only_keys(w, "reward", {"alpha", "beta", "los_nm", "outer_nm", "closest_over"});
+    r.only_keys(w, "reward", {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s"});
+    if (w.contains("delay_per_s")) s.reward_delay_per_s = r.number(w["delay_per_s"], "reward.delay_per_s", 0, 1);
     if (w.contains("alpha")) s.reward_alpha = r.number(w["alpha"], "reward.alpha", 0, 100);
     if (w.contains("beta")) s.reward_beta = r.number(w["beta"], "reward.beta", 0, 100);
     if (w.contains("los_nm")) s.reward_los_nm = r.number(w["los_nm"], "reward.los_nm", 0, 1000);
@@ -240,6 +241,7 @@ std::string scenario_to_json(const Scenario& s) {
   doc["reward"] = {{"alpha", s.reward_alpha}, {"beta", s.reward_beta}, {"los_nm", s.reward_los_nm},
                    {"outer_nm", s.reward_outer_nm},
                    {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
+  if (s.reward_delay_per_s != 0) doc["reward"]["delay_per_s"] = s.reward_delay_per_s;
   json routes = json::array();
   for (const auto& r : s.routes) {
     json wps = json::array();
@@ -250,6 +252,29 @@ std::string scenario_to_json(const Scenario& s) {
   }
   doc["routes"] = routes;
   return doc.dump(2);
+}
+
+Scenario scale_arrivals(Scenario s, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale)) throw InputError(fmt::format("arrival scale: expected > 0, got {}", scale));
+  for (auto& r : s.routes) {
+    for (auto& g : r.arrival.choices_s) g *= scale;
+    r.arrival.mean_s *= scale;
+  }
+  return s;
+}
+
+double arrivals_per_hour(const Scenario& s) {
+  double rate = 0;
+  for (const auto& r : s.routes) {
+    double mean = r.arrival.mean_s;
+    if (r.arrival.kind == ArrivalKind::kChoice) {
+      mean = 0;
+      for (double g : r.arrival.choices_s) mean += g;
+      mean /= double(r.arrival.choices_s.size());
+    }
+    rate += 3600.0 / mean;
+  }
+  return rate;
 }
 
 }  // namespace airlane::core

@@ -49,6 +49,9 @@ struct Scenario {
   int neighbours = 3;
   double reward_alpha = 0.1, reward_beta = 0.005;
   double reward_los_nm = 3, reward_outer_nm = 10;
+  // the delay term (off in the paper): each physics sub-step adds -w (dt - progress / initial speed),
+  // so an aircraft's rewards sum to -w x its delay [s]
+  double reward_delay_per_s = 0;
   ClosestOver closest_over = ClosestOver::kAll;
   std::vector<Route> routes;
 };
@@ -60,5 +63,9 @@ Scenario load_scenario_file(const std::string& path);
 Scenario load_scenario(const std::string& name_or_path);
 std::vector<std::string> builtin_scenario_names();
 std::string scenario_to_json(const Scenario& s);
+// every route's inter-arrival gaps multiplied by `scale` (> 0): scale < 1 is denser traffic
+Scenario scale_arrivals(Scenario s, double scale);
+// the nominal arrival rate: sum over routes of 3600 / mean gap [aircraft per hour]
+double arrivals_per_hour(const Scenario& s);
 
 }  // namespace airlane::core

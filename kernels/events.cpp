@@ -110,7 +110,9 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     float d = std::sqrt(closest_d2(b, s, e));
     b.departed[i] = 1.0f;
     b.closest[i] = d;
-    b.reward[i] = removed ? -1.0f : reward_lane(sec.scenario, d);
+    float r = removed ? -1.0f : reward_lane(sec.scenario, d);
+    if (sec.scenario.reward_delay_per_s != 0) r += b.reward[i];  // the delay term so far this step
+    b.reward[i] = r;
     b.dep_along[i] = b.along[i];
     b.dep_x[i] = b.x[i];
     b.dep_y[i] = b.y[i];

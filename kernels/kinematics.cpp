@@ -44,7 +44,9 @@ void begin_step_t(BatchState& b, const Sector& sec, const int32_t* actions, Bloc
 template <class T>
 void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
   const float dt = float(sec.scenario.substep_s);
-  const T max_dv(float(sec.scenario.accel_kt_s) * dt), dt_h(dt / 3600.0f), inv_dt(1.0f / dt), half(0.5f), one(1.0f);
+  const float delay_w = float(sec.scenario.reward_delay_per_s);
+  const T max_dv(float(sec.scenario.accel_kt_s) * dt), dt_h(dt / 3600.0f), inv_dt(1.0f / dt), half(0.5f), one(1.0f),
+      zero(0.0f);
   for (int s = 0; s < b.n_slot; ++s) {
     const LegTable<float> legs = legs_f(sec.routes[sec.slot_route[s]]);
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
@@ -65,6 +67,14 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       st<T>(b.accel, i, select(act, dv * inv_dt, ld<T>(b.accel, i)));
       st<T>(b.x, i, select(act, x, ld<T>(b.x, i)));
       st<T>(b.y, i, select(act, y, ld<T>(b.y, i)));
+      if (delay_w != 0.0f) {
+        // the delay this sub-step adds, charged to the aircraft that acted (not one that entered the
+        // slot during the step, nor one that already left: its reward is final)
+        auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
+                               mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
+        T late = T(dt) - (along_n - along) * T(3600.0f) / ld<T>(b.tas_init, i);
+        st<T>(b.reward, i, select(acting, ld<T>(b.reward, i) - T(delay_w) * late, ld<T>(b.reward, i)));
+      }
     }
   }
 }

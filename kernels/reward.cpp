@@ -24,7 +24,9 @@ void reward_t(BatchState& b, const Sector& sec, Block blk) {
       // the aircraft that acted and is still here (departures were scored on leaving)
       auto stayed = mask_and(ld<T>(b.acted, i) == one, ld<T>(b.departed, i) == zero);
       if (!any(stayed)) continue;
-      st<T>(b.reward, i, select(stayed, reward_lane(sc, ld<T>(dist, i)), ld<T>(b.reward, i)));
+      T r = reward_lane(sc, ld<T>(dist, i));
+      if (sc.reward_delay_per_s != 0) r = r + ld<T>(b.reward, i);  // the delay term kinematics summed
+      st<T>(b.reward, i, select(stayed, r, ld<T>(b.reward, i)));
     }
   }
 }

@@ -10,7 +10,8 @@ function(airlane_test name label)
   set_tests_properties(${name} PROPERTIES LABELS "${label}")
 endfunction()
 
-airlane_test(test_core unit core/test_atmosphere.cpp core/test_rng.cpp core/test_scenario.cpp core/test_sector.cpp)
+airlane_test(test_core unit core/test_atmosphere.cpp core/test_rng.cpp core/test_scenario.cpp core/test_sector.cpp
+  core/test_generate.cpp)
 airlane_test(test_kernels unit kernels/test_kinematics.cpp kernels/test_separation.cpp kernels/test_neighbours.cpp
   kernels/test_reward.cpp kernels/test_episode.cpp)
 airlane_test(test_parity parity kernels/test_parity.cpp)

@@ -1,5 +1,7 @@
 #include <fmt/format.h>
 
+#include "core/generate.hpp"
+#include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
 #include "tools/commands.hpp"
@@ -27,6 +29,39 @@ void add_scenario(CLI::App& app) {
   auto name = std::make_shared<std::string>();
   show->add_option("NAME", *name, "built-in name or file")->required();
   show->callback([name] { fmt::print("{}\n", core::scenario_to_json(core::load_scenario(*name))); });
+
+  struct GenOpts {
+    uint64_t seed = 1;
+    std::string routes, family, out;
+    bool show_family = false;
+  };
+  auto g = std::make_shared<GenOpts>();
+  auto* gen = sc->add_subcommand("generate", "draw a sector from the family (README, \"Generated sectors\")");
+  gen->add_option("--seed", g->seed, "which sector of the family")->capture_default_str();
+  gen->add_option("--routes", g->routes, "number of routes, N or LO-HI (default: the family's, 2-5)");
+  gen->add_option("--family", g->family, "family file (JSON; keys as printed by --show-family)");
+  gen->add_flag("--show-family", g->show_family, "print the family (defaults and --family) as JSON and exit");
+  gen->add_option("-o,--out", g->out, "write the scenario here (default: stdout)");
+  gen->callback([g] {
+    core::Family fam = g->family.empty() ? core::Family{} : core::load_family(g->family);
+    if (!g->routes.empty()) {
+      int lo = 0, hi = 0;
+      char dash = 0, extra = 0;
+      int n = std::sscanf(g->routes.c_str(), "%d%c%d%c", &lo, &dash, &hi, &extra);
+      if (n == 1) hi = lo;
+      if (!((n == 1) || (n == 3 && dash == '-')) || lo < 1 || hi < lo || hi > 8) {
+        throw core::InputError("--routes: expected N or LO-HI with 1 <= LO <= HI <= 8, got \"" + g->routes + "\"");
+      }
+      fam.routes = {double(lo), double(hi)};
+    }
+    if (g->show_family) {
+      fmt::print("{}\n", core::family_to_json(fam));
+      return;
+    }
+    std::string text = core::scenario_to_json(core::generate_scenario(fam, g->seed)) + "\n";
+    if (g->out.empty()) fmt::print("{}", text);
+    else core::write_file_atomic(g->out, text);
+  });
 }
 
 }  // namespace airlane::tools

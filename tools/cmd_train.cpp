@@ -13,7 +13,7 @@ void add_train(CLI::App& app) {
     std::string scenario, preset = "default", config, out, precision;
     int envs = 0, threads = 0, eval_episodes = 0;
     int64_t iterations = -1;
-    double max_minutes = -1;
+    double max_minutes = -1, reward_delay = -1;
     uint64_t seed = 1;
     bool resume = false;
   };
@@ -30,6 +30,9 @@ void add_train(CLI::App& app) {
   c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
   c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
   c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg)")->required();
+  c->add_option("--reward-delay", o->reward_delay,
+                "reward per second of delay (the config key reward_delay_per_s; 0 = the scenario's, the paper's: none)")
+      ->check(CLI::Range(0.0, 1.0));
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
                 "after training: evaluate the best checkpoint over this many episodes, with the baselines");
@@ -43,6 +46,7 @@ void add_train(CLI::App& app) {
     cfg.seed = o->seed;
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
+    if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;
     train::TrainResult r = train::run_training(cfg, o->out, o->resume);
     g_exit_code = r.exit_code;
     if (r.exit_code != 0 || o->eval_episodes <= 0) return;

@@ -25,6 +25,7 @@ void add_eval(CLI::App& app);
 void add_export(CLI::App& app);
 void add_render(CLI::App& app);
 void add_plot(CLI::App& app);
+void add_capacity(CLI::App& app);
 
 // a table of episode metrics (mean ± std, median, min, max) for one or more controllers
 struct ControllerResult {

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   tools::add_export(app);
   tools::add_render(app);
   tools::add_plot(app);
+  tools::add_capacity(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -32,6 +32,7 @@ struct TrainConfig {
   int confirm_episodes = 1024;   // a candidate for best is scored again with these many more (0: off)
   int save_every = 10;
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
+  double reward_delay_per_s = 0;  // > 0: replaces the scenario's reward.delay_per_s (0: keep it)
 };
 
 // every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
@@ -44,7 +45,8 @@ struct TrainConfig {
   X(adam_beta2, update.adam.beta2) X(adam_eps, update.adam.eps) X(lr, lr) X(lr_final, lr_final)       \
   X(ent_coef, ent_coef) X(ent_final, ent_final) X(anneal_iterations, anneal_iterations)               \
   X(param_ema, param_ema) X(eval_every, eval_every) X(eval_episodes, eval_episodes)                   \
-  X(confirm_episodes, confirm_episodes) X(save_every, save_every) X(stop_goals, stop_goals)
+  X(confirm_episodes, confirm_episodes) X(save_every, save_every) X(stop_goals, stop_goals) \
+  X(reward_delay_per_s, reward_delay_per_s)
 
 // "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
 TrainConfig preset_config(const std::string& name);

@@ -90,13 +90,20 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// the scenario trained on: the named one, with the config's reward.delay_per_s when it sets one
+core::Scenario scenario_for(const TrainConfig& cfg) {
+  core::Scenario s = core::load_scenario(cfg.scenario);
+  if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
+  return s;
+}
+
 class Trainer {
  public:
   Trainer(const TrainConfig& cfg, const std::string& out, bool quiet)
       : cfg_(cfg),
         out_(out),
         quiet_(quiet),
-        scenario_(core::load_scenario(cfg.scenario)),
+        scenario_(scenario_for(cfg)),
         sec_(core::build_sector(scenario_)),
         shape_(shape_for(sec_)),
         pol_(shape_, cfg.threads, parse_net_impl(cfg.precision)),

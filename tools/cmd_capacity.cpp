@@ -1,0 +1,178 @@
+// `airlane capacity`: goals, resolution, LOS and delay of controllers as the traffic gets denser
+// (every route's inter-arrival gaps scaled), and the sector capacity each one reaches.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/io.hpp"
+#include "core/scenario.hpp"
+#include "core/sector.hpp"
+#include "tools/commands.hpp"
+#include "tools/svg.hpp"
+#include "train/policy.hpp"
+
+namespace airlane::tools {
+
+namespace {
+
+struct CapacityOptions {
+  std::string scenario, scales = "1,0.9,0.8,0.7,0.6,0.5,0.4", precision = "fp32", svg;
+  std::vector<std::string> policies, baselines;
+  int episodes = 200, threads = 0;
+  uint64_t seed = 2024;
+  bool json = false;
+};
+
+struct Point {
+  double scale, arrivals_per_hour, mean_goals, resolution_rate, los_pairs, mean_delay_s;
+};
+
+struct Curve {
+  std::string controller;
+  std::vector<Point> points;  // ascending arrival rate
+  double capacity_per_hour = 0;
+};
+
+// the highest arrival rate at which resolution stays >= 99.9 %, walking up from the lightest traffic
+double capacity_of(const std::vector<Point>& pts) {
+  double cap = 0;
+  for (const auto& p : pts) {
+    if (p.resolution_rate < 0.999) break;
+    cap = p.arrivals_per_hour;
+  }
+  return cap;
+}
+
+Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
+  core::Scenario sc = core::scale_arrivals(base, scale);
+  core::Sector sec = core::build_sector(sc);
+  auto ctl = make_controller(controller, sec, true, o.seed, train::parse_net_impl(o.precision));
+  kernels::RunOptions ro;
+  ro.envs = o.episodes;
+  ro.episodes = 1;
+  ro.seed = o.seed;
+  ro.threads = o.threads;
+  auto eps = kernels::run_episodes(sec, *ctl, ro);
+  double goals = 0, spawned = 0, los = 0, delay = 0;
+  for (const auto& e : eps) {
+    goals += e.m.goals;
+    spawned += e.m.spawned;
+    los += e.m.los_pairs;
+    delay += e.m.mean_delay_s();
+  }
+  double n = double(eps.size());
+  return {scale, core::arrivals_per_hour(sc), goals / n, spawned > 0 ? goals / spawned : 0.0, los / n, delay / n};
+}
+
+nlohmann::json to_json(const Curve& c) {
+  nlohmann::json pts = nlohmann::json::array();
+  for (const auto& p : c.points) {
+    pts.push_back({{"scale", p.scale}, {"arrivals_per_hour", p.arrivals_per_hour}, {"mean_goals", p.mean_goals},
+                   {"resolution_rate", p.resolution_rate}, {"los_pairs", p.los_pairs},
+                   {"mean_delay_s", p.mean_delay_s}});
+  }
+  return {{"controller", c.controller}, {"points", pts}, {"capacity_per_hour", c.capacity_per_hour}};
+}
+
+std::vector<double> parse_scales(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(cell, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != cell.size() || !(x > 0) || x > 100) {
+      throw core::InputError(fmt::format("--scales: expected comma-separated numbers in (0, 100], got \"{}\"", cell));
+    }
+    v.push_back(x);
+  }
+  if (v.empty()) throw core::InputError("--scales: expected at least one scale");
+  std::sort(v.begin(), v.end(), std::greater<>());  // lightest traffic first
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
+}
+
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+
+}  // namespace
+
+void add_capacity(CLI::App& app) {
+  auto o = std::make_shared<CapacityOptions>();
+  auto* c = app.add_subcommand("capacity", "controllers as traffic gets denser: goals, resolution, LOS, delay per "
+                                           "arrival rate, and the sector capacity (resolution >= 99.9 %)");
+  c->add_option("--scenario", o->scenario, "built-in name or scenario file")->required();
+  c->add_option("--policy", o->policies, "checkpoint file (repeatable)");
+  c->add_option("--baseline", o->baselines, "rule | hold | random (repeatable)")
+      ->check(CLI::IsMember({"rule", "hold", "random"}));
+  c->add_option("--scales", o->scales, "inter-arrival gap multipliers, comma-separated")->capture_default_str();
+  c->add_option("--episodes", o->episodes, "greedy episodes per point")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  c->add_option("--seed", o->seed)->capture_default_str();
+  c->add_option("--threads", o->threads);
+  c->add_option("--precision", o->precision, "the network's products: fp32 | bf16 | eigen")
+      ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
+      ->capture_default_str();
+  c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
+  c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");
+  c->callback([o] {
+    std::vector<std::string> controllers = o->policies;
+    controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
+    if (controllers.empty()) throw core::InputError("capacity: expected --policy CKPT or --baseline rule|hold");
+    std::vector<double> scales = parse_scales(o->scales);
+    core::Scenario base = core::load_scenario(o->scenario);
+    std::vector<Curve> curves;
+    for (const auto& name : controllers) {
+      Curve cv{name, {}, 0};
+      for (double s : scales) cv.points.push_back(measure(base, s, name, *o));
+      cv.capacity_per_hour = capacity_of(cv.points);
+      curves.push_back(std::move(cv));
+    }
+    if (!o->svg.empty()) {
+      Chart res{fmt::format("{}: resolution rate (goals / spawned)", base.name), "arrivals per hour", "resolution rate", {}};
+      Chart delay{"mean delay per aircraft", "arrivals per hour", "delay [s]", {}};
+      Chart los{"LOS pairs per episode", "arrivals per hour", "LOS pairs", {}};
+      int k = 0;
+      for (const auto& cv : curves) {
+        std::vector<double> x, r, d, l;
+        for (const auto& p : cv.points) {
+          x.push_back(p.arrivals_per_hour);
+          r.push_back(p.resolution_rate);
+          d.push_back(p.mean_delay_s);
+          l.push_back(p.los_pairs);
+        }
+        std::string label = fmt::format("{} (capacity {:.1f}/h)", cv.controller, cv.capacity_per_hour);
+        std::string color = kColors[k++ % 6];
+        res.series.push_back({label, x, r, color, 2.0, 1.0});
+        delay.series.push_back({cv.controller, x, d, color, 2.0, 1.0});
+        los.series.push_back({cv.controller, x, l, color, 2.0, 1.0});
+      }
+      core::write_file_atomic(o->svg, svg_document({res, delay, los}));
+    }
+    if (o->json) {
+      nlohmann::json doc = curves.size() == 1 ? to_json(curves[0]) : nlohmann::json::array();
+      if (curves.size() > 1)
+        for (const auto& cv : curves) doc.push_back(to_json(cv));
+      fmt::print("{}\n", doc.dump(2));
+      return;
+    }
+    fmt::print("{}: {} greedy episodes per point, seed {}\n", base.name, o->episodes, o->seed);
+    for (const auto& cv : curves) {
+      fmt::print("\n{}: capacity {:.1f} arrivals/h (resolution >= 99.9 %)\n", cv.controller, cv.capacity_per_hour);
+      fmt::print("{:>6} {:>10} {:>8} {:>11} {:>9} {:>9}\n", "scale", "arrivals/h", "goals", "resolution", "LOS pairs",
+                 "delay [s]");
+      for (const auto& p : cv.points) {
+        fmt::print("{:>6.2f} {:>10.1f} {:>8.3f} {:>11.4f} {:>9.3f} {:>9.1f}\n", p.scale, p.arrivals_per_hour,
+                   p.mean_goals, p.resolution_rate, p.los_pairs, p.mean_delay_s);
+      }
+    }
+    if (!o->svg.empty()) fmt::print("wrote {}\n", o->svg);
+  });
+}
+
+}  // namespace airlane::tools

@@ -1,5 +1,8 @@
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+#include <sstream>
+
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
@@ -10,7 +13,8 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string scenario, preset = "default", config, out, precision;
+    std::string preset = "default", config, out, precision, init, family, family_file;
+    std::vector<std::string> scenarios;
     int envs = 0, threads = 0, eval_episodes = 0;
     int64_t iterations = -1;
     double max_minutes = -1, reward_delay = -1;
@@ -19,7 +23,12 @@ void add_train(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("train", "train the shared actor-critic with PPO");
-  c->add_option("--scenario", o->scenario, "case1 | case2 | case1-dense | case3 | FILE.json (default: case1)");
+  c->add_option("--scenario", o->scenarios,
+                 "case1 | case2 | case1-dense | case3 | case1-rotated | FILE.json (default: case1); repeat it to train "
+                 "one policy across several sectors");
+  c->add_option("--scenario-family", o->family, "generated: train across sectors drawn from the family")
+      ->check(CLI::IsMember({"generated"}));
+  c->add_option("--family", o->family_file, "family file for --scenario-family (default: the documented family)");
   c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper")->capture_default_str();
   c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
   c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
@@ -33,13 +42,20 @@ void add_train(CLI::App& app) {
   c->add_option("--reward-delay", o->reward_delay,
                 "reward per second of delay (the config key reward_delay_per_s; 0 = the scenario's, the paper's: none)")
       ->check(CLI::Range(0.0, 1.0));
+  c->add_option("--init", o->init, "warm start from this checkpoint's policy (e.g. fine-tune a generalist)");
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
                 "after training: evaluate the best checkpoint over this many episodes, with the baselines");
   c->callback([o] {
     train::TrainConfig cfg = train::preset_config(o->preset);
     if (!o->config.empty()) train::apply_config_json(cfg, core::read_file(o->config), o->config);
-    if (!o->scenario.empty()) cfg.scenario = o->scenario;
+    if (!o->scenarios.empty()) {
+      cfg.scenario.clear();
+      for (const auto& s : o->scenarios) cfg.scenario += (cfg.scenario.empty() ? "" : ",") + s;
+    }
+    if (!o->family.empty()) cfg.family = o->family;
+    if (!o->family_file.empty()) cfg.family_file = o->family_file;
+    if (!cfg.family_file.empty() && cfg.family.empty()) throw core::InputError("--family: expected --scenario-family generated with it");
     if (o->envs > 0) cfg.envs = o->envs;
     if (o->threads > 0) cfg.threads = o->threads;
     if (!o->precision.empty()) cfg.precision = o->precision;
@@ -47,21 +63,36 @@ void add_train(CLI::App& app) {
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
     if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;
+    if (!o->init.empty()) cfg.init = o->init;
     train::TrainResult r = train::run_training(cfg, o->out, o->resume);
     g_exit_code = r.exit_code;
     if (r.exit_code != 0 || o->eval_episodes <= 0) return;
-    // the paper's Table 1 for the best checkpoint, beside the baselines
-    core::Sector sec = core::build_sector(core::load_scenario(cfg.scenario));
+    // the paper's Table 1 for the best checkpoint, beside the baselines, on each sector trained on
+    // (a family run: on the built-in sectors, none of which it trained on)
     auto lp = train::load_policy(r.best_checkpoint, cfg.threads);
     uint64_t eval_seed = 2024;
-    std::vector<ControllerResult> res = {
-        {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, o->eval_episodes, eval_seed, true, cfg.threads)},
-        {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},
-        {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->eval_episodes, eval_seed, cfg.threads)}};
-    fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training), {} episodes, seed {}\n",
-               r.best_checkpoint, lp.iteration, r.seconds_to_best, o->eval_episodes, eval_seed);
-    fmt::print("{}", episode_table(sec, res));
-    core::write_file_atomic(o->out + "/eval.json", episode_json(sec, res) + "\n");
+    std::vector<std::string> names;
+    if (cfg.family.empty()) {
+      std::stringstream ss(cfg.scenario);
+      for (std::string n; std::getline(ss, n, ',');) names.push_back(n);
+    } else {
+      names = core::builtin_scenario_names();
+    }
+    nlohmann::json all = nlohmann::json::object();
+    for (const auto& name : names) {
+      core::Sector sec = core::build_sector(core::load_scenario(name));
+      std::vector<ControllerResult> res = {
+          {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, o->eval_episodes, eval_seed, true, cfg.threads)},
+          {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},
+          {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->eval_episodes, eval_seed, cfg.threads)}};
+      fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training) on {}, {} episodes, seed {}\n",
+                 r.best_checkpoint, lp.iteration, r.seconds_to_best, sec.scenario.name, o->eval_episodes, eval_seed);
+      fmt::print("{}", episode_table(sec, res));
+      all[sec.scenario.name] = nlohmann::json::parse(episode_json(sec, res));
+    }
+    // one sector: its table as before; several: keyed by sector
+    std::string text = names.size() == 1 ? all.begin()->dump(2) : all.dump(2);
+    core::write_file_atomic(o->out + "/eval.json", text + "\n");
   });
 }
 

@@ -124,7 +124,7 @@ void save_checkpoint(const std::string& path, const Checkpoint& ck) {
   adam.append(reinterpret_cast<const char*>(ck.adam.m.data()), ck.adam.m.size() * 4);
   adam.append(reinterpret_cast<const char*>(ck.adam.v.data()), ck.adam.v.size() * 4);
   put_section(payload, kAdam, adam.data(), adam.size());
-  put_section(payload, kEnvs, ck.env_state.data(), ck.env_state.size());
+  for (const auto& e : ck.env_states) put_section(payload, kEnvs, e.data(), e.size());
   std::string head(kMagic, 8);
   uint32_t version = kCheckpointVersion, crc = crc32(payload.data(), payload.size());
   uint64_t len = payload.size();
@@ -193,7 +193,7 @@ Checkpoint load_checkpoint(const std::string& path) {
       std::memcpy(ck.adam.v.data(), d + 8 + k * 4, k * 4);
       seen[2] = true;
     } else if (tag == kEnvs) {
-      ck.env_state.assign(d, n);
+      ck.env_states.emplace_back(d, n);
       seen[3] = true;
     } else {
       fail(fmt::format("unknown section tag 0x{:08x}", tag));

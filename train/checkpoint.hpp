@@ -7,7 +7,7 @@
 //           layout): the weight average when the run averages (TrainConfig::param_ema)
 //     LIVE  float32 parameters the optimiser works on (equal to PARM without averaging), for resume
 //     ADAM  u64 step, float32 m, float32 v
-//     ENVS  the batch simulator's full state (core::serialize_batch), for bit-exact resume
+//     ENVS  the batch simulator's full state (core::serialize_batch), one per sector trained on, for bit-exact resume
 // Written atomically (temp file, fsync, rename). Every way a file can be wrong gets its own message.
 #pragma once
 #include <cstdint>
@@ -60,7 +60,7 @@ struct Checkpoint {
   std::vector<float> params;       // PARM
   std::vector<float> live_params;  // LIVE
   AdamState adam;
-  std::string env_state;
+  std::vector<std::string> env_states;  // one per sector trained on, in order
 };
 
 uint32_t crc32(const void* data, std::size_t n, uint32_t crc = 0);

@@ -94,6 +94,12 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   if (c.precision != "fp32" && c.precision != "bf16" && c.precision != "eigen") {
     throw core::InputError(fmt::format("{}: precision: expected fp32, bf16 or eigen, got \"{}\"", source, c.precision));
   }
+  if (!c.family.empty() && c.family != "generated") {
+    throw core::InputError(fmt::format("{}: family: expected \"generated\" or \"\", got \"{}\"", source, c.family));
+  }
+  if (c.family_sectors < 1 || c.family_redraw < 1 || c.family_eval_sectors < 1) {
+    throw core::InputError(source + ": family_sectors, family_redraw, family_eval_sectors: expected at least 1");
+  }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }

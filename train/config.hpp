@@ -11,7 +11,13 @@
 namespace airlane::train {
 
 struct TrainConfig {
-  std::string scenario = "case1";
+  std::string scenario = "case1";  // one sector, or several separated by commas (trained on together)
+  // "generated": train across sectors drawn from the family (core/generate.hpp) instead of `scenario`;
+  // family_sectors at a time, redrawn every family_redraw iterations, the best checkpoint selected
+  // on family_eval_sectors held-out generated sectors
+  std::string family;
+  std::string family_file;  // "" = the documented default family
+  int family_sectors = 8, family_redraw = 50, family_eval_sectors = 8;
   std::string preset = "default";
   int envs = 128;
   int horizon = 64;              // decision steps per rollout
@@ -32,6 +38,7 @@ struct TrainConfig {
   int confirm_episodes = 1024;   // a candidate for best is scored again with these many more (0: off)
   int save_every = 10;
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
+  std::string init;              // warm start: a checkpoint whose policy weights start this run
   double reward_delay_per_s = 0;  // > 0: replaces the scenario's reward.delay_per_s (0: keep it)
 };
 
@@ -46,7 +53,9 @@ struct TrainConfig {
   X(ent_coef, ent_coef) X(ent_final, ent_final) X(anneal_iterations, anneal_iterations)               \
   X(param_ema, param_ema) X(eval_every, eval_every) X(eval_episodes, eval_episodes)                   \
   X(confirm_episodes, confirm_episodes) X(save_every, save_every) X(stop_goals, stop_goals) \
-  X(reward_delay_per_s, reward_delay_per_s)
+  X(reward_delay_per_s, reward_delay_per_s) X(init, init) \
+  X(family, family) X(family_file, family_file) X(family_sectors, family_sectors) X(family_redraw, family_redraw) \
+  X(family_eval_sectors, family_eval_sectors)
 
 // "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
 TrainConfig preset_config(const std::string& name);

@@ -8,7 +8,10 @@
 #include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <memory>
+#include <sstream>
 
+#include "core/generate.hpp"
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "train/checkpoint.hpp"
@@ -25,6 +28,14 @@ void average_params(std::vector<float>& avg, const std::vector<float>& live, flo
 }
 
 SelectionScore selection_score(const core::Sector& sec, Policy& pol, const TrainConfig& cfg, double best_so_far) {
+  return selection_score(std::vector<const core::Sector*>{&sec}, pol, cfg, best_so_far);
+}
+
+SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, Policy& pol, const TrainConfig& cfg,
+                               double best_so_far) {
+  // per sector, then the mean over sectors (each sector's episodes split evenly)
+  const int n_sec = int(sectors.size());
+  const int screen = std::max(16, cfg.eval_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
   auto score_of = [](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
     SelectionScore s;
     for (const auto& r : eps) {
@@ -40,12 +51,31 @@ SelectionScore selection_score(const core::Sector& sec, Policy& pol, const Train
     s.confirmed = confirmed;
     return s;
   };
-  auto eps = evaluate_policy(sec, pol, cfg.eval_episodes, cfg.seed + kScreenSeed, true, cfg.threads);
-  SelectionScore s = score_of(eps, false);
+  auto mean_of = [&](const std::vector<SelectionScore>& v, bool confirmed) {
+    SelectionScore m;
+    for (const auto& s : v) {
+      m.goals += s.goals / n_sec, m.los_pairs += s.los_pairs / n_sec, m.delay_s += s.delay_s / n_sec;
+      m.score += s.score / n_sec, m.episodes += s.episodes;
+    }
+    m.confirmed = confirmed;
+    return m;
+  };
+  const bool one = n_sec == 1;
+  std::vector<std::vector<kernels::EpisodeRecord>> eps(sectors.size());
+  std::vector<SelectionScore> per(sectors.size());
+  for (int k = 0; k < n_sec; ++k) {
+    eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.eval_episodes : screen, cfg.seed + kScreenSeed, true, cfg.threads);
+    per[k] = score_of(eps[k], false);
+  }
+  SelectionScore s = mean_of(per, false);
   if (s.score < best_so_far || cfg.confirm_episodes <= 0) return s;
-  auto more = evaluate_policy(sec, pol, cfg.confirm_episodes, cfg.seed + kConfirmSeed, true, cfg.threads);
-  eps.insert(eps.end(), more.begin(), more.end());
-  SelectionScore c = score_of(eps, true);
+  for (int k = 0; k < n_sec; ++k) {
+    auto more = evaluate_policy(*sectors[k], pol, one ? cfg.confirm_episodes : confirm, cfg.seed + kConfirmSeed, true,
+                                cfg.threads);
+    eps[k].insert(eps[k].end(), more.begin(), more.end());
+    per[k] = score_of(eps[k], true);
+  }
+  SelectionScore c = mean_of(per, true);
   // the logged evaluation stays the screening's, comparable across iterations
   c.goals = s.goals, c.los_pairs = s.los_pairs, c.delay_s = s.delay_s;
   return c;
@@ -90,11 +120,76 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// the scenario trained on: the named one, with the config's reward.delay_per_s when it sets one
-core::Scenario scenario_for(const TrainConfig& cfg) {
-  core::Scenario s = core::load_scenario(cfg.scenario);
+// the scenario as trained: the config's reward.delay_per_s when it sets one
+core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
   return s;
+}
+
+// generated sectors: draw d of the training set (seed high word = the run's seed), the held-out
+// selection set (1e9 + j) and the reporting set (README: 2e9 + j) never share a seed
+uint64_t family_train_seed(uint64_t seed, int64_t draw, int j) { return (seed << 32) | (uint64_t(draw) << 8) | uint64_t(j); }
+constexpr uint64_t kFamilySelectSeed = 1000000000;
+
+core::Family family_of(const TrainConfig& cfg) {
+  return cfg.family_file.empty() ? core::Family{} : core::load_family(cfg.family_file);
+}
+
+// the sectors trained on during family draw `draw` (0 when not a family run)
+std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t draw) {
+  std::vector<core::Scenario> out;
+  if (cfg.family == "generated") {
+    core::Family f = family_of(cfg);
+    for (int j = 0; j < cfg.family_sectors; ++j) {
+      out.push_back(with_config(core::generate_scenario(f, family_train_seed(cfg.seed, draw, j)), cfg));
+    }
+    return out;
+  }
+  std::stringstream ss(cfg.scenario);
+  std::string name;
+  while (std::getline(ss, name, ',')) out.push_back(with_config(core::load_scenario(name), cfg));
+  if (out.empty()) throw core::InputError("scenario: expected a built-in name or a file");
+  return out;
+}
+
+// one sector trained on: its scenario, the derived sector, its simulator instances and rollout
+struct Track {
+  core::Scenario scenario;
+  core::Sector sec;
+  Collector col;
+  Rollout ro;
+  Track(core::Scenario s, int envs, uint64_t seed) : scenario(std::move(s)), sec(core::build_sector(scenario)), col(sec, envs, seed) {}
+};
+
+// appends src's transitions to dst; chains stay within their own rollout
+void append_rollout(Rollout& dst, const Rollout& src) {
+  std::size_t off = dst.n, n = src.n, F = std::size_t(src.n_in);
+  if (dst.action.size() < off + n || dst.n_in != src.n_in) {
+    Rollout grown;
+    grown.reserve(std::max(off + n, dst.action.size() * 2), src.n_in);
+    if (off > 0) {
+      std::copy(dst.obs.begin(), dst.obs.begin() + off * F, grown.obs.begin());
+      for (auto [d, s] : {std::pair{&grown.action, &dst.action}, {&grown.next, &dst.next}, {&grown.lane, &dst.lane}})
+        std::copy(s->begin(), s->begin() + off, d->begin());
+      std::copy(dst.aircraft.begin(), dst.aircraft.begin() + off, grown.aircraft.begin());
+      std::copy(dst.terminal.begin(), dst.terminal.begin() + off, grown.terminal.begin());
+      for (auto [d, s] : {std::pair{&grown.logp, &dst.logp}, {&grown.value, &dst.value}, {&grown.reward, &dst.reward},
+                          {&grown.boot, &dst.boot}})
+        std::copy(s->begin(), s->begin() + off, d->begin());
+    }
+    grown.n = off;
+    dst = std::move(grown);
+  }
+  std::copy(src.obs.begin(), src.obs.begin() + n * F, dst.obs.begin() + off * F);
+  for (std::size_t q = 0; q < n; ++q) dst.next[off + q] = src.next[q] < 0 ? -1 : int32_t(off) + src.next[q];
+  std::copy(src.action.begin(), src.action.begin() + n, dst.action.begin() + off);
+  std::copy(src.lane.begin(), src.lane.begin() + n, dst.lane.begin() + off);
+  std::copy(src.aircraft.begin(), src.aircraft.begin() + n, dst.aircraft.begin() + off);
+  std::copy(src.terminal.begin(), src.terminal.begin() + n, dst.terminal.begin() + off);
+  for (auto [d, s] : {std::pair{&dst.logp, &src.logp}, {&dst.value, &src.value}, {&dst.reward, &src.reward},
+                      {&dst.boot, &src.boot}})
+    std::copy(s->begin(), s->begin() + n, d->begin() + off);
+  dst.n = off + n;
 }
 
 class Trainer {
@@ -103,19 +198,34 @@ class Trainer {
       : cfg_(cfg),
         out_(out),
         quiet_(quiet),
-        scenario_(scenario_for(cfg)),
-        sec_(core::build_sector(scenario_)),
-        shape_(shape_for(sec_)),
+        scenarios_(training_scenarios(cfg, 0)),
+        shape_(shape_for(core::build_sector(scenarios_[0]))),
         pol_(shape_, cfg.threads, parse_net_impl(cfg.precision)),
         avg_(shape_, cfg.threads, pol_.impl()),
-        learner_(pol_, cfg.seed),
-        col_(sec_, cfg.envs, cfg.seed) {
+        learner_(pol_, cfg.seed) {
+    build_tracks(0);
+    if (cfg.family == "generated") {
+      core::Family f = family_of(cfg);
+      for (int j = 0; j < cfg.family_eval_sectors; ++j) {
+        select_.push_back(core::build_sector(with_config(core::generate_scenario(f, kFamilySelectSeed + uint64_t(j)), cfg)));
+      }
+    }
     init_params(shape_, pol_.params.data(), cfg.seed);
+    if (!cfg.init.empty()) warm_start(cfg.init);
     avg_.params = pol_.params;
   }
 
   void resume();
   TrainResult run();
+  // --init: the checkpoint's policy (its averaged weights) as the starting point; a fresh optimiser
+  void warm_start(const std::string& ckpt) {
+    Checkpoint ck = load_checkpoint(ckpt);
+    if (ck.meta.shape.own != shape_.own || ck.meta.shape.nb != shape_.nb || ck.params.size() != pol_.params.size()) {
+      throw CheckpointError(fmt::format("{}: --init: its network observes {} + {} features, scenario {} gives {} + {}",
+                                        ckpt, ck.meta.shape.own, ck.meta.shape.nb, scenarios_[0].name, shape_.own, shape_.nb));
+    }
+    pol_.params = ck.params;
+  }
 
  private:
   std::string path(const char* name) const { return out_ + "/" + name; }
@@ -123,6 +233,10 @@ class Trainer {
   bool out_of_budget() const {
     return cfg_.iterations > 0 ? iteration_ >= cfg_.iterations : elapsed() >= cfg_.max_minutes * 60;
   }
+  // the family draw the iteration about to run trains on
+  int64_t draw_for(int64_t iteration) const { return cfg_.family.empty() ? 0 : iteration / cfg_.family_redraw; }
+  void build_tracks(int64_t draw);
+  const core::Scenario& scenario() const { return tracks_[0]->scenario; }
   bool iterate(MetricsRow& row);  // false: a non-finite value stopped the run
   void evaluate(MetricsRow& row);
   void save(const std::string& file);
@@ -132,39 +246,66 @@ class Trainer {
   TrainConfig cfg_;
   std::string out_;
   bool quiet_;
-  core::Scenario scenario_;
-  core::Sector sec_;
+  std::vector<core::Scenario> scenarios_;  // of the current draw
   NetShape shape_;
   Policy pol_;  // the live weights the optimiser works on
   Policy avg_;  // their moving average: evaluated, kept, exported
   Learner learner_;
-  Collector col_;
-  Rollout ro_;
+  std::vector<std::unique_ptr<Track>> tracks_;
+  std::vector<core::Sector> select_;  // held-out sectors for the best checkpoint (family runs)
+  int64_t draw_ = 0;
+  Rollout ro_;  // every track's transitions, for the update
   std::vector<FinishedEpisode> done_;
   RunLog log_;
   int64_t iteration_ = 0;
+  double agent_steps_ = 0;
   double best_score_ = -1e300, seconds_before_ = 0, seconds_to_best_ = 0;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
+
+void Trainer::build_tracks(int64_t draw) {
+  if (draw != draw_ || scenarios_.empty()) scenarios_ = training_scenarios(cfg_, draw);
+  draw_ = draw;
+  tracks_.clear();
+  const int n = int(scenarios_.size());
+  const int envs = n == 1 ? cfg_.envs : std::max(8, cfg_.envs / n);
+  for (int j = 0; j < n; ++j) {
+    // one sector keeps the run's seed (and its single-sector results); the others get their own
+    uint64_t seed = cfg_.seed + 0x9E3779B97F4A7C15ull * uint64_t(j);
+    tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed));
+    NetShape s = shape_for(tracks_.back()->sec);
+    if (s.own != shape_.own || s.nb != shape_.nb) {
+      throw core::InputError(fmt::format("scenario {}: observes {} neighbours, {} observes {}; train sectors with the same "
+                                         "neighbours together", scenarios_[std::size_t(j)].name, s.nb / 8,
+                                         scenarios_[0].name, shape_.nb / 8));
+    }
+  }
+}
 
 void Trainer::resume() {
   const std::string last = path("ckpt_last.bin");
   Checkpoint ck = load_checkpoint(last);
   const CheckpointMeta& m = ck.meta;
-  if (m.scenario != nlohmann::json::parse(core::scenario_to_json(scenario_))) {
+  // the simulators saved belong to the draw of the last iteration run
+  build_tracks(draw_for(std::max<int64_t>(0, m.iteration - 1)));
+  if (m.scenario != nlohmann::json::parse(core::scenario_to_json(scenario()))) {
     throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\"", last,
-                                      m.scenario_name(), scenario_.name));
+                                      m.scenario_name(), scenario().name));
   }
   if (m.config.envs != cfg_.envs || m.config.seed != cfg_.seed) {
     throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {}; resume with the same", last, m.config.envs,
                                       m.config.seed));
   }
   if (ck.params.size() != pol_.params.size()) throw CheckpointError(last + ": network shape mismatch");
+  if (ck.env_states.size() != tracks_.size()) {
+    throw CheckpointError(fmt::format("{}: holds {} sectors' simulators, this run trains on {}", last,
+                                      ck.env_states.size(), tracks_.size()));
+  }
   pol_.params = ck.live_params;
   avg_.params = ck.params;
   learner_.adam = ck.adam;
   try {
-    core::deserialize_batch(col_.env(), ck.env_state);
+    for (std::size_t j = 0; j < tracks_.size(); ++j) core::deserialize_batch(tracks_[j]->col.env(), ck.env_states[j]);
   } catch (const std::runtime_error& e) {
     throw CheckpointError(last + ": " + e.what());
   }
@@ -172,7 +313,7 @@ void Trainer::resume() {
   best_score_ = m.best_score;
   seconds_before_ = m.elapsed_s;
   seconds_to_best_ = m.seconds_to_best;
-  col_.agent_steps = m.agent_steps;
+  agent_steps_ = m.agent_steps;
   log_.load(out_, iteration_);
 }
 
@@ -180,18 +321,18 @@ void Trainer::save(const std::string& file) {
   Checkpoint ck;
   CheckpointMeta& m = ck.meta;
   m.config = cfg_;
-  m.scenario = nlohmann::json::parse(core::scenario_to_json(scenario_));
+  m.scenario = nlohmann::json::parse(core::scenario_to_json(scenario()));
   m.shape = shape_;
   m.iteration = iteration_;
   m.best_score = best_score_;
   m.elapsed_s = elapsed();
   m.seconds_to_best = seconds_to_best_;
-  m.agent_steps = col_.agent_steps;
-  m.obs_scales = ObsScales::of(sec_);
+  m.agent_steps = agent_steps_;
+  m.obs_scales = ObsScales::of(tracks_[0]->sec);
   ck.params = avg_.params;
   ck.live_params = pol_.params;
   ck.adam = learner_.adam;
-  ck.env_state = core::serialize_batch(col_.env());
+  for (const auto& t : tracks_) ck.env_states.push_back(core::serialize_batch(t->col.env()));
   save_checkpoint(file, ck);
 }
 
@@ -203,10 +344,24 @@ int Trainer::fail(const std::string& what) const {
 
 // one rollout and one update; the episode columns of the row
 bool Trainer::iterate(MetricsRow& row) {
+  if (draw_for(iteration_) != draw_) build_tracks(draw_for(iteration_));  // a new family draw
   auto t0 = std::chrono::steady_clock::now();
-  double steps_before = col_.agent_steps;
+  double steps_before = agent_steps_;
   done_.clear();
-  col_.collect(pol_, cfg_.horizon, ro_, done_);
+  if (tracks_.size() == 1) {
+    Track& t = *tracks_[0];
+    double before = t.col.agent_steps;
+    t.col.collect(pol_, cfg_.horizon, ro_, done_);
+    agent_steps_ += t.col.agent_steps - before;
+  } else {
+    ro_.clear();
+    for (auto& t : tracks_) {
+      double before = t->col.agent_steps;
+      t->col.collect(pol_, cfg_.horizon, t->ro, done_);
+      agent_steps_ += t->col.agent_steps - before;
+      append_rollout(ro_, t->ro);
+    }
+  }
   for (std::size_t q = 0; q < ro_.n * std::size_t(ro_.n_in); ++q) {
     if (!std::isfinite(ro_.obs[q])) return fail("observation"), false;
   }
@@ -228,8 +383,8 @@ bool Trainer::iterate(MetricsRow& row) {
   const PpoStats& p = us.ppo;
   double pn = std::max(1.0, p.n);
   row.iteration = double(iteration_);
-  row.agent_steps = col_.agent_steps;
-  row.agent_steps_per_s = (col_.agent_steps - steps_before) / seconds_since(t0);
+  row.agent_steps = agent_steps_;
+  row.agent_steps_per_s = (agent_steps_ - steps_before) / seconds_since(t0);
   row.policy_loss = p.policy_loss / pn, row.value_loss = p.value_loss / pn, row.entropy = p.entropy / pn;
   row.approx_kl = p.approx_kl / pn, row.clip_frac = p.clip_frac / pn;
   row.explained_var = us.explained_var, row.grad_norm = us.grad_norm;
@@ -247,12 +402,19 @@ bool Trainer::iterate(MetricsRow& row) {
   return true;
 }
 
-// greedy evaluation of the averaged policy on held-out seeds; the best one is kept
+// greedy evaluation of the averaged policy on held-out seeds (family runs: held-out sectors); the
+// best one is kept
 void Trainer::evaluate(MetricsRow& row) {
   row.eval_goals = row.eval_los_pairs = row.eval_delay_s = NAN;
   if (iteration_ % cfg_.eval_every != 0 && !out_of_budget()) return;
   auto t0 = std::chrono::steady_clock::now();
-  SelectionScore s = selection_score(sec_, avg_, cfg_, best_score_);
+  std::vector<const core::Sector*> sectors;
+  if (!select_.empty()) {
+    for (const auto& s : select_) sectors.push_back(&s);
+  } else {
+    for (const auto& t : tracks_) sectors.push_back(&t->sec);
+  }
+  SelectionScore s = selection_score(sectors, avg_, cfg_, best_score_);
   row.eval_goals = s.goals, row.eval_los_pairs = s.los_pairs, row.eval_delay_s = s.delay_s;
   // a tie goes to the later (longer trained) policy
   if (s.score >= best_score_) {
@@ -282,10 +444,10 @@ void Trainer::progress(const MetricsRow& r, double secs) const {
 TrainResult Trainer::run() {
   TrainResult result;
   core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
-  core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario_) + "\n");
+  core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   if (!quiet_) {
     fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {} threads, {}, seed {}{}\n", out_,
-               scenario_.name, cfg_.preset, cfg_.envs, cfg_.horizon, pol_.threads(), net_impl_name(pol_.impl()), cfg_.seed,
+               scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""), cfg_.preset, cfg_.envs, cfg_.horizon, pol_.threads(), net_impl_name(pol_.impl()), cfg_.seed,
                iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
   StopSignals signals;
@@ -301,20 +463,20 @@ TrainResult Trainer::run() {
     log_.metrics.push_back(row);
     auto t1 = std::chrono::steady_clock::now();
     if (iteration_ % cfg_.save_every == 0 || out_of_budget()) {
-      log_.write(out_, scenario_.name, scenario_.aircraft_per_episode);
+      log_.write(out_, scenario().name, scenario().aircraft_per_episode);
       save(path("ckpt_last.bin"));
     }
     log_.metrics.back().save_s = seconds_since(t1);
     progress(row, seconds_since(t0));
     if (cfg_.stop_goals > 0 && !std::isnan(row.eval_goals) && row.eval_goals >= cfg_.stop_goals) break;
   }
-  log_.write(out_, scenario_.name, scenario_.aircraft_per_episode);
+  log_.write(out_, scenario().name, scenario().aircraft_per_episode);
   save(path("ckpt_last.bin"));
   if (!quiet_ && ::isatty(STDOUT_FILENO)) fmt::print("\n");
   result.best_checkpoint = path("ckpt_best.bin");
   result.best_score = best_score_;
   result.seconds_to_best = seconds_to_best_;
-  result.agent_steps = col_.agent_steps;
+  result.agent_steps = agent_steps_;
   result.elapsed_s = elapsed();
   if (int sig = StopSignals::caught()) {
     fmt::print(stderr, "{}: saved {} at iteration {}; continue with --resume\n",

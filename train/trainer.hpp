@@ -25,6 +25,10 @@ struct SelectionScore {
 // cfg.confirm_episodes more (seed cfg.seed + kConfirmSeed): one lucky screening cannot win
 inline constexpr uint64_t kScreenSeed = 1000003, kConfirmSeed = 2000003;
 SelectionScore selection_score(const core::Sector& sec, Policy& pol, const TrainConfig& cfg, double best_so_far);
+// the same over several sectors: each gets eval_episodes / n (confirm_episodes / n) episodes, at least
+// 16; the scores are the means over sectors
+SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, Policy& pol, const TrainConfig& cfg,
+                               double best_so_far);
 
 struct TrainResult {
   int exit_code = 0;  // 0, 1 (non-finite values), 130 (SIGINT), 143 (SIGTERM)

@@ -144,5 +144,34 @@ for k in step_simd_agent_steps_per_s step_scalar_agent_steps_per_s inference_sam
     || { echo "FAIL: bench --json: $k missing or not positive"; fail=1; }
 done
 
+# scenario generate: a valid file, the same for the same seed, named errors for bad families
+"$bin" scenario generate --seed 11 -o "$tmp/g11.json" || { echo "FAIL: scenario generate"; fail=1; }
+expect 0 "ok: scenario \"generated-11\"" -- "$bin" scenario check "$tmp/g11.json"
+"$bin" scenario generate --seed 11 | cmp -s - "$tmp/g11.json" || { echo "FAIL: generate: same seed, other sector"; fail=1; }
+expect 0 "ok: scenario \"generated-3\", 4 routes" -- bash -c "\"$bin\" scenario generate --seed 3 --routes 4 > \"$tmp/g4.json\" && \"$bin\" scenario check \"$tmp/g4.json\""
+expect 2 "--routes: expected N or LO-HI" -- "$bin" scenario generate --routes 5-2
+printf '{"merge_angle_deg": [20, 170]}' > "$tmp/fam.json"
+expect 2 "$tmp/fam.json: merge_angle_deg[1]: expected a number in [5, 90], got 170" -- "$bin" scenario generate --family "$tmp/fam.json"
+
+# capacity: rule and hold on case2, JSON of the documented shape; hold loses separation as the
+# traffic gets denser (case2 is a merge: in-trail spacing shrinks with the gaps), the rule keeps it
+"$bin" capacity --scenario case2 --baseline hold --baseline rule --scales 1,0.6,0.4 --episodes 40 --json \
+  -o "$tmp/cap.svg" > "$tmp/cap.json" || { echo "FAIL: capacity"; fail=1; }
+python3 - "$tmp/cap.json" <<'PY' || { echo "FAIL: capacity JSON"; fail=1; }
+import json, sys
+hold, rule = json.load(open(sys.argv[1]))
+assert hold["controller"] == "hold" and rule["controller"] == "rule"
+for c in (hold, rule):
+    rates = [p["arrivals_per_hour"] for p in c["points"]]
+    assert rates == sorted(rates) and abs(rates[0] - 24.0) < 1e-9, rates  # 2 routes x 3600 / 300 s
+    assert set(c["points"][0]) == {"scale", "arrivals_per_hour", "mean_goals", "resolution_rate", "los_pairs", "mean_delay_s"}
+res = [p["resolution_rate"] for p in hold["points"]]
+assert all(a >= b for a, b in zip(res, res[1:])) and res[-1] < res[0], res
+assert hold["capacity_per_hour"] == 0 and rule["capacity_per_hour"] >= 40, (hold, rule)
+PY
+grep -q "<svg" "$tmp/cap.svg" || { echo "FAIL: capacity SVG"; fail=1; }
+expect 2 "--scales: expected comma-separated numbers in (0, 100], got \"x\"" -- "$bin" capacity --scenario case2 --baseline rule --scales 1,x
+expect 2 "expected --policy CKPT or --baseline" -- "$bin" capacity --scenario case2
+
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

@@ -41,10 +41,11 @@ void check_parity(const char* scenario, int seeds, int envs, int steps) {
 TEST_CASE("scalar == simd, bitwise, over whole case1 episodes for 64 seeds") { check_parity("case1", 64, 16, 600); }
 TEST_CASE("scalar == simd, bitwise, over whole case2 episodes for 64 seeds") { check_parity("case2", 64, 16, 600); }
 
-TEST_CASE("scalar == simd with on_conflict = remove and closest over neighbours") {
+TEST_CASE("scalar == simd with on_conflict = remove, closest over neighbours and the delay term") {
   core::Scenario s = core::load_scenario("case1-dense");
   s.on_conflict = core::OnConflict::kRemove;
   s.closest_over = core::ClosestOver::kNeighbours;
+  s.reward_delay_per_s = 0.002;  // and the delay term, charged per sub-step and at departures
   core::Sector sec = core::build_sector(s);
   core::BatchState sc, vc;
   kernels::init_batch(sc, sec, 32, 77);

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -65,7 +67,7 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   CHECK(ca.params != ca.live_params);  // the kept policy is the average
   CHECK(ca.adam.m == cb.adam.m);
   CHECK(ca.adam.t == cb.adam.t);
-  CHECK(ca.env_state == cb.env_state);
+  CHECK(ca.env_states == cb.env_states);
   CHECK(ca.meta.iteration == 4);
   // the logs carry every iteration once
   std::ifstream m(b + "/metrics.csv");
@@ -83,6 +85,74 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   fs::remove_all(a);
   fs::remove_all(b);
   fs::remove_all(c);
+}
+
+TEST_CASE("several sectors and a generated family: one policy, every sector's simulator saved; resume is bitwise") {
+  auto several = [](int64_t it) {
+    auto c = small_config(it);
+    c.scenario = "case2,case1";
+    return c;
+  };
+  auto family = [](int64_t it) {
+    auto c = small_config(it);
+    c.family = "generated";
+    c.family_sectors = 2, c.family_redraw = 2, c.family_eval_sectors = 2;
+    return c;
+  };
+  for (auto make : {+several, +family}) {
+    std::string a = tmpdir("ma"), b = tmpdir("mb");
+    REQUIRE(train::run_training(make(5), a, false, true).exit_code == 0);
+    REQUIRE(train::run_training(make(3), b, false, true).exit_code == 0);  // stops inside the second draw
+    REQUIRE(train::run_training(make(5), b, true, true).exit_code == 0);   // resumes across the third
+    train::Checkpoint ca = train::load_checkpoint(a + "/ckpt_last.bin");
+    train::Checkpoint cb = train::load_checkpoint(b + "/ckpt_last.bin");
+    CHECK(ca.env_states.size() == 2);
+    CHECK(ca.params == cb.params);
+    CHECK(ca.live_params == cb.live_params);
+    CHECK(ca.adam.m == cb.adam.m);
+    CHECK(ca.env_states == cb.env_states);
+    fs::remove_all(a);
+    fs::remove_all(b);
+  }
+  // the family's sectors change with the draw: iteration 5 trains on draw 2, not draw 0's sectors
+  std::string d = tmpdir("md");
+  auto c = family(1);
+  REQUIRE(train::run_training(c, d, false, true).exit_code == 0);
+  std::string first = train::load_checkpoint(d + "/ckpt_last.bin").meta.scenario.dump();
+  c.iterations = 5;
+  REQUIRE(train::run_training(c, d, true, true).exit_code == 0);
+  CHECK(train::load_checkpoint(d + "/ckpt_last.bin").meta.scenario.dump() != first);
+  fs::remove_all(d);
+}
+
+TEST_CASE("--init starts from a checkpoint's policy; a network of another shape is refused") {
+  std::string a = tmpdir("ia"), b = tmpdir("ib");
+  REQUIRE(train::run_training(small_config(2), a, false, true).exit_code == 0);
+  auto c = small_config(1);
+  c.init = a + "/ckpt_last.bin";
+  c.param_ema = 0;  // the kept policy = the weights after one update from the initial ones
+  c.scenario = "case1";
+  REQUIRE(train::run_training(c, b, false, true).exit_code == 0);
+  auto init = train::load_checkpoint(a + "/ckpt_last.bin").params;
+  auto after = train::load_checkpoint(b + "/ckpt_last.bin").params;
+  double moved = 0, norm = 0;
+  for (std::size_t k = 0; k < init.size(); ++k) moved += std::fabs(after[k] - init[k]), norm += std::fabs(init[k]);
+  CHECK(moved > 0);
+  CHECK(moved < 0.05 * norm);  // one small step from the warm start, not a fresh initialisation
+  core::Scenario wide = core::load_scenario("case2");
+  wide.neighbours = 4;
+  std::string f = b + "/wide.json";
+  core::write_file_atomic(f, core::scenario_to_json(wide));
+  c.scenario = f;
+  std::string msg;
+  try {
+    train::run_training(c, tmpdir("ic"), false, true);
+  } catch (const core::InputError& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("--init: its network observes 6 + 24 features, scenario case2 gives 6 + 32") != std::string::npos);
+  fs::remove_all(a);
+  fs::remove_all(b);
 }
 
 TEST_CASE("weight averaging: warm-up, then the configured decay; 0 copies the live weights") {

@@ -1,15 +1,89 @@
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "core/generate.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
 #include "train/evaluate.hpp"
 
 namespace airlane::tools {
 
+namespace {
+
+// the reporting set of the family: seeds 2e9 + k (training draws use seeds >= 2^32, selection 1e9 + k)
+constexpr uint64_t kFamilyReportSeed = 2000000000;
+
+void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed, int threads, bool json) {
+  core::Family fam;
+  struct Row {
+    std::string name;
+    int aircraft;
+    double goals[3], resolution[3], delay[3];
+  };
+  std::vector<Row> rows;
+  for (int k = 0; k < sectors; ++k) {
+    core::Sector sec = core::build_sector(core::generate_scenario(fam, kFamilyReportSeed + uint64_t(k)));
+    if (train::shape_for(sec).nb != pol.shape().nb) throw core::InputError("--generated: the policy observes another number of neighbours");
+    Row r{sec.scenario.name, sec.scenario.aircraft_per_episode, {}, {}, {}};
+    std::vector<kernels::EpisodeRecord> res[3] = {
+        train::evaluate_policy(sec, pol, episodes, seed, true, threads),
+        train::evaluate_baseline(sec, kernels::Baseline::kRule, episodes, seed, threads),
+        train::evaluate_baseline(sec, kernels::Baseline::kHold, episodes, seed, threads)};
+    for (int c = 0; c < 3; ++c) {
+      double g = 0, sp = 0, d = 0;
+      for (const auto& e : res[c]) g += e.m.goals, sp += e.m.spawned, d += e.m.mean_delay_s();
+      r.goals[c] = g / double(res[c].size());
+      r.resolution[c] = sp > 0 ? g / sp : 0;
+      r.delay[c] = d / double(res[c].size());
+    }
+    rows.push_back(r);
+  }
+  const char* names[3] = {"learned", "rule", "hold"};
+  double mean[3] = {}, worst[3] = {1, 1, 1}, mean_delay[3] = {};
+  for (const auto& r : rows) {
+    for (int c = 0; c < 3; ++c) {
+      mean[c] += r.resolution[c] / double(rows.size());
+      mean_delay[c] += r.delay[c] / double(rows.size());
+      worst[c] = std::min(worst[c], r.resolution[c]);
+    }
+  }
+  if (json) {
+    nlohmann::json doc;
+    for (const auto& r : rows) {
+      nlohmann::json s = {{"sector", r.name}, {"aircraft", r.aircraft}};
+      for (int c = 0; c < 3; ++c) s[names[c]] = {{"mean_goals", r.goals[c]}, {"resolution_rate", r.resolution[c]}, {"mean_delay_s", r.delay[c]}};
+      doc["sectors"].push_back(s);
+    }
+    for (int c = 0; c < 3; ++c) {
+      doc["summary"][names[c]] = {{"mean_resolution_rate", mean[c]}, {"worst_resolution_rate", worst[c]},
+                                  {"mean_delay_s", mean_delay[c]}};
+    }
+    fmt::print("{}\n", doc.dump(2));
+    return;
+  }
+  fmt::print("{} held-out generated sectors, {} greedy episodes each, seed {}\n", rows.size(), episodes, seed);
+  fmt::print("{:<22} {:>8} | {:>22} | {:>22} | {:>22}\n", "sector", "aircraft", "learned: goals (res.) delay",
+             "rule: goals (res.) delay", "hold: goals (res.) delay");
+  for (const auto& r : rows) {
+    fmt::print("{:<22} {:>8}", r.name, r.aircraft);
+    for (int c = 0; c < 3; ++c) fmt::print(" | {:>6.2f} ({:.4f}) {:>6.1f}", r.goals[c], r.resolution[c], r.delay[c]);
+    fmt::print("\n");
+  }
+  fmt::print("{:<31}", "mean resolution / delay");
+  for (int c = 0; c < 3; ++c) fmt::print(" | {:>13.4f} {:>8.1f}", mean[c], mean_delay[c]);
+  fmt::print("\n{:<31}", "worst sector's resolution");
+  for (int c = 0; c < 3; ++c) fmt::print(" | {:>22.4f}", worst[c]);
+  fmt::print("\n");
+}
+
+}  // namespace
+
 void add_eval(CLI::App& app) {
   struct Opts {
     std::string policy, scenario, precision = "fp32";
-    int episodes = 200, threads = 0;
+    int episodes = 200, threads = 0, generated = 0;
     uint64_t seed = 2024;
     bool json = false, sample = false, no_baselines = false;
   };
@@ -26,8 +100,16 @@ void add_eval(CLI::App& app) {
   c->add_flag("--sample", o->sample, "sample actions from the policy (default: greedy arg-max)");
   c->add_flag("--no-baselines", o->no_baselines, "only the policy");
   c->add_flag("--json", o->json, "print JSON");
+  c->add_option("--generated", o->generated,
+                "instead of one scenario: this many held-out sectors of the generated family (seeds 2e9 + k, never "
+                "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
+      ->check(CLI::Range(1, 10000));
   c->callback([o] {
     auto lp = train::load_policy(o->policy, o->threads, train::parse_net_impl(o->precision));
+    if (o->generated > 0) {
+      eval_generated(*lp.policy, o->generated, o->episodes, o->seed, o->threads, o->json);
+      return;
+    }
     core::Scenario sc = o->scenario.empty() ? core::parse_scenario(lp.scenario_json, o->policy + " (scenario)")
                                             : core::load_scenario(o->scenario);
     core::Sector sec = core::build_sector(sc);

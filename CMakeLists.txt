@@ -3,6 +3,8 @@ project(airlane VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+# the static libraries also link into the Python module
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
@@ -70,8 +72,8 @@ add_library(airlane_core STATIC
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
 
 # output formats (SVG plots) that the trainer and the command write
-add_library(airlane_output STATIC tools/svg.cpp)
-target_link_libraries(airlane_output PUBLIC airlane_flags fmt::fmt)
+add_library(airlane_output STATIC tools/svg.cpp tools/tables.cpp)
+target_link_libraries(airlane_output PUBLIC airlane_flags airlane_kernels nlohmann_json::nlohmann_json fmt::fmt)
 
 add_library(airlane_kernels STATIC kernels/events.cpp kernels/kinematics.cpp kernels/spawn_exit.cpp
   kernels/separation.cpp kernels/observe.cpp kernels/reward.cpp kernels/step.cpp kernels/control.cpp kernels/runner.cpp)
@@ -93,5 +95,20 @@ target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+
+# the Python module (pybind11 + numpy from Debian, for the system interpreter they serve)
+option(AIRLANE_PYTHON "build the Python module" ON)
+if(AIRLANE_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  find_package(pybind11 CONFIG)
+  if(Python3_FOUND AND Python3_NumPy_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(WARNING "Python module not built: needs python3-dev, python3-numpy, pybind11-dev")
+  endif()
 endif()
 add_subdirectory(bench)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "kernels/runner.hpp"
+#include "tools/tables.hpp"
 #include "train/policy.hpp"
 
 namespace airlane::train {
@@ -26,14 +27,6 @@ void add_export(CLI::App& app);
 void add_render(CLI::App& app);
 void add_plot(CLI::App& app);
 void add_capacity(CLI::App& app);
-
-// a table of episode metrics (mean ± std, median, min, max) for one or more controllers
-struct ControllerResult {
-  std::string name;
-  std::vector<kernels::EpisodeRecord> episodes;
-};
-std::string episode_table(const core::Sector& sec, const std::vector<ControllerResult>& results);
-std::string episode_json(const core::Sector& sec, const std::vector<ControllerResult>& results);
 
 // "hold" | "random" | "rule" | a checkpoint path
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec,

@@ -15,8 +15,9 @@ case "$mode" in
 esac
 
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
-          libcli11-dev nlohmann-json3-dev libfmt-dev libdnnl-dev ocl-icd-opencl-dev)
-[ "$mode" = test ] && packages+=(chromium python3)
+          libcli11-dev nlohmann-json3-dev libfmt-dev libdnnl-dev ocl-icd-opencl-dev
+          python3 python3-dev python3-numpy pybind11-dev)
+[ "$mode" = test ] && packages+=(chromium python3-pytest)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -57,7 +58,7 @@ done
 
 echo "== ASan + UBSan build of the tests"
 cmake -S . -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_SANITIZE=ON \
-  -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_WERROR=$werror > /dev/null
+  -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_PYTHON=OFF -DAIRLANE_WERROR=$werror > /dev/null
 cmake --build "$build-asan" -j "$jobs"
 (cd "$build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -j "$jobs" -LE "slow|bench-smoke|cli|learning")

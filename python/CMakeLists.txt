@@ -1,0 +1,19 @@
+# the Python module: build/python/airlane/ is an importable package (the compiled _airlane + __init__.py)
+pybind11_add_module(_airlane module.cpp)
+target_link_libraries(_airlane PRIVATE airlane_train)
+set(AIRLANE_PY_DIR ${PROJECT_BINARY_DIR}/python/airlane)
+set_target_properties(_airlane PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${AIRLANE_PY_DIR})
+configure_file(airlane/__init__.py ${AIRLANE_PY_DIR}/__init__.py COPYONLY)
+
+if(BUILD_TESTING)
+  add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python PROPERTIES LABELS python
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;AIRLANE_BIN=$<TARGET_FILE:airlane>;AIRLANE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()
+
+# the documented install step, from a clean directory: a venv whose python imports airlane
+if(BUILD_TESTING)
+  add_test(NAME python-env COMMAND bash -c
+    "set -e; d=$(mktemp -d); trap 'rm -rf $d' EXIT; bash ${PROJECT_SOURCE_DIR}/tools/python-env.sh $d/venv $(realpath --relative-to=${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}) >/dev/null; cd $d; $d/venv/bin/python -c 'import airlane, numpy; e = airlane.VecEnv(\"case2\", num_envs=2); o, i = e.reset(); assert o.shape[0] == 2; print(\"ok\")'")
+  set_tests_properties(python-env PROPERTIES LABELS python PASS_REGULAR_EXPRESSION "^ok")
+endif()

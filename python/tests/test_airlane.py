@@ -1,0 +1,277 @@
+"""airlane's Python module against the C++ command: views, parity, bad input, seeding, the
+PettingZoo-style lifecycle, policies and evaluation."""
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+
+import airlane
+from conftest import run_cli
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+# ---------------------------------------------------------------- VecEnv: shapes, views, zero copy
+
+def test_shapes_strides_and_zero_copy():
+    env = airlane.VecEnv("case1", num_envs=20, seed=3, threads=1)
+    obs, info = env.reset()
+    E, S, K = 20, env.max_aircraft, env.obs_dim
+    assert obs.shape == (E, S, K) and obs.dtype == np.float32 and K == 30
+    P = 32  # 20 instances padded to 16-lane multiples
+    assert obs.strides == (4, 4 * P, 4 * P * S)
+    assert info["active"].shape == (E, S) and info["episode_done"].shape == (E,)
+    ptr = obs.__array_interface__["data"][0]
+    acts = np.ones((E, S), np.int32)
+    obs2, reward, term, trunc, info2 = env.step(acts)
+    # the same buffer, updated in place: a view, never a copy
+    assert obs2.__array_interface__["data"][0] == ptr
+    assert np.shares_memory(obs, obs2)
+    assert not obs.flags.owndata and obs.base is not None
+    assert reward.shape == (E, S) and term.shape == (E, S) and not trunc.any()
+    # masks say which slots hold aircraft; inactive slots observe zeros
+    assert ((info2["active"] == 0) | (info2["active"] == 1)).all()
+    assert np.all(obs2[info2["active"] == 0] == 0)
+
+
+def test_bitwise_scalar_equals_simd_through_python_over_whole_episodes():
+    a = airlane.VecEnv("case2", num_envs=8, seed=5, impl="simd")
+    b = airlane.VecEnv("case2", num_envs=8, seed=5, impl="scalar")
+    oa, ia = a.reset()
+    ob, ib = b.reset()
+    rng = np.random.default_rng(0)
+    done = np.zeros(8, bool)
+    for t in range(700):
+        act = rng.integers(0, 3, (8, a.max_aircraft))
+        oa, ra, ta, _, ia = a.step(act)
+        ob, rb, tb, _, ib = b.step(act)
+        assert np.array_equal(oa, ob) and np.array_equal(ra, rb) and np.array_equal(ta, tb)
+        done |= ia["episode_done"].astype(bool)
+    assert done.all()  # whole episodes, auto-reset included
+
+
+def test_parity_with_the_cli_over_whole_episodes(tmp_path):
+    """hold everywhere: every row of `airlane sim --dump` is reproduced through VecEnv"""
+    dump = tmp_path / "hold.csv"
+    run_cli("sim", "--scenario", "case2", "--envs", "3", "--episodes", "1", "--policy", "hold", "--seed", "9",
+            "--dump", dump)
+    want = {(int(r["env"]), float(r["t_s"]), int(r["ac"])): r for r in read_csv(dump)}
+    env = airlane.VecEnv("case2", num_envs=3, seed=9)
+    obs, info = env.reset()
+    got = {}
+    first_done = np.zeros(3, bool)
+    while not first_done.all():
+        obs, reward, term, trunc, info = env.step(np.ones((3, env.max_aircraft), np.int64))
+        for e in np.flatnonzero(~first_done):
+            for s in np.flatnonzero(info["acted"][e]):
+                ac = info["dep_ac_id"][e, s] if term[e, s] else info["ac_id"][e, s]
+                got[(e, float(info["t_s"][e]), int(ac))] = float(reward[e, s])
+        first_done |= info["episode_done"].astype(bool)
+    assert set(got) == set(want)
+    for k, r in got.items():
+        assert r == pytest.approx(float(want[k]["reward"]), rel=1e-5, abs=1e-7)
+
+
+def test_finished_metrics_match_the_cli():
+    env = airlane.VecEnv("case1", num_envs=4, seed=2024)
+    env.reset()
+    goals = {}
+    while len(goals) < 4:
+        _, _, _, _, info = env.step(np.ones((4, env.max_aircraft), np.int32))
+        fin = env.finished()
+        for e in np.flatnonzero(info["episode_done"]):
+            goals.setdefault(int(e), int(fin["goals"][e]))
+    out = json.loads(run_cli("sim", "--scenario", "case1", "--envs", "4", "--episodes", "1", "--policy", "hold",
+                             "--seed", "2024", "--json"))
+    assert np.mean(list(goals.values())) == pytest.approx(out["controllers"]["hold"]["mean_goals"])
+
+
+# ---------------------------------------------------------------- bad input: clear errors, no crash
+
+@pytest.mark.parametrize("bad, msg", [
+    (np.ones((5, 3), np.int32), "expected shape"),
+    (np.ones((4,), np.int32), "expected shape"),
+    (np.ones((4, 1, 1), np.int32), "expected shape"),
+    ("float", "integer dtype"),
+    ("three", "values in {0, 1, 2}"),
+    ("minus", "values in {0, 1, 2}"),
+    ([[1, 1]], "numpy array"),
+    (None, "numpy array"),
+])
+def test_bad_actions_raise_value_error(bad, msg):
+    env = airlane.VecEnv("case2", num_envs=4, seed=1)
+    env.reset()
+    S = env.max_aircraft
+    if isinstance(bad, str):
+        bad = {"float": np.ones((4, S), np.float32), "three": np.full((4, S), 3, np.int32),
+               "minus": np.full((4, S), -1, np.int64)}[bad]
+    with pytest.raises(ValueError, match=msg.replace("{", r"\{").replace("}", r"\}")):
+        env.step(bad)
+    env.step(np.ones((4, S), np.int32))  # still usable
+
+
+def test_wrong_state_and_bad_construction():
+    env = airlane.VecEnv("case2", num_envs=2)
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step(np.ones((2, env.max_aircraft), np.int32))
+    env.reset()
+    env.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        env.step(np.ones((2, env.max_aircraft), np.int32))
+    with pytest.raises(ValueError, match="not a built-in scenario"):
+        airlane.VecEnv("case7")
+    with pytest.raises(ValueError, match="num_envs"):
+        airlane.VecEnv("case1", num_envs=0)
+    with pytest.raises(OSError, match="No such file"):
+        airlane.VecEnv("/nonexistent/sector.json")
+    with pytest.raises(ValueError, match="impl"):
+        airlane.VecEnv("case1", impl="gpu")
+
+
+# ---------------------------------------------------------------- seeding
+
+def test_same_seed_same_run_other_seed_other_run():
+    def run(seed):
+        env = airlane.VecEnv("case1", num_envs=4, seed=seed)
+        obs, _ = env.reset()
+        out = [np.array(obs)]
+        rng = np.random.default_rng(1)
+        for _ in range(50):
+            obs, *_ = env.step(rng.integers(0, 3, (4, env.max_aircraft)))
+            out.append(np.array(obs))
+        return np.stack(out)
+    assert np.array_equal(run(11), run(11))
+    assert not np.array_equal(run(11), run(12))
+    # reset(seed=...) restarts from that seed (the first observations are the same for every seed:
+    # each route's first aircraft enters at t = 0; the arrival draws show later)
+    env = airlane.VecEnv("case1", num_envs=4, seed=11)
+    hold = np.ones((4, env.max_aircraft), np.int32)
+
+    def after(seed, steps=40):
+        env.reset(seed=seed)
+        for _ in range(steps):
+            obs, *_ = env.step(hold)
+        return np.array(obs)
+    a, b, c = after(11), after(12), after(11)
+    assert not np.array_equal(a, b) and np.array_equal(a, c)
+
+
+# ---------------------------------------------------------------- ParallelEnv
+
+def test_parallel_env_api_like_pettingzoo_parallel_api_test():
+    env = airlane.ParallelEnv("case1", seed=4)
+    obs, infos = env.reset()
+    assert set(obs) == set(env.agents) == set(infos)
+    assert set(env.agents) <= set(env.possible_agents)
+    seen = set(env.agents)
+    done_agents = set()
+    for step in range(2000):
+        for a in env.agents:
+            assert env.observation_space(a).contains(obs[a])
+            assert env.action_space(a).n == 3
+        actions = {a: env.action_space(a).sample() for a in env.agents}
+        obs, rew, term, trunc, infos = env.step(actions)
+        keys = set(obs)
+        assert keys == set(rew) == set(term) == set(trunc) == set(infos)
+        assert set(actions) <= keys  # every agent that acted reports
+        assert keys <= set(env.possible_agents)
+        for a in keys:
+            assert {"x_nm", "y_nm", "along_nm", "tas_kt", "cas_kt", "route", "conflicted"} <= set(infos[a])
+        for a, t in term.items():
+            if t:
+                done_agents.add(a)
+                assert a not in env.agents  # terminated agents leave
+        assert not (done_agents & set(env.agents))  # and never come back
+        seen |= set(env.agents)
+        if not env.agents:
+            break
+    assert not env.agents and len(done_agents) == 30 and seen == done_agents
+    assert all(a.split("-")[0] in ("R1", "R2", "R3") for a in seen)
+    assert env.state().shape[1] == 5
+    # the same seed replays the same episode, another seed another one
+    def episode(seed):
+        e = airlane.ParallelEnv("case1", seed=seed)
+        e.reset()
+        trace = []
+        while e.agents:
+            obs, *_ = e.step({a: 1 for a in e.agents})
+            trace += [(a, obs[a].tobytes()) for a in sorted(obs)]
+        return trace
+    assert episode(4) == episode(4)
+    assert episode(4) != episode(5)
+    with pytest.raises(ValueError, match="not a live agent"):
+        e = airlane.ParallelEnv("case1", seed=4)
+        e.reset()
+        e.step({"R9-99": 1})
+
+
+def test_parallel_env_episode_k_is_instance_0_episode_k_of_the_cli(tmp_path):
+    dump = tmp_path / "hold.csv"
+    run_cli("sim", "--scenario", "case2", "--envs", "1", "--episodes", "2", "--policy", "hold", "--seed", "7",
+            "--dump", dump)
+    rows = read_csv(dump)
+    env = airlane.ParallelEnv("case2", seed=7)
+    for episode in range(2):
+        want = {(float(r["t_s"]), f"{r['route']}-{r['ac']}"): r for r in rows if int(r["episode"]) == episode}
+        got = {}
+        obs, infos = env.reset()
+        t = 0.0
+        while env.agents:
+            acting = list(env.agents)
+            obs, rew, term, trunc, infos = env.step({a: 1 for a in acting})
+            t += 12.0
+            for a in acting:
+                got[(t, a)] = (rew[a], infos[a]["x_nm"], infos[a]["y_nm"], term[a])
+        assert set(got) == set(want)
+        for k, (r, x, y, _) in got.items():
+            assert r == pytest.approx(float(want[k]["reward"]), rel=1e-5, abs=1e-7)
+            assert x == pytest.approx(float(want[k]["x_nm"]), abs=1e-3)
+            assert y == pytest.approx(float(want[k]["y_nm"]), abs=1e-3)
+
+
+# ---------------------------------------------------------------- Policy and evaluate
+
+def test_policy_probs_equal_dump_policy(checkpoint, tmp_path):
+    dump = tmp_path / "pol.csv"
+    run_cli("sim", "--scenario", "case2", "--envs", "2", "--episodes", "1", "--policy", checkpoint,
+            "--dump-policy", dump)
+    rows = read_csv(dump)[:500]
+    pol = airlane.Policy(checkpoint)
+    x = np.array([[float(r[f"in_{k}"]) for k in range(pol.obs_dim)] for r in rows], np.float32)
+    p, v = pol.probs(x)
+    want_p = np.array([[float(r[f"p_{k}"]) for k in range(3)] for r in rows])
+    want_v = np.array([float(r["value"]) for r in rows])
+    # the dump prints 7 significant digits of the inputs and 6 of the outputs
+    np.testing.assert_allclose(p, want_p, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(v, want_v, rtol=1e-4, atol=1e-5)
+    a = pol.act(x)
+    assert a.shape == (len(rows),) and set(np.unique(a)) <= {0, 1, 2}
+    with pytest.raises(ValueError, match="obs"):
+        pol.probs(np.zeros((3, 7), np.float32))
+
+
+def test_evaluate_equals_airlane_eval_json(checkpoint):
+    pol = airlane.Policy(checkpoint)
+    got = airlane.evaluate(pol, "case2", episodes=24, seed=2024)["controllers"]["learned (greedy)"]
+    cli = json.loads(run_cli("eval", "--policy", checkpoint, "--scenario", "case2", "--episodes", "24", "--seed",
+                             "2024", "--json", "--no-baselines"))["controllers"]["learned (greedy)"]
+    for k in ("mean_goals", "median_goals", "mean_delay_s", "los_pairs", "conflicted", "resolution_rate"):
+        assert got[k] == pytest.approx(cli[k], rel=1e-12), k
+    # a Python callable flying the same greedy policy gives the same episodes
+    call = airlane.evaluate(lambda obs, mask: pol.act(obs, mask), "case2", episodes=24, seed=2024)
+    assert call["controllers"]["policy"]["mean_goals"] == pytest.approx(got["mean_goals"])
+    assert call["controllers"]["policy"]["mean_delay_s"] == pytest.approx(got["mean_delay_s"], rel=1e-6)
+    with pytest.raises(ValueError, match="actions must be in"):
+        airlane.evaluate(lambda obs, mask: np.full(mask.shape, 7), "case2", episodes=2)
+    with pytest.raises(ValueError, match="expected an airlane.Policy or a callable"):
+        airlane.evaluate(42, "case2")
+
+
+def test_bench_reports_both_rates():
+    r = airlane.bench("case1", num_envs=64, steps=10)
+    assert r["native_agent_steps_per_s"] > 0 and r["python_agent_steps_per_s"] > 0

@@ -29,6 +29,14 @@ struct Family {
   int max_attempts = 20000;           // rejection sampling gives up after this many draws
 };
 
+// which generated sectors are for what, so none is both trained on and scored: training draw d,
+// sector j (j < 256) has the run's seed in the high word; held-out selection sectors are
+// kFamilySelectSeed + k, the reporting set (`eval --generated`) kFamilyReportSeed + k
+inline uint64_t family_train_seed(uint64_t run_seed, int64_t draw, int j) {
+  return (run_seed << 32) | (uint64_t(draw) << 8) | uint64_t(j);
+}
+inline constexpr uint64_t kFamilySelectSeed = 1000000000, kFamilyReportSeed = 2000000000;
+
 // parses and checks a family file; errors name the field
 Family parse_family(const std::string& json_text, const std::string& source);
 Family load_family(const std::string& path);

@@ -12,9 +12,6 @@ namespace airlane::tools {
 
 namespace {
 
-// the reporting set of the family: seeds 2e9 + k (training draws use seeds >= 2^32, selection 1e9 + k)
-constexpr uint64_t kFamilyReportSeed = 2000000000;
-
 void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed, int threads, bool json) {
   core::Family fam;
   struct Row {
@@ -24,7 +21,7 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
   };
   std::vector<Row> rows;
   for (int k = 0; k < sectors; ++k) {
-    core::Sector sec = core::build_sector(core::generate_scenario(fam, kFamilyReportSeed + uint64_t(k)));
+    core::Sector sec = core::build_sector(core::generate_scenario(fam, core::kFamilyReportSeed + uint64_t(k)));
     if (train::shape_for(sec).nb != pol.shape().nb) throw core::InputError("--generated: the policy observes another number of neighbours");
     Row r{sec.scenario.name, sec.scenario.aircraft_per_episode, {}, {}, {}};
     std::vector<kernels::EpisodeRecord> res[3] = {

@@ -100,6 +100,9 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   if (c.family_sectors < 1 || c.family_redraw < 1 || c.family_eval_sectors < 1) {
     throw core::InputError(source + ": family_sectors, family_redraw, family_eval_sectors: expected at least 1");
   }
+  if (c.family_sectors > 256) {
+    throw core::InputError(fmt::format("{}: family_sectors: expected at most 256, got {}", source, c.family_sectors));
+  }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }

@@ -126,11 +126,6 @@ core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   return s;
 }
 
-// generated sectors: draw d of the training set (seed high word = the run's seed), the held-out
-// selection set (1e9 + j) and the reporting set (README: 2e9 + j) never share a seed
-uint64_t family_train_seed(uint64_t seed, int64_t draw, int j) { return (seed << 32) | (uint64_t(draw) << 8) | uint64_t(j); }
-constexpr uint64_t kFamilySelectSeed = 1000000000;
-
 core::Family family_of(const TrainConfig& cfg) {
   return cfg.family_file.empty() ? core::Family{} : core::load_family(cfg.family_file);
 }
@@ -141,7 +136,7 @@ std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t d
   if (cfg.family == "generated") {
     core::Family f = family_of(cfg);
     for (int j = 0; j < cfg.family_sectors; ++j) {
-      out.push_back(with_config(core::generate_scenario(f, family_train_seed(cfg.seed, draw, j)), cfg));
+      out.push_back(with_config(core::generate_scenario(f, core::family_train_seed(cfg.seed, draw, j)), cfg));
     }
     return out;
   }
@@ -207,7 +202,7 @@ class Trainer {
     if (cfg.family == "generated") {
       core::Family f = family_of(cfg);
       for (int j = 0; j < cfg.family_eval_sectors; ++j) {
-        select_.push_back(core::build_sector(with_config(core::generate_scenario(f, kFamilySelectSeed + uint64_t(j)), cfg)));
+        select_.push_back(core::build_sector(with_config(core::generate_scenario(f, core::kFamilySelectSeed + uint64_t(j)), cfg)));
       }
     }
     init_params(shape_, pol_.params.data(), cfg.seed);

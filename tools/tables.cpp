@@ -40,9 +40,11 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
   std::string out;
   out += fmt::format("{:<22}", "metric");
   for (const auto& r : results) out += fmt::format(" | {:^30}", fmt::format("{} ({} episodes)", r.name, r.episodes.size()));
-  out += "\n" + std::string(22, '-');
-  for (std::size_t k = 0; k < results.size(); ++k) out += "-+-" + std::string(30, '-');
-  out += "\n";
+  // appends, not "\n" + std::string(...): GCC 12 reports a false -Wrestrict on that under ASan
+  out += '\n';
+  out.append(22, '-');
+  for (std::size_t k = 0; k < results.size(); ++k) out.append("-+-").append(30, '-');
+  out += '\n';
   for (const auto& col : columns(sec)) {
     out += fmt::format("{:<22}", col.name);
     for (const auto& r : results) {

@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "core/error.hpp"
+
 
 namespace airlane::core {
 
@@ -66,7 +68,7 @@ std::string serialize_batch(const BatchState& b) {
 void deserialize_batch(BatchState& b, const std::string& bytes) {
   std::size_t pos = 0;
   auto get = [&](void* p, std::size_t n) {
-    if (pos + n > bytes.size()) throw std::runtime_error("environment state: truncated");
+    if (pos + n > bytes.size()) throw InputError("environment state: truncated");
     std::memcpy(p, bytes.data() + pos, n);
     pos += n;
   };
@@ -74,19 +76,19 @@ void deserialize_batch(BatchState& b, const std::string& bytes) {
   get(head, sizeof head);
   if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route || head[4] != b.n_cp ||
       head[5] != b.n_obs || head[6] != b.n_nb) {
-    throw std::runtime_error(fmt::format("environment state: {} instances x {} slots, expected {} x {}", head[0], head[2],
+    throw InputError(fmt::format("environment state: {} instances x {} slots, expected {} x {}", head[0], head[2],
                                          b.n_env, b.n_slot));
   }
   get(&b.seed, sizeof b.seed);
   for_each_array(b, [&](const char* name, auto& v) {
     uint64_t n;
     get(&n, 8);
-    if (n != v.size()) throw std::runtime_error(fmt::format("environment state: {}: array size mismatch", name));
+    if (n != v.size()) throw InputError(fmt::format("environment state: {}: array size mismatch", name));
     get(v.data(), n * sizeof(v[0]));
   });
   for (auto* ms : {&b.current, &b.finished})
     for (EpisodeMetrics& m : *ms) for_each_metric(m, m, [&](const char*, auto& x, auto&) { get(&x, sizeof x); });
-  if (pos != bytes.size()) throw std::runtime_error("environment state: trailing bytes");
+  if (pos != bytes.size()) throw InputError("environment state: trailing bytes");
 }
 
 namespace {

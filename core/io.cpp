@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -133,6 +134,16 @@ nlohmann::json parse_json(const std::string& text, const std::string& source) {
     std::string what = e.what();
     auto pos = what.find("parse error");
     throw InputError(fmt::format("{}: {}", source, pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // a number beyond double's range ("number overflow parsing '1e999'"): name its line
+    std::string what = e.what(), token;
+    auto q = what.find('\'');
+    if (q != std::string::npos) token = what.substr(q + 1, what.rfind('\'') - q - 1);
+    auto at = token.empty() ? std::string::npos : text.find(token);
+    std::string where = at == std::string::npos
+                            ? ""
+                            : fmt::format("line {}: ", 1 + std::count(text.begin(), text.begin() + long(at), '\n'));
+    throw InputError(fmt::format("{}: {}number out of range: {} (expected a finite double)", source, where, token));
   }
 }
 

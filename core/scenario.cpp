@@ -142,6 +142,10 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     r.fail("substep_s", fmt::format("expected a divisor of decision_interval_s ({} s), got {} s", s.decision_interval_s,
                                     s.substep_s));
   }
+  if (ratio > 3600) {  // found by fuzz_scenario: 1e-300 s passed and n_sub overflowed
+    r.fail("substep_s", fmt::format("expected at most 3600 sub-steps per decision, got {} s / {} s",
+                                    s.decision_interval_s, s.substep_s));
+  }
   if (doc.contains("on_conflict")) {
     std::string v = r.string(doc["on_conflict"], "on_conflict");
     if (v == "continue") s.on_conflict = OnConflict::kContinue;

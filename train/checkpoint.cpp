@@ -83,6 +83,16 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     m.shape.enc = s.at("enc");
     m.shape.hidden = s.at("hidden");
     m.shape.actions = s.at("actions");
+    const NetShape& h = m.shape;
+    // a network this airlane can build and feed (up to 8 neighbours, as scenarios allow)
+    if (h.own != core::Sector::kOwnFeatures || h.nb < core::Sector::kNeighbourFeatures ||
+        h.nb % core::Sector::kNeighbourFeatures || h.nb > 8 * core::Sector::kNeighbourFeatures || h.enc < 1 ||
+        h.enc > 4096 || h.hidden < 1 || h.hidden > 4096 || h.actions != 3) {
+      throw CheckpointError(fmt::format("{}: configuration section: shape: expected own {}, nb a multiple of {} up to {}, "
+                                        "enc and hidden in [1, 4096], actions 3; got {}",
+                                        path, core::Sector::kOwnFeatures, core::Sector::kNeighbourFeatures,
+                                        8 * core::Sector::kNeighbourFeatures, s.dump()));
+    }
     field = "iteration";
     m.iteration = j.at("iteration");
     field = "best_score";
@@ -137,8 +147,9 @@ void save_checkpoint(const std::string& path, const Checkpoint& ck) {
   f.commit();
 }
 
-Checkpoint load_checkpoint(const std::string& path) {
-  std::string bytes = core::read_file(path);
+Checkpoint load_checkpoint(const std::string& path) { return parse_checkpoint(core::read_file(path), path); }
+
+Checkpoint parse_checkpoint(const std::string& bytes, const std::string& path) {
   auto fail = [&](const std::string& what) { throw CheckpointError(fmt::format("{}: {}", path, what)); };
   if (bytes.size() < 24 || std::memcmp(bytes.data(), kMagic, 8) != 0) {
     if (bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) == 0) fail("truncated header");

@@ -67,5 +67,7 @@ uint32_t crc32(const void* data, std::size_t n, uint32_t crc = 0);
 void save_checkpoint(const std::string& path, const Checkpoint& ck);
 // throws CheckpointError for a damaged file (naming what is wrong), core::IoError if it cannot be read
 Checkpoint load_checkpoint(const std::string& path);
+// the same from the file's bytes; `path` names it in messages
+Checkpoint parse_checkpoint(const std::string& bytes, const std::string& path);
 
 }  // namespace airlane::train

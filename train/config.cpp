@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
@@ -62,7 +63,12 @@ void read_field(F& field, const json& v, const std::string& source, const char* 
     if (!std::isfinite(d) || d < 0) throw bad("a non-negative number");
     if constexpr (std::is_integral_v<F>) {
       if (d != std::floor(d)) throw bad("a whole number");
-      field = F(v.get<int64_t>());
+      // 2^digits is the first value F cannot hold (exact in a double)
+      if (d >= std::ldexp(1.0, std::numeric_limits<F>::digits)) {
+        throw core::InputError(fmt::format("{}: {}: expected a whole number below 2^{}, got {}", source, key,
+                                           std::numeric_limits<F>::digits, v.dump()));
+      }
+      field = v.is_number_unsigned() ? F(v.get<uint64_t>()) : F(v.get<int64_t>());
     } else {
       field = F(d);
     }

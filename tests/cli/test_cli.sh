@@ -100,6 +100,8 @@ rm -f "$tmp/run/ckpt_last.bin.tmp.$$"
 expect 2 "resume with the same" -- "$bin" train --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
 echo '{"lr": "fast"}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
+echo '{"envs": 5000000000}' > "$tmp/bad.json"   # found by fuzz_config: wrapped silently before
+expect 2 "$tmp/bad.json: envs: expected a whole number below 2^31, got 5000000000" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
 echo '{"param_ema": 1}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: param_ema: expected a decay below 1, got 1" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
 head -c 1000 "$tmp/run/ckpt_last.bin" > "$tmp/trunc.bin"

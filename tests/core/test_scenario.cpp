@@ -50,6 +50,16 @@ TEST_CASE("syntax errors carry the parser's line and column") {
   CHECK(e.find("line 4") != std::string::npos);
 }
 
+TEST_CASE("a number beyond double's range is bad input with its line (found by fuzz_scenario)") {
+  CHECK(error_of("{\n  \"name\": \"x\",\n  \"flight_level\": 1e999\n}") ==
+        "f.json: line 3: number out of range: 1e999 (expected a finite double)");
+}
+
+TEST_CASE("sub-steps per decision are bounded (found by fuzz_scenario)") {
+  CHECK(error_of(R"({"substep_s": 1e-300, "routes": [{"waypoints": [[0, 0], [10, 0]]}]})") ==
+        "f.json: substep_s: expected at most 3600 sub-steps per decision, got 12 s / 1e-300 s");
+}
+
 TEST_CASE("field errors name the field and what was expected") {
   CHECK(error_of("[1, 2]") == "f.json: (top level): expected a JSON object");
   CHECK(error_of("{}") == "f.json: routes: missing: expected an array of routes");

@@ -26,6 +26,10 @@ airlane_test(test_train train train/test_network.cpp train/test_dnnl.cpp train/t
 airlane_test(test_learning learning train/test_learning.cpp)
 airlane_test(test_case2_score slow train/test_case2_score.cpp)
 
+# faults: NaN policies, full and read-only file systems, missing parents, SIGKILL while writing
+add_test(NAME faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.sh $<TARGET_FILE:airlane>)
+set_tests_properties(faults PROPERTIES LABELS cli)
+
 add_test(NAME render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_render.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(render PROPERTIES LABELS cli)
 

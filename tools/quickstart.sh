@@ -2,7 +2,8 @@
 # The README's two commands:
 #   tools/quickstart.sh run    install what is missing, build, train + evaluate case1 (the main job)
 #   tools/quickstart.sh test   install what is missing, build, run the whole test suite (CTest),
-#                              then the ASan+UBSan build of the tests
+#                              then the ASan+UBSan build of the tests, the fuzz corpus replay
+#                              (clang, libFuzzer) and the ThreadSanitizer tests
 # Options through the environment: JOBS (build parallelism), BUILD_DIR (default build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,7 +18,8 @@ esac
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
           libcli11-dev nlohmann-json3-dev libfmt-dev libdnnl-dev ocl-icd-opencl-dev
           python3 python3-dev python3-numpy pybind11-dev)
-[ "$mode" = test ] && packages+=(chromium python3-pytest)
+# the test command also builds the fuzz harnesses and the ThreadSanitizer tests with clang + libomp
+[ "$mode" = test ] && packages+=(chromium python3-pytest clang libclang-rt-14-dev libomp-dev)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -62,4 +64,12 @@ cmake -S . -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE
 cmake --build "$build-asan" -j "$jobs"
 (cd "$build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -j "$jobs" -LE "slow|bench-smoke|cli|learning")
+echo "== fuzz harnesses (clang, libFuzzer, ASan + UBSan): replay of the committed corpus"
+CC=clang CXX=clang++ cmake -S . -B "$build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_FUZZ=ON \
+  -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_PYTHON=OFF -DAIRLANE_WERROR=$werror > /dev/null
+cmake --build "$build-fuzz" -j "$jobs" --target fuzz_all
+(cd "$build-fuzz" && ctest --output-on-failure -L fuzz)
+
+echo "== ThreadSanitizer (clang + libomp): kernels, parity, learner"
+JOBS=$jobs bash tools/tsan.sh "$build-tsan"
 echo "== all tests passed"

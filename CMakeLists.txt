@@ -90,7 +90,7 @@ add_library(airlane_core STATIC
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
 
 # output formats (SVG plots) that the trainer and the command write
-add_library(airlane_output STATIC tools/svg.cpp tools/tables.cpp)
+add_library(airlane_output STATIC tools/svg.cpp tools/tables.cpp tools/replay.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)
 target_link_libraries(airlane_output PUBLIC airlane_flags airlane_kernels nlohmann_json::nlohmann_json fmt::fmt)
 
 add_library(airlane_kernels STATIC kernels/events.cpp kernels/kinematics.cpp kernels/spawn_exit.cpp
@@ -107,7 +107,7 @@ target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 
 add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
   tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp
-  tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)
+  tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp)
 target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
 
 include(CTest)

@@ -1,7 +1,7 @@
 # libFuzzer harnesses (AIRLANE_FUZZ=ON, clang): each links the loaders it fuzzes, built with ASan +
 # UBSan (airlane_flags). tools/fuzz.sh TARGET SECONDS fuzzes one; the CTest label `fuzz` replays the
 # committed corpus (seeds and fixed crash reproducers) through each harness.
-set(AIRLANE_FUZZ_TARGETS scenario family config checkpoint)
+set(AIRLANE_FUZZ_TARGETS scenario family config checkpoint safetensors)
 add_custom_target(fuzz_all)
 foreach(t ${AIRLANE_FUZZ_TARGETS})
   add_executable(fuzz_${t} fuzz_${t}.cpp)

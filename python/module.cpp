@@ -14,6 +14,7 @@
 #include "kernels/events.hpp"
 #include "kernels/runner.hpp"
 #include "kernels/step.hpp"
+#include "tools/replay.hpp"
 #include "tools/tables.hpp"
 #include "train/evaluate.hpp"
 #include "train/policy.hpp"
@@ -54,7 +55,19 @@ class VecEnv {
     kernels::init_batch(b_, sec_, num_envs_, seed_);
     kernels::observe_all(b_, sec_, impl_);
     started_ = true;
+    if (rec_) rec_->start(b_);
     return py::make_tuple(slot_view<float>(self, b_.obs.data(), b_.n_obs), info(self));
+  }
+
+  // the HTML replay of instance 0: recorded from now (or from the first reset) and from every
+  // reset on, one frame per step, until its episode ends
+  void record_replay() {
+    if (!rec_) rec_ = std::make_unique<tools::ReplayRecorder>(sec_);
+    if (started_) rec_->start(b_);
+  }
+  std::string replay_html(const std::string& controller) const {
+    if (!rec_ || rec_->frames().empty()) throw std::runtime_error("replay_html: nothing recorded: call record_replay() before reset()");
+    return rec_->html(controller, seed_);
   }
 
   py::tuple step(py::object self, py::handle actions) {
@@ -65,6 +78,7 @@ class VecEnv {
       py::gil_scoped_release nogil;
       kernels::step(b_, sec_, actions_.data(), impl_, threads_);
     }
+    if (rec_) rec_->on_step(b_, actions_.data());
     return py::make_tuple(slot_view<float>(self, b_.obs.data(), b_.n_obs), slot_view<float>(self, b_.reward.data()),
                           slot_view<float>(self, b_.departed.data()), slot_view<float>(self, truncated_.data()),
                           info(self));
@@ -216,6 +230,7 @@ class VecEnv {
   int num_envs_ = 0, threads_ = 0;
   kernels::Impl impl_;
   bool started_ = false, closed_ = false;
+  std::unique_ptr<tools::ReplayRecorder> rec_;
 };
 
 // a trained policy (checkpoint) with the C++ batched inference
@@ -358,6 +373,8 @@ PYBIND11_MODULE(_airlane, m) {
            py::arg("seed") = py::none())
       .def("step", [](py::object self, py::handle a) { return self.cast<VecEnv&>().step(self, a); }, py::arg("actions"))
       .def("close", &VecEnv::close)
+      .def("record_replay", &VecEnv::record_replay)
+      .def("replay_html", &VecEnv::replay_html, py::arg("controller") = "python")
       .def("finished", &VecEnv::finished)
       .def("aircraft", &VecEnv::aircraft, py::arg("env"))
       .def("active", [](py::object self) { return self.cast<VecEnv&>().active(self); })

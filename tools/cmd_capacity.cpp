@@ -108,7 +108,7 @@ void add_capacity(CLI::App& app) {
   auto* c = app.add_subcommand("capacity", "controllers as traffic gets denser: goals, resolution, LOS, delay per "
                                            "arrival rate, and the sector capacity (resolution >= 99.9 %)");
   c->add_option("--scenario", o->scenario, "built-in name or scenario file")->required();
-  c->add_option("--policy", o->policies, "checkpoint file (repeatable)");
+  c->add_option("--policy", o->policies, "checkpoint or exported .safetensors file (repeatable)");
   c->add_option("--baseline", o->baselines, "rule | hold | random (repeatable)")
       ->check(CLI::IsMember({"rule", "hold", "random"}));
   c->add_option("--scales", o->scales, "inter-arrival gap multipliers, comma-separated")->capture_default_str();

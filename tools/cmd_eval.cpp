@@ -86,7 +86,7 @@ void add_eval(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("eval", "the paper's Table 1 for a policy, beside the hold and rule baselines");
-  c->add_option("--policy", o->policy, "checkpoint file")->required();
+  c->add_option("--policy", o->policy, "checkpoint or exported .safetensors file")->required();
   c->add_option("--scenario", o->scenario, "scenario (default: the one it was trained on)");
   c->add_option("--episodes", o->episodes)->check(CLI::Range(1, 1 << 20))->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
@@ -106,6 +106,9 @@ void add_eval(CLI::App& app) {
     if (o->generated > 0) {
       eval_generated(*lp.policy, o->generated, o->episodes, o->seed, o->threads, o->json);
       return;
+    }
+    if (o->scenario.empty() && lp.scenario_json.empty()) {
+      throw core::InputError(o->policy + ": does not say which scenario it was trained on; give --scenario");
     }
     core::Scenario sc = o->scenario.empty() ? core::parse_scenario(lp.scenario_json, o->policy + " (scenario)")
                                             : core::load_scenario(o->scenario);

@@ -18,7 +18,7 @@ void add_sim(CLI::App& app) {
   c->add_option("--scenario", o->scenario, "case1 | case2 | case1-dense | case3 | FILE.json")->capture_default_str();
   c->add_option("--envs", o->envs, "sector instances run side by side")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   c->add_option("--episodes", o->episodes, "episodes per instance")->check(CLI::Range(1, 1 << 20))->capture_default_str();
-  c->add_option("--policy", o->policy, "hold | random | rule | a checkpoint file")->capture_default_str();
+  c->add_option("--policy", o->policy, "hold | random | rule | a checkpoint or exported .safetensors file")->capture_default_str();
   c->add_option("--seed", o->seed, "random seed")->capture_default_str();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)")->capture_default_str();
   c->add_option("--dump", o->dump, "write the trajectory CSV here");

@@ -30,7 +30,7 @@ std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, 
     return std::make_unique<kernels::BaselineController>(kernels::parse_baseline(policy));
   }
   if (policy.find('/') == std::string::npos && policy.find('.') == std::string::npos) {
-    throw core::InputError("--policy: unknown baseline \"" + policy + "\" (expected hold, random, rule or a checkpoint file)");
+    throw core::InputError("--policy: unknown baseline \"" + policy + "\" (expected hold, random, rule, a checkpoint or a .safetensors file)");
   }
   auto lp = train::load_policy(policy, 0, impl);
   train::NetShape want = train::shape_for(sec);

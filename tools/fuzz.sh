@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fuzz one loader with libFuzzer (clang, ASan + UBSan):
-#   tools/fuzz.sh TARGET SECONDS       TARGET: scenario | family | config | checkpoint
+#   tools/fuzz.sh TARGET SECONDS       TARGET: scenario | family | config | checkpoint | safetensors
 # Builds build-fuzz (clang, -DAIRLANE_FUZZ=ON) if needed, starts from the committed seeds in
 # fuzz/corpus/TARGET and grows a working corpus in build-fuzz/corpus-TARGET. A crash, leak,
 # sanitizer report or an input slower than 1 s stops it with exit 1 and leaves the input in
@@ -8,9 +8,9 @@
 # The last line says how many inputs ran and the coverage reached.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-target="${1:?usage: tools/fuzz.sh scenario|family|config|checkpoint SECONDS}"
+target="${1:?usage: tools/fuzz.sh scenario|family|config|checkpoint|safetensors SECONDS}"
 seconds="${2:?usage: tools/fuzz.sh TARGET SECONDS}"
-[ -d "fuzz/corpus/$target" ] || { echo "tools/fuzz.sh: unknown target \"$target\" (expected scenario, family, config or checkpoint)" >&2; exit 2; }
+[ -d "fuzz/corpus/$target" ] || { echo "tools/fuzz.sh: unknown target \"$target\" (expected scenario, family, config, checkpoint or safetensors)" >&2; exit 2; }
 build=build-fuzz
 if [ ! -f "$build/CMakeCache.txt" ]; then
   CC=clang CXX=clang++ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_FUZZ=ON \

@@ -1,7 +1,9 @@
 #include "train/evaluate.hpp"
 
 #include "core/scenario.hpp"
+#include "core/io.hpp"
 #include "train/checkpoint.hpp"
+#include "train/export.hpp"
 
 namespace airlane::train {
 
@@ -13,7 +15,21 @@ NetShape shape_for(const core::Sector& sec) {
 }
 
 LoadedPolicy load_policy(const std::string& path, int threads, NetImpl impl) {
-  Checkpoint ck = load_checkpoint(path);
+  std::string bytes = core::read_file(path);
+  if (bytes.compare(0, 6, "ALCKPT") != 0) {  // not a checkpoint: an exported .safetensors policy
+    SafetensorsPolicy st = parse_safetensors(bytes, path);
+    LoadedPolicy lp;
+    lp.policy = std::make_unique<Policy>(st.shape, threads, impl);
+    lp.policy->params = st.params;
+    lp.scenario_name = st.scenario_name;
+    lp.scenario_json = st.scenario_json;
+    if (lp.scenario_json.empty() && !st.scenario_name.empty()) {
+      for (const auto& b : core::builtin_scenario_names())
+        if (b == st.scenario_name) lp.scenario_json = core::scenario_to_json(core::load_scenario(b));
+    }
+    return lp;
+  }
+  Checkpoint ck = parse_checkpoint(bytes, path);
   LoadedPolicy lp;
   lp.policy = std::make_unique<Policy>(ck.meta.shape, threads, impl);
   lp.policy->params = ck.params;

@@ -1,24 +1,36 @@
 #include "train/export.hpp"
 
+#include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <cstring>
+
 #include "core/io.hpp"
+#include "core/scenario.hpp"
 #include "train/checkpoint.hpp"
 #include "train/mlp.hpp"
 
 namespace airlane::train {
+
+namespace {
+
+// the export order is PyTorch's module order
+constexpr const char* kOrder[] = {"encoder.weight", "encoder.bias", "fc1.weight",    "fc1.bias",     "fc2.weight",
+                                  "fc2.bias",       "policy.weight", "policy.bias", "value.weight", "value.bias"};
+
+}  // namespace
 
 void export_safetensors(const std::string& checkpoint, const std::string& out_path) {
   Checkpoint ck = load_checkpoint(checkpoint);
   const CheckpointMeta& meta = ck.meta;
   const NetShape& s = meta.shape;
   ParamLayout layout(s);
-  // the export order is PyTorch's module order; offsets into the data block in that order
-  const char* order[] = {"encoder.weight", "encoder.bias", "fc1.weight", "fc1.bias", "fc2.weight",
-                         "fc2.bias",       "policy.weight", "policy.bias", "value.weight", "value.bias"};
+  // offsets into the data block in export order
   nlohmann::json header;
   std::string data;
-  for (const char* name : order) {
+  for (const char* name : kOrder) {
     const auto& t = layout.get(name);
     nlohmann::json shape = t.cols == 1 ? nlohmann::json::array({t.rows}) : nlohmann::json::array({t.rows, t.cols});
     header[name] = {{"dtype", "F32"}, {"shape", shape}, {"data_offsets", {data.size(), data.size() + t.size() * 4}}};
@@ -30,6 +42,7 @@ void export_safetensors(const std::string& checkpoint, const std::string& out_pa
                             {"input_order", "ownship, neighbours; fc1 takes [ownship, encoder(neighbours)]"},
                             {"observation_scales", meta.to_json()["obs_scales"].dump()},
                             {"scenario", meta.scenario_name()},
+                            {"scenario_json", meta.scenario.dump()},
                             {"iteration", std::to_string(meta.iteration)}};
   std::string h = header.dump();
   while (h.size() % 8) h += ' ';
@@ -39,5 +52,81 @@ void export_safetensors(const std::string& checkpoint, const std::string& out_pa
   out += data;
   core::write_file_atomic(out_path, out);
 }
+
+SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string& path) {
+  auto fail = [&](const std::string& what) { return core::InputError(fmt::format("{}: {}", path, what)); };
+  uint64_t n = 0;
+  if (bytes.size() < 8) throw fail("not a safetensors file (shorter than its 8-byte header length)");
+  std::memcpy(&n, bytes.data(), 8);
+  if (n > bytes.size() - 8) throw fail(fmt::format("header length {} runs past the end of the file", n));
+  nlohmann::json h;
+  try {
+    h = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + long(n));
+  } catch (const std::exception&) {
+    throw fail("the header is not JSON");
+  }
+  if (!h.is_object()) throw fail("the header is not a JSON object");
+  const std::size_t data0 = 8 + n, data_size = bytes.size() - data0;
+  // the tensor's dims as the file states them (a bias is 1-D: [rows])
+  auto dims = [&](const char* name) {
+    if (!h.contains(name)) throw fail(fmt::format("tensor {}: missing", name));
+    const auto& t = h[name];
+    if (!t.is_object() || t.value("dtype", "") != "F32") throw fail(fmt::format("tensor {}: expected dtype F32", name));
+    const auto& sh = t.value("shape", nlohmann::json());
+    if (!sh.is_array() || sh.empty() || sh.size() > 2) throw fail(fmt::format("tensor {}: expected a 1-D or 2-D shape", name));
+    std::vector<int> d;
+    for (const auto& x : sh) {
+      if (!x.is_number_unsigned() || x.get<uint64_t>() < 1 || x.get<uint64_t>() > 65536)
+        throw fail(fmt::format("tensor {}: shape: expected sizes in [1, 65536], got {}", name, sh.dump()));
+      d.push_back(int(x.get<uint64_t>()));
+    }
+    return d;
+  };
+  auto enc = dims("encoder.weight"), fc1 = dims("fc1.weight");
+  if (enc.size() != 2 || fc1.size() != 2) throw fail("encoder.weight and fc1.weight: expected 2-D");
+  NetShape s;
+  s.enc = enc[0];
+  s.nb = enc[1];
+  s.hidden = fc1[0];
+  s.own = fc1[1] - s.enc;
+  s.actions = 3;
+  if (s.own != core::Sector::kOwnFeatures || s.nb % core::Sector::kNeighbourFeatures || s.nb > 8 * core::Sector::kNeighbourFeatures) {
+    throw fail(fmt::format("the tensors observe {} ownship + {} neighbour features; expected {} + a multiple of {} (up to {})",
+                           s.own, s.nb, core::Sector::kOwnFeatures, core::Sector::kNeighbourFeatures,
+                           8 * core::Sector::kNeighbourFeatures));
+  }
+  if (s.enc > 4096 || s.hidden > 4096) throw fail("encoder or hidden width above 4096");
+  ParamLayout layout(s);
+  SafetensorsPolicy out;
+  out.shape = s;
+  out.params.assign(layout.total, 0.0f);
+  for (const char* name : kOrder) {
+    const auto& t = layout.get(name);
+    auto d = dims(name);
+    bool ok = t.cols == 1 ? (d.size() == 1 && d[0] == t.rows) : (d.size() == 2 && d[0] == t.rows && d[1] == t.cols);
+    if (!ok) throw fail(fmt::format("tensor {}: shape {}, expected [{}{}]", name, h[name]["shape"].dump(), t.rows,
+                                    t.cols == 1 ? "" : fmt::format(", {}", t.cols)));
+    const auto& off = h[name].value("data_offsets", nlohmann::json());
+    if (!off.is_array() || off.size() != 2 || !off[0].is_number_unsigned() || !off[1].is_number_unsigned())
+      throw fail(fmt::format("tensor {}: data_offsets: expected [begin, end]", name));
+    uint64_t b = off[0], e = off[1];
+    if (b > e || e > data_size || e - b != t.size() * 4)
+      throw fail(fmt::format("tensor {}: data_offsets [{}, {}]: expected {} bytes inside the {}-byte data block", name, b,
+                             e, t.size() * 4, data_size));
+    std::memcpy(out.params.data() + t.offset, bytes.data() + data0 + b, t.size() * 4);
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      float v = out.params[t.offset + k];
+      if (!std::isfinite(v)) throw fail(fmt::format("parameter {} of {} is {}", k, name, v));
+    }
+  }
+  if (h.contains("__metadata__") && h["__metadata__"].is_object()) {
+    const auto& m = h["__metadata__"];
+    if (m.contains("scenario") && m["scenario"].is_string()) out.scenario_name = m["scenario"];
+    if (m.contains("scenario_json") && m["scenario_json"].is_string()) out.scenario_json = m["scenario_json"];
+  }
+  return out;
+}
+
+SafetensorsPolicy load_safetensors(const std::string& path) { return parse_safetensors(core::read_file(path), path); }
 
 }  // namespace airlane::train

@@ -156,11 +156,12 @@ class ParallelEnv:
     ``ParallelEnv(scenario, seed=S)`` is exactly instance 0, episode k of ``airlane sim --seed S``.
     A departing agent's final observation is zeros (it has none)."""
 
-    metadata = {"name": "airlane_sector_v0", "render_modes": ["ansi"]}
+    metadata = {"name": "airlane_sector_v0", "render_modes": ["html", "ansi"]}
 
     def __init__(self, scenario="case1", seed=0, impl="simd"):
         self._scenario, self._seed = scenario, seed
         self._env = VecEnv(scenario, num_envs=1, seed=seed, threads=1, impl=impl)
+        self._env.record_replay()  # for render()
         self._routes = self._env.route_names
         self._slot_route = self._env.slot_route
         import json
@@ -214,7 +215,8 @@ class ParallelEnv:
             obs, info = self._env.reset(seed=self._seed)
             self._need_init = False
         else:
-            obs, info = self._last
+            obs, info = self._last  # the instance reset itself when the last episode ended
+            self._env.record_replay()
         self._last = (obs, info)
         return self._observe_all(obs, info)
 
@@ -262,7 +264,10 @@ class ParallelEnv:
         return np.stack([air["x_nm"], air["y_nm"], air["along_nm"], air["tas_kt"], air["active"]], axis=1)
 
     def render(self):
-        """A text picture of the sector now (ansi): one line per live aircraft."""
+        """render_mode "html" (or None): the self-contained HTML radar replay of the episode so far
+        (the page ``airlane render`` writes), as a string. "ansi": one line per live aircraft now."""
+        if self.render_mode != "ansi":
+            return self._env.replay_html("ParallelEnv")
         air = self._env.aircraft(0)
         lines = [f"{a}: ({air['x_nm'][s]:.1f}, {air['y_nm'][s]:.1f}) nm, {air['cas_kt'][s]:.0f} kt CAS"
                  + (" conflicted" if air["conflicted"][s] else "") for a, s in self._slot_of.items()]

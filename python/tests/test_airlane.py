@@ -275,3 +275,50 @@ def test_evaluate_equals_airlane_eval_json(checkpoint):
 def test_bench_reports_both_rates():
     r = airlane.bench("case1", num_envs=64, steps=10)
     assert r["native_agent_steps_per_s"] > 0 and r["python_agent_steps_per_s"] > 0
+
+
+def replay_data(html):
+    """The JSON object the replay page carries (`const D = {...};`)."""
+    return json.JSONDecoder().raw_decode(html, html.index("const D = ") + len("const D = "))[0]
+
+
+def test_parallel_env_render_is_the_html_replay_of_the_cli(tmp_path):
+    page = tmp_path / "hold.html"
+    run_cli("render", "--scenario", "case2", "--baseline", "hold", "--seed", "5", "-o", page)
+    want = replay_data(page.read_text())
+    env = airlane.ParallelEnv("case2", seed=5)
+    env.reset()
+    steps = 0
+    while env.agents:
+        env.step({a: 1 for a in env.agents})
+        steps += 1
+        if steps == 10:  # the episode so far: the first 11 frames
+            part = replay_data(env.render())
+            assert part["frames"] == want["frames"][:11]
+    got = replay_data(env.render())
+    assert got["frames"] == want["frames"] and got["routes"] == want["routes"]
+    assert env.render().lstrip().lower().startswith("<!doctype html")
+    # the next episode records afresh
+    env.reset()
+    env.step({a: 1 for a in env.agents})
+    assert len(replay_data(env.render())["frames"]) == 2
+    env.render_mode = "ansi"
+    assert "kt CAS" in env.render()
+
+
+def test_policy_from_safetensors_equals_the_checkpoint(checkpoint, tmp_path):
+    st = tmp_path / "p.safetensors"
+    run_cli("export", checkpoint, "-o", st)
+    a, b = airlane.Policy(checkpoint), airlane.Policy(str(st))
+    x = np.random.default_rng(0).normal(size=(257, a.obs_dim)).astype(np.float32)
+    pa, va = a.probs(x)
+    pb, vb = b.probs(x)
+    assert np.array_equal(pa, pb) and np.array_equal(va, vb)
+    # and the CLI flies it: the same evaluation as the checkpoint
+    ra = airlane.evaluate(a, "case2", episodes=8, seed=2024)["controllers"]["learned (greedy)"]
+    rb = airlane.evaluate(b, "case2", episodes=8, seed=2024)["controllers"]["learned (greedy)"]
+    assert ra == rb
+    bad = tmp_path / "bad.safetensors"
+    bad.write_bytes(st.read_bytes()[:100])
+    with pytest.raises(ValueError, match="bad.safetensors"):
+        airlane.Policy(str(bad))

@@ -99,8 +99,6 @@ std::vector<double> parse_scales(const std::string& text) {
   return v;
 }
 
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
-
 }  // namespace
 
 void add_capacity(CLI::App& app) {
@@ -147,7 +145,7 @@ void add_capacity(CLI::App& app) {
           l.push_back(p.los_pairs);
         }
         std::string label = fmt::format("{} (capacity {:.1f}/h)", cv.controller, cv.capacity_per_hour);
-        std::string color = kColors[k++ % 6];
+        std::string color = series_color(k++);
         res.series.push_back({label, x, r, color, 2.0, 1.0});
         delay.series.push_back({cv.controller, x, d, color, 2.0, 1.0});
         los.series.push_back({cv.controller, x, l, color, 2.0, 1.0});

@@ -53,8 +53,6 @@ Csv read_csv(const std::string& path) {
   return c;
 }
 
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
-
 }  // namespace
 
 void add_plot(CLI::App& app) {
@@ -71,7 +69,7 @@ void add_plot(CLI::App& app) {
     for (const auto& dir : *runs) {
       std::string name = std::filesystem::path(dir).filename().string();
       if (name.empty()) name = dir;
-      std::string color = kColors[k++ % 6];
+      std::string color = series_color(k++);
       Csv ep = read_csv(dir + "/episodes.csv");
       Csv me = read_csv(dir + "/metrics.csv");
       std::vector<double> x, g;

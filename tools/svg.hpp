@@ -1,5 +1,6 @@
 // A small SVG line chart: axes with ticks, units, a legend; one <path> per series.
 #pragma once
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -24,5 +25,11 @@ std::string line_chart_svg(const std::string& title, const std::string& xlabel, 
                            const std::vector<Series>& series, int width = 720, int height = 360);
 // rolling mean over the last `window` values (shorter at the start)
 std::vector<double> rolling_mean(const std::vector<double>& v, int window);
+
+// the k-th series' colour (a fixed cycle of six, so overlaid runs keep their colours across plots)
+inline const char* series_color(std::size_t k) {
+  static const char* const kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+  return kColors[k % 6];
+}
 
 }  // namespace airlane::tools

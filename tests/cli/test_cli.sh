@@ -6,13 +6,8 @@ src="$2"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
-expect() {  # expect RC PATTERN -- command...
-  local rc=$1 pat=$2; shift 3
-  out=$("$@" 2>&1); got=$?
-  if [ "$got" -ne "$rc" ] || ! grep -qF -- "$pat" <<<"$out"; then
-    echo "FAIL: $* -> rc $got (want $rc), output: $out (want: $pat)"; fail=1
-  fi
-}
+# shellcheck source=lib.sh
+source "$(dirname "$0")/lib.sh"
 
 # scenario check: good files, and bad ones with the file, field and what was expected; exit 2
 expect 0 "ok: scenario \"case1\", 3 routes, 2 conflict points" -- "$bin" scenario check "$src/scenarios/case1.json"

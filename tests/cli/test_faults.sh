@@ -10,13 +10,8 @@ mounts=()
 cleanup() { for m in "${mounts[@]}"; do umount "$m" 2>/dev/null; done; rm -rf "$tmp"; }
 trap cleanup EXIT
 fail=0
-expect() {  # expect RC PATTERN -- command...
-  local rc=$1 pat=$2; shift 3
-  out=$("$@" 2>&1); got=$?
-  if [ "$got" -ne "$rc" ] || ! grep -qF -- "$pat" <<<"$out"; then
-    echo "FAIL: $* -> rc $got (want $rc), output: $out (want: $pat)"; fail=1
-  fi
-}
+# shellcheck source=lib.sh
+source "$(dirname "$0")/lib.sh"
 no_temporaries() {  # no_temporaries DIR WHAT
   if ls -A "$1" | grep -q '\.tmp\.'; then echo "FAIL: $2: a temporary file was left in $1: $(ls -A "$1")"; fail=1; fi
 }

@@ -93,7 +93,10 @@ def main():
     ap.add_argument("--minibatch", type=int, default=4096)
     ap.add_argument("--lr", type=float, default=1e-3)
     ap.add_argument("--lr-final", type=float, default=3e-4)
-    ap.add_argument("--anneal", type=int, default=400, help="iterations over which lr and entropy anneal")
+    ap.add_argument("--anneal", type=int, default=0,
+                    help="iterations over which lr and entropy anneal (0: over the --minutes budget, or --iterations)")
+    ap.add_argument("--ema", type=float, default=0.99,
+                    help="the selected and evaluated policy is this moving average of the weights (0: the weights)")
     ap.add_argument("--ent", type=float, default=0.01)
     ap.add_argument("--gamma", type=float, default=0.99)
     ap.add_argument("--lam", type=float, default=0.95)
@@ -119,6 +122,8 @@ def main():
     E, S, K = args.envs, env.max_aircraft, env.obs_dim
     net = DDMARL(nb=K - 6)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, eps=1e-5)
+    avg = DDMARL(nb=K - 6)  # the moving average of the weights (as airlane's param_ema)
+    avg.load_state_dict(net.state_dict())
 
     T = args.horizon
     obs_buf = np.zeros((T, E, S, K), np.float32)
@@ -139,7 +144,12 @@ def main():
             break
         if not args.iterations and time.perf_counter() - start >= args.minutes * 60:
             break
-        frac = min(1.0, it / args.anneal)
+        if args.anneal:
+            frac = min(1.0, it / args.anneal)
+        elif args.iterations:
+            frac = it / args.iterations
+        else:
+            frac = min(1.0, (time.perf_counter() - start) / (args.minutes * 60))
         for g in opt.param_groups:
             g["lr"] = args.lr + frac * (args.lr_final - args.lr)
         ent_coef = args.ent * (1 - frac)
@@ -217,14 +227,18 @@ def main():
                 if not np.isfinite(last_loss):
                     sys.exit(f"error: iteration {it}: the loss is {last_loss}")
         it += 1
+        with torch.no_grad():  # warmed up: early averages do not drag the first weights along
+            d = min(args.ema, (1 + it) / (10 + it))
+            for pa, pn in zip(avg.parameters(), net.parameters()):
+                pa.mul_(d).add_(pn, alpha=1 - d)
 
         if it % args.select_every == 0:
             # selection on held-out seeds (1000 + iteration), never the report seed
-            r = airlane.evaluate(greedy_controller(net), args.scenario, episodes=args.select_episodes,
+            r = airlane.evaluate(greedy_controller(avg), args.scenario, episodes=args.select_episodes,
                                  seed=1000 + it, threads=args.threads)
             g = summary(r, "policy")["mean_goals"]
             if g > best:
-                best, best_state = g, {k: v.clone() for k, v in net.state_dict().items()}
+                best, best_state = g, {k: v.clone() for k, v in avg.state_dict().items()}
             el = time.perf_counter() - start
             print(f"it {it:4d}  {el / 60:5.1f} min  {samples / el:9.0f} samples/s  loss {last_loss:8.4f}  "
                   f"held-out goals {g:.3f} (best {best:.3f})", flush=True)
@@ -235,8 +249,8 @@ def main():
         assert np.isfinite(first_loss) and np.isfinite(last_loss), "the loss is not finite"
         assert moved > 0 and last_loss != first_loss, "the parameters or the loss did not move"
     if best_state is not None:
-        net.load_state_dict(best_state)
-    report = airlane.evaluate(greedy_controller(net), args.scenario, episodes=args.episodes, seed=2024,
+        avg.load_state_dict(best_state)
+    report = airlane.evaluate(greedy_controller(avg), args.scenario, episodes=args.episodes, seed=2024,
                               threads=args.threads, baselines=True)
     mine = summary(report, "policy")
     out = {"scenario": args.scenario, "mean_goals": mine["mean_goals"], "median_goals": mine["median_goals"],

@@ -26,7 +26,7 @@ ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   -max_total_time="$seconds" -timeout=1 -rss_limit_mb=4096 -print_final_stats=1 \
   -artifact_prefix="$artifacts/" > "$log" 2>&1 || rc=$?
 runs=$(grep -o '^stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
-last=$(grep -E '^#[0-9]+' "$log" | tail -1)
+last=$(grep -E "^#[0-9]+" "$log" | tail -1 || true)
 echo "fuzz_$target: ${seconds} s, $runs inputs, exit $rc: $last"
 if [ $rc -ne 0 ]; then
   grep -E "ERROR|SUMMARY|fuzz property|terminate|Test unit written" "$log" | head -20

@@ -71,7 +71,9 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
   auto dims = [&](const char* name) {
     if (!h.contains(name)) throw fail(fmt::format("tensor {}: missing", name));
     const auto& t = h[name];
-    if (!t.is_object() || t.value("dtype", "") != "F32") throw fail(fmt::format("tensor {}: expected dtype F32", name));
+    // found by fuzz_safetensors: a dtype that is not a string threw a JSON type error
+    if (!t.is_object() || !t.contains("dtype") || t["dtype"] != "F32")
+      throw fail(fmt::format("tensor {}: expected dtype F32", name));
     const auto& sh = t.value("shape", nlohmann::json());
     if (!sh.is_array() || sh.empty() || sh.size() > 2) throw fail(fmt::format("tensor {}: expected a 1-D or 2-D shape", name));
     std::vector<int> d;

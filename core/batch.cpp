@@ -6,7 +6,6 @@
 
 #include "core/error.hpp"
 
-
 namespace airlane::core {
 
 void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed) {
@@ -77,7 +76,7 @@ void deserialize_batch(BatchState& b, const std::string& bytes) {
   if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route || head[4] != b.n_cp ||
       head[5] != b.n_obs || head[6] != b.n_nb) {
     throw InputError(fmt::format("environment state: {} instances x {} slots, expected {} x {}", head[0], head[2],
-                                         b.n_env, b.n_slot));
+                                 b.n_env, b.n_slot));
   }
   get(&b.seed, sizeof b.seed);
   for_each_array(b, [&](const char* name, auto& v) {

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "core/io.hpp"
 
@@ -27,6 +28,16 @@ const std::array<uint32_t, 256>& crc_table() {
     return tab;
   }();
   return t;
+}
+
+// a whole number in [0, hi]: a float or an out-of-range value would convert with undefined behaviour
+// (found by review of the fuzz harness: "iteration": 1e30); the caller names the field
+int64_t whole(const nlohmann::json& v, int64_t hi) {
+  if (!v.is_number_integer()) throw std::invalid_argument("not a whole number");
+  if (v.is_number_unsigned() ? v.get<uint64_t>() > uint64_t(hi) : (v.get<int64_t>() < 0 || v.get<int64_t>() > hi)) {
+    throw std::out_of_range("whole number out of range");
+  }
+  return v.get<int64_t>();
 }
 
 void put_section(std::string& out, uint32_t tag, const void* data, std::size_t n) {
@@ -78,11 +89,11 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     m.scenario = j.at("scenario");
     field = "shape";
     const auto& s = j.at("shape");
-    m.shape.own = s.at("own");
-    m.shape.nb = s.at("nb");
-    m.shape.enc = s.at("enc");
-    m.shape.hidden = s.at("hidden");
-    m.shape.actions = s.at("actions");
+    m.shape.own = int(whole(s.at("own"), 1 << 20));
+    m.shape.nb = int(whole(s.at("nb"), 1 << 20));
+    m.shape.enc = int(whole(s.at("enc"), 1 << 20));
+    m.shape.hidden = int(whole(s.at("hidden"), 1 << 20));
+    m.shape.actions = int(whole(s.at("actions"), 1 << 20));
     const NetShape& h = m.shape;
     // a network this airlane can build and feed (up to 8 neighbours, as scenarios allow)
     if (h.own != core::Sector::kOwnFeatures || h.nb < core::Sector::kNeighbourFeatures ||
@@ -94,7 +105,7 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
                                         8 * core::Sector::kNeighbourFeatures, s.dump()));
     }
     field = "iteration";
-    m.iteration = j.at("iteration");
+    m.iteration = whole(j.at("iteration"), std::numeric_limits<int64_t>::max());
     field = "best_score";
     m.best_score = j.at("best_score");
     field = "elapsed_s";

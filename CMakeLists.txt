@@ -46,7 +46,8 @@ endif()
 if(AIRLANE_WERROR)
   target_compile_options(airlane_flags INTERFACE -Werror)
 endif()
-if(AIRLANE_SANITIZE)
+# ASan + UBSan: the sanitizer build, and under the fuzz harnesses too
+if(AIRLANE_SANITIZE OR AIRLANE_FUZZ)
   target_compile_options(airlane_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(airlane_flags INTERFACE -fsanitize=address,undefined)
   # invariant checks (core/assert.hpp) stay on in the sanitizer build
@@ -56,10 +57,8 @@ if(AIRLANE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "AIRLANE_FUZZ needs clang (libFuzzer): cmake -DCMAKE_CXX_COMPILER=clang++ ...")
   endif()
-  target_compile_options(airlane_flags INTERFACE -fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer
-                         -fno-sanitize-recover=undefined)
-  target_link_options(airlane_flags INTERFACE -fsanitize=address,undefined)
-  target_compile_definitions(airlane_flags INTERFACE AIRLANE_CHECKS=1)
+  # coverage instrumentation everywhere; fuzz/CMakeLists.txt links the harnesses with libFuzzer
+  target_compile_options(airlane_flags INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 if(AIRLANE_TSAN)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

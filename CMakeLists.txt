@@ -99,8 +99,20 @@ target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp)
+  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp train/comm.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
+# many machines: Open MPI from Debian (libopenmpi-dev); without it one process, and mpirun refused
+option(AIRLANE_MPI "data-parallel training over MPI when MPI is found" ON)
+if(AIRLANE_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API only (no deprecated C++ bindings)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    target_link_libraries(airlane_train PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(airlane_train PRIVATE AIRLANE_HAVE_MPI)
+  else()
+    message(WARNING "MPI not found (libopenmpi-dev): airlane runs as one process")
+  endif()
+endif()
 # our own threads split the batch; Eigen must not start its own inside them
 target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 

@@ -2,14 +2,16 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "core/error.hpp"
 
 namespace airlane::core {
 
-void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed) {
+void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, int first_env) {
   b.n_env = n_env;
+  b.first_env = first_env;
   b.n_env_pad = (n_env + kEnvAlign - 1) / kEnvAlign * kEnvAlign;
   b.n_slot = sec.n_slot;
   b.n_route = sec.n_route();
@@ -113,6 +115,23 @@ uint64_t hash_state(const BatchState& b) {
   for (const auto* ms : {&b.current, &b.finished})
     for (std::size_t e = 0; e < E; ++e) for_each_metric((*ms)[e], (*ms)[e], [&](const char*, auto& x, auto&) { fnv(h, &x, 1); });
   return h;
+}
+
+void copy_instances(const BatchState& src, int src_off, BatchState& dst, int dst_off, int n) {
+  if (src.n_slot != dst.n_slot || src.n_obs != dst.n_obs || src.n_route != dst.n_route || src.n_cp != dst.n_cp ||
+      src_off + n > src.n_env || dst_off + n > dst.n_env || src_off < 0 || dst_off < 0) {
+    throw InputError("environment state: instance blocks of different shapes");
+  }
+  auto copy = [&](const auto& vs, auto& vd) {
+    const std::size_t rows = vs.size() / std::size_t(src.n_env_pad);
+    for (std::size_t row = 0; row < rows; ++row)
+      std::copy_n(vs.data() + row * src.n_env_pad + src_off, n, vd.data() + row * dst.n_env_pad + dst_off);
+  };
+#define AIRLANE_COPY(type, name, rows, init) copy(src.name, dst.name);
+  AIRLANE_BATCH_ARRAYS(AIRLANE_COPY)
+#undef AIRLANE_COPY
+  std::copy_n(src.current.begin() + src_off, n, dst.current.begin() + dst_off);
+  std::copy_n(src.finished.begin() + src_off, n, dst.finished.begin() + dst_off);
 }
 
 std::string first_difference(const BatchState& a, const BatchState& b, int n, int off) {

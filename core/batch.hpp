@@ -88,6 +88,9 @@ struct BatchState {
   int n_nb = 0;   // neighbours observed
   static constexpr int kOwnFeat = Sector::kOwnFeatures;
   uint64_t seed = 0;
+  // the global index of instance 0: random draws are keyed by first_env + e, so an instance does
+  // the same wherever it runs (one batch, or a block of a larger one on another rank)
+  int first_env = 0;
 
 #define AIRLANE_DECLARE(type, name, rows, init) AlignedVec<type> name;
   AIRLANE_BATCH_ARRAYS(AIRLANE_DECLARE)
@@ -97,16 +100,20 @@ struct BatchState {
 
   std::size_t slot_index(int s, int e) const { return std::size_t(s) * n_env_pad + e; }
   std::size_t n_lanes() const { return std::size_t(n_slot) * n_env_pad; }
+  uint32_t key(int e) const { return uint32_t(first_env + e); }  // instance e's random-draw key
   double time_s(const Sector& sec, int e) const { return double(sub_index[e]) * sec.scenario.substep_s; }
 };
 
 // allocates every array for n_env instances, zeroed to the list's initial values (no aircraft:
 // kernels::init_batch then starts the episodes)
-void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed);
+void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, int first_env = 0);
 // every array and metric, for checkpoints (restore into a batch allocated for the same sector and
 // n_env; throws std::runtime_error on a shape mismatch)
 std::string serialize_batch(const BatchState& b);
 void deserialize_batch(BatchState& b, const std::string& bytes);
+// copies instances [src_off, src_off + n) of src into [dst_off, dst_off + n) of dst, every array and
+// metric (the same sector); how the instances of ranks are gathered into one batch and back
+void copy_instances(const BatchState& src, int src_off, BatchState& dst, int dst_off, int n);
 // FNV-1a over every array and metric of the real instances (never the padding)
 uint64_t hash_state(const BatchState& b);
 // first difference of instances [0, n) of a against [off, off + n) of b over every array and metric

@@ -30,7 +30,7 @@ void random_actions(const BatchState& b, const Sector& sec, int32_t* actions) {
     core::Philox4x32 bits{};
     for (int s = 0; s < b.n_slot; ++s) {
       if (s % 80 == 0) {
-        bits = core::draw_bits({b.seed, core::Stream::kRandomPolicy}, uint32_t(e), uint32_t(b.episode[e]), step * 64 + s / 80);
+        bits = core::draw_bits({b.seed, core::Stream::kRandomPolicy}, b.key(e), uint32_t(b.episode[e]), step * 64 + s / 80);
       }
       uint32_t& w = bits[(s % 80) / 20];
       actions[b.slot_index(s, e)] = int32_t(w % 3);

@@ -19,7 +19,7 @@ namespace {
 // gap to the next arrival of route r after its k-th aircraft [s]
 double draw_gap(const BatchState& b, const Sector& sec, int e, int r, int k) {
   const core::Arrival& a = sec.scenario.routes[r].arrival;
-  double u = core::draw_uniform({b.seed, Stream::kSpawn}, uint32_t(e), uint32_t(b.episode[e]),
+  double u = core::draw_uniform({b.seed, Stream::kSpawn}, b.key(e), uint32_t(b.episode[e]),
                           (uint64_t(r) << 32) | uint32_t(k));
   if (a.kind == core::ArrivalKind::kChoice) {
     std::size_t i = std::min(a.choices_s.size() - 1, std::size_t(u * double(a.choices_s.size())));
@@ -31,7 +31,7 @@ double draw_gap(const BatchState& b, const Sector& sec, int e, int r, int k) {
 float initial_tas(const BatchState& b, const Sector& sec, int e, int id) {
   if (!sec.scenario.initial_cas_uniform) return float(sec.tas_init_kt);
   // uniform in CAS; converted once per aircraft in double
-  double u = core::draw_uniform({b.seed, Stream::kInitialSpeed}, uint32_t(e), uint32_t(b.episode[e]), uint64_t(id));
+  double u = core::draw_uniform({b.seed, Stream::kInitialSpeed}, b.key(e), uint32_t(b.episode[e]), uint64_t(id));
   const core::Scenario& s = sec.scenario;
   double cas = s.initial_cas_lo_kt + u * (s.initial_cas_hi_kt - s.initial_cas_lo_kt);
   return float(core::cas_to_tas_kt(cas, s.flight_level));
@@ -156,8 +156,8 @@ void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
   }
 }
 
-void init_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed) {
-  core::allocate_batch(b, sec, n_env, seed);
+void init_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, int first_env) {
+  core::allocate_batch(b, sec, n_env, seed, first_env);
   for (int e = 0; e < n_env; ++e) reset_env(b, sec, e);
 }
 

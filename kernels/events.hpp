@@ -6,8 +6,9 @@
 
 namespace airlane::kernels {
 
-// allocates for n_env instances (core::allocate_batch) and starts episode 0 of every instance
-void init_batch(core::BatchState& b, const core::Sector& sec, int n_env, uint64_t seed);
+// allocates for n_env instances (core::allocate_batch) and starts episode 0 of every instance;
+// they are instances first_env, first_env + 1, ... of a larger run (their random-draw keys)
+void init_batch(core::BatchState& b, const core::Sector& sec, int n_env, uint64_t seed, int first_env = 0);
 // starts the next episode of instance e in place (the episode counter must already be set)
 void reset_env(core::BatchState& b, const core::Sector& sec, int e);
 // due spawns of route r in instance e at the current sub-step (time sub_index * substep_s)

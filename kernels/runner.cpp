@@ -8,7 +8,7 @@ namespace airlane::kernels {
 std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl, const RunOptions& opt,
                                         const StepHook& hook) {
   core::BatchState b;
-  kernels::init_batch(b, sec, opt.envs, opt.seed);
+  kernels::init_batch(b, sec, opt.envs, opt.seed, opt.first_env);
   observe_all(b, sec, opt.impl);
   core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
   std::vector<EpisodeRecord> out;
@@ -21,7 +21,7 @@ std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl
     for (int e = 0; e < opt.envs; ++e) {
       if (!b.episode_done[e] || b.episode[e] > opt.episodes) continue;
       EpisodeRecord r;
-      r.env = e;
+      r.env = opt.first_env + e;
       r.episode = b.episode[e] - 1;
       r.m = b.finished[e];
       for (int k = 0; k <= b.n_cp; ++k) r.los_per_cp.push_back(b.los_cp_finished[std::size_t(k) * b.n_env_pad + e]);

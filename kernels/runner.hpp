@@ -27,14 +27,15 @@ class BaselineController : public Controller {
 };
 
 struct EpisodeRecord {
-  int env = 0, episode = 0;
+  int env = 0, episode = 0;  // env: first_env + the batch's instance
   core::EpisodeMetrics m;
   std::vector<int> los_per_cp;  // (n_cp + 1), last = along route
 };
 
 struct RunOptions {
   int envs = 64;
-  int episodes = 1;  // per instance
+  int first_env = 0;  // the instances are first_env, first_env + 1, ... of a larger run
+  int episodes = 1;   // per instance
   uint64_t seed = 0;
   int threads = 0;
   Impl impl = Impl::kSimd;

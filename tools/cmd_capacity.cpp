@@ -11,6 +11,7 @@
 #include "core/sector.hpp"
 #include "tools/commands.hpp"
 #include "tools/svg.hpp"
+#include "train/evaluate.hpp"
 #include "train/policy.hpp"
 
 namespace airlane::tools {
@@ -54,7 +55,7 @@ Point measure(const core::Scenario& base, double scale, const std::string& contr
   ro.episodes = 1;
   ro.seed = o.seed;
   ro.threads = o.threads;
-  auto eps = kernels::run_episodes(sec, *ctl, ro);
+  auto eps = train::run_episodes_spread(sec, *ctl, ro);  // over the ranks of an MPI run
   double goals = 0, spawned = 0, los = 0, delay = 0;
   for (const auto& e : eps) {
     goals += e.m.goals;

@@ -15,7 +15,7 @@ void add_train(CLI::App& app) {
   struct Opts {
     std::string preset = "default", config, out, precision, init, family, family_file;
     std::vector<std::string> scenarios;
-    int envs = 0, threads = 0, eval_episodes = 0;
+    int envs = 0, threads = 0, shards = 0, eval_episodes = 0;
     int64_t iterations = -1;
     double max_minutes = -1, reward_delay = -1;
     uint64_t seed = 1;
@@ -32,7 +32,10 @@ void add_train(CLI::App& app) {
   c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper")->capture_default_str();
   c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
   c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
-  c->add_option("--threads", o->threads, "threads (0 = all)");
+  c->add_option("--threads", o->threads, "threads (0 = all; per rank under mpirun)");
+  c->add_option("--shards", o->shards,
+                "the update's reduction units (default 8, at most --envs): one seed and shard count give the same "
+                "weights on any ranks x threads");
   c->add_option("--precision", o->precision, "the network's products: fp32 (oneDNN, default) | bf16 | eigen (reference)")
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}));
   c->add_option("--seed", o->seed)->capture_default_str();
@@ -58,6 +61,7 @@ void add_train(CLI::App& app) {
     if (!cfg.family_file.empty() && cfg.family.empty()) throw core::InputError("--family: expected --scenario-family generated with it");
     if (o->envs > 0) cfg.envs = o->envs;
     if (o->threads > 0) cfg.threads = o->threads;
+    if (o->shards > 0) cfg.shards = o->shards;
     if (!o->precision.empty()) cfg.precision = o->precision;
     cfg.seed = o->seed;
     if (o->iterations >= 0) cfg.iterations = o->iterations;

@@ -7,13 +7,43 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
+#include "train/comm.hpp"
 
 namespace airlane::tools {
 int g_exit_code = 0;
 }
 
+namespace {
+
+// under mpirun: MPI up; ranks other than 0 do the same work silently and write no files
+void start_ranks(int* argc, char*** argv) {
+  airlane::train::Comm::init_mpi(argc, argv);
+  if (airlane::train::Comm::world().rank() > 0) {
+    if (!std::freopen("/dev/null", "w", stdout)) std::perror("/dev/null");
+    airlane::core::set_writes_files(false);
+  }
+}
+
+// the exit code; a failing rank of an MPI run ends them all (the others may wait in a collective)
+int finish(int code) {
+  const airlane::train::Comm& comm = airlane::train::Comm::world();
+  if (code != 0 && comm.size() > 1) comm.abort(code);
+  airlane::train::Comm::finalize_mpi();
+  return code;
+}
+
+int fail(int code, const char* what) {
+  const airlane::train::Comm& comm = airlane::train::Comm::world();
+  if (comm.size() > 1) std::fprintf(stderr, "error (rank %d of %d): %s\n", comm.rank(), comm.size(), what);
+  else std::fprintf(stderr, "error: %s\n", what);
+  return finish(code);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace airlane;
+  start_ranks(&argc, &argv);
   CLI::App app{"airlane: vectorized batch sector simulator and DD-MARL trainer"};
   app.require_subcommand(1);
   tools::add_sim(app);
@@ -28,21 +58,24 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return finish(app.exit(e));
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return finish(app.exit(e));
   } catch (const CLI::ParseError& e) {
     app.exit(e);
-    return 2;
+    return finish(2);
   } catch (const core::InputError& e) {  // scenarios, configs, options, checkpoints
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
+    return fail(2, e.what());
   } catch (const core::IoError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return fail(1, e.what());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return fail(1, e.what());
   }
-  return tools::g_exit_code;
+  // a training stopped by a signal ends with 130/143 on every rank together: no abort needed
+  int code = tools::g_exit_code;
+  if (code >= 128) {
+    train::Comm::finalize_mpi();
+    return code;
+  }
+  return finish(code);
 }

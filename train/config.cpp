@@ -109,6 +109,9 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   if (c.family_sectors > 256) {
     throw core::InputError(fmt::format("{}: family_sectors: expected at most 256, got {}", source, c.family_sectors));
   }
+  if (c.shards < 1 || c.shards > 4096) {
+    throw core::InputError(fmt::format("{}: shards: expected 1 to 4096, got {}", source, c.shards));
+  }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }

@@ -25,6 +25,9 @@ struct TrainConfig {
   double max_minutes = 15;
   uint64_t seed = 1;
   int threads = 0;
+  // the update's reduction units (learner.hpp): contiguous blocks of each sector's instances, at
+  // most envs per sector; a seed and shard count give one result on any ranks x threads
+  int shards = 8;
   std::string precision = "fp32";  // the network's products: fp32 | bf16 (oneDNN) | eigen (the reference)
   UpdateConfig update;
   float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations
@@ -45,7 +48,7 @@ struct TrainConfig {
 // every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
 #define AIRLANE_TRAIN_CONFIG_FIELDS(X)                                                              \
   X(scenario, scenario) X(preset, preset) X(envs, envs) X(horizon, horizon) X(iterations, iterations) \
-  X(max_minutes, max_minutes) X(seed, seed) X(threads, threads) X(precision, precision) X(epochs, update.epochs)              \
+  X(max_minutes, max_minutes) X(seed, seed) X(threads, threads) X(shards, shards) X(precision, precision) X(epochs, update.epochs)              \
   X(minibatch, update.minibatch) X(gamma, update.gamma) X(lambda, update.lambda)                     \
   X(normalize_adv, update.normalize_adv) X(max_grad_norm, update.max_grad_norm)                      \
   X(clip, update.ppo.clip) X(vf_coef, update.ppo.vf_coef) X(adam_beta1, update.adam.beta1)            \

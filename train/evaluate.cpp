@@ -1,11 +1,16 @@
 #include "train/evaluate.hpp"
 
+#include <cstring>
+#include <type_traits>
+
 #include "core/scenario.hpp"
 #include "core/io.hpp"
 #include "train/checkpoint.hpp"
 #include "train/export.hpp"
 
 namespace airlane::train {
+
+static_assert(std::is_trivially_copyable_v<core::EpisodeMetrics>, "episode metrics travel as bytes");
 
 NetShape shape_for(const core::Sector& sec) {
   NetShape s;
@@ -15,7 +20,7 @@ NetShape shape_for(const core::Sector& sec) {
 }
 
 LoadedPolicy load_policy(const std::string& path, int threads, NetImpl impl) {
-  std::string bytes = core::read_file(path);
+  std::string bytes = Comm::world().read_file(path);
   if (bytes.compare(0, 6, "ALCKPT") != 0) {  // not a checkpoint: an exported .safetensors policy
     SafetensorsPolicy st = parse_safetensors(bytes, path);
     LoadedPolicy lp;
@@ -39,6 +44,41 @@ LoadedPolicy load_policy(const std::string& path, int threads, NetImpl impl) {
   return lp;
 }
 
+std::vector<kernels::EpisodeRecord> run_episodes_spread(const core::Sector& sec, kernels::Controller& ctl,
+                                                        kernels::RunOptions opt, const Comm& comm) {
+  if (comm.size() == 1) return kernels::run_episodes(sec, ctl, opt);
+  const int lo = block_lo(opt.envs, comm.size(), comm.rank()), hi = block_lo(opt.envs, comm.size(), comm.rank() + 1);
+  opt.first_env += lo;
+  opt.envs = hi - lo;
+  std::vector<kernels::EpisodeRecord> mine;
+  if (opt.envs > 0) mine = kernels::run_episodes(sec, ctl, opt);
+  std::string bytes;
+  auto put = [&](const void* p, std::size_t n) { bytes.append(static_cast<const char*>(p), n); };
+  for (const auto& r : mine) {
+    int32_t head[3] = {r.env, r.episode, int32_t(r.los_per_cp.size())};
+    put(head, sizeof head);
+    put(&r.m, sizeof r.m);
+    put(r.los_per_cp.data(), sizeof(int) * r.los_per_cp.size());
+  }
+  std::vector<kernels::EpisodeRecord> all;
+  for (const std::string& b : comm.allgather_bytes(bytes)) {
+    for (std::size_t pos = 0; pos < b.size();) {
+      kernels::EpisodeRecord r;
+      int32_t head[3];
+      std::memcpy(head, b.data() + pos, sizeof head);
+      pos += sizeof head;
+      r.env = head[0], r.episode = head[1];
+      std::memcpy(&r.m, b.data() + pos, sizeof r.m);
+      pos += sizeof r.m;
+      r.los_per_cp.resize(std::size_t(head[2]));
+      std::memcpy(r.los_per_cp.data(), b.data() + pos, sizeof(int) * r.los_per_cp.size());
+      pos += sizeof(int) * r.los_per_cp.size();
+      all.push_back(std::move(r));
+    }
+  }
+  return all;
+}
+
 namespace {
 
 // one episode on each of `episodes` instances
@@ -49,7 +89,7 @@ std::vector<kernels::EpisodeRecord> one_episode_each(const core::Sector& sec, ke
   ro.episodes = 1;
   ro.seed = seed;
   ro.threads = threads;
-  return kernels::run_episodes(sec, ctl, ro);
+  return run_episodes_spread(sec, ctl, ro);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "core/sector.hpp"
 #include "kernels/runner.hpp"
+#include "train/comm.hpp"
 #include "train/policy.hpp"
 
 namespace airlane::train {
@@ -16,12 +17,18 @@ struct LoadedPolicy {
   int64_t iteration = 0;
 };
 
-// the checkpoint's policy (its PARM weights), run with `impl`
+// the checkpoint's policy (its PARM weights), run with `impl`; under MPI rank 0 reads the file
 LoadedPolicy load_policy(const std::string& checkpoint, int threads, NetImpl impl = NetImpl::kFp32);
 // the network shape a sector's observations need
 NetShape shape_for(const core::Sector& sec);
 
-// `episodes` episodes, one per sector instance
+// kernels::run_episodes over the ranks of `comm`: each runs its block of the instances (their
+// random-draw keys unchanged), every rank gets all records in (env, episode) order: the same
+// numbers as one process. Every rank must call it.
+std::vector<kernels::EpisodeRecord> run_episodes_spread(const core::Sector& sec, kernels::Controller& ctl,
+                                                        kernels::RunOptions opt, const Comm& comm = Comm::world());
+
+// `episodes` episodes, one per sector instance (spread over the ranks of an MPI run)
 std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
                                                     bool greedy, int threads);
 std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, kernels::Baseline which, int episodes,

@@ -4,153 +4,213 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "core/rng.hpp"
 
 namespace airlane::train {
 
-Learner::Learner(Policy& pol, uint64_t seed) : pol_(pol), seed_(seed) {
-  std::size_t n = pol.params.size();
-  adam.resize(n);
-  grad_.assign(n, 0.0f);
-  thread_grad_.assign(pol.threads(), std::vector<float>(n, 0.0f));
-  ws_.resize(pol.threads());
+namespace {
+// per shard: what the update gathers once (samples, sums for the explained variance, non-finite)
+constexpr int kRolloutStats = 6;
+// per shard and minibatch: the PPO terms and the sample count
+constexpr int kStepStats = 6;
+}  // namespace
+
+Learner::Learner(Policy& pol, uint64_t seed, int shards, const Comm& comm)
+    : pol_(pol), seed_(seed), comm_(comm), n_shard_(shards) {
+  if (shards < comm.size()) {
+    throw std::invalid_argument("the update has " + std::to_string(shards) + " shards, fewer than the " +
+                                std::to_string(comm.size()) + " ranks");
+  }
+  first_ = block_lo(shards, comm.size(), comm.rank());
+  local_ = block_lo(shards, comm.size(), comm.rank() + 1) - first_;
+  const std::size_t P = pol.params.size();
+  adam.resize(P);
+  grad_.assign(P, 0.0f);
+  shard_grad_.assign(std::size_t(shards) * P, 0.0f);
+  for (int r = 0; r < comm.size(); ++r) {
+    int n = block_lo(shards, comm.size(), r + 1) - block_lo(shards, comm.size(), r);
+    grad_counts_.push_back(int(n * P));
+    stat_counts_.push_back(n);  // times the width of a gather
+  }
+  rows_.resize(std::size_t(local_));
+  const int T = pol.threads(), F = pol.shape().inputs(), O = pol.shape().outputs();
+  ws_.resize(T);
   for (auto& w : ws_) w.resize(pol.shape(), kChunk);
-  thread_stats_.resize(pol.threads());
-  thread_loss_.resize(pol.threads());
-  chunk_io_.assign(pol.threads(), std::vector<float>(std::size_t(kChunk) * pol.shape().outputs()));
+  if (pol.impl() == NetImpl::kEigen) {
+    x_.assign(T, MatX<float>(kChunk, F));
+  } else {
+    xr_.assign(T, std::vector<float>(std::size_t(kChunk) * F));
+    io_.assign(T, std::vector<float>(std::size_t(kChunk) * O));
+  }
+  act_.assign(T, std::vector<int32_t>(kChunk));
+  for (auto* v : {&logp_, &adv_, &ret_}) v->assign(T, std::vector<float>(kChunk));
 }
 
-double Learner::loss_and_grad(const Rollout& ro, const int32_t* rows, int n, const UpdateConfig& cfg,
-                              const PpoConfig& ppo, PpoStats& st) {
-  const int F = ro.n_in, O = pol_.shape().outputs();
+void Learner::gather_shards(std::vector<double>& all, int width) {
+  std::vector<int>& counts = stat_counts_;
+  std::vector<int> scaled(counts.size());
+  for (std::size_t r = 0; r < counts.size(); ++r) scaled[r] = counts[r] * width;
+  comm_.allgather(all.data() + std::size_t(first_) * width, all.data(), scaled);
+}
+
+void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const UpdateConfig& cfg, const PpoConfig& ppo) {
+  const int t = omp_get_thread_num(), F = ro.n_in, O = pol_.shape().outputs();
   const bool eigen = pol_.impl() == NetImpl::kEigen;
-  if (std::size_t(n) > act_.size()) {  // grows to the largest minibatch, then never again
-    act_.resize(n);
-    logp_.resize(n);
-    adv_.resize(n);
-    ret_.resize(n);
-    if (eigen) x_.resize(n, F);
-    else xr_.resize(std::size_t(n) * F);
-  }
-  const int T = pol_.threads();
-  // gather the minibatch (samples as rows: column-major for Eigen, row-major for oneDNN)
-#pragma omp parallel for schedule(static) num_threads(T)
-  for (int r = 0; r < n; ++r) {
-    std::size_t q = std::size_t(rows[r]);
-    const float* src = ro.obs.data() + q * F;
+  const std::size_t P = grad_.size();
+  const int s = first_ + j;
+  float* g = shard_grad_.data() + std::size_t(s) * P;
+  std::fill(g, g + P, 0.0f);
+  const std::vector<int32_t>& rows = rows_[std::size_t(j)];
+  const std::size_t n_s = rows.size();
+  const std::size_t lo = n_s * std::size_t(mb) / std::size_t(n_mb), hi = n_s * std::size_t(mb + 1) / std::size_t(n_mb);
+  const double mean = mb_mean_[std::size_t(mb)], sd = mb_sd_[std::size_t(mb)];
+  const double weight = 1.0 / mb_count_[std::size_t(mb)];
+  PpoStats st;
+  Workspace<float>& ws = ws_[t];
+  DnnlNet* net = pol_.net(t);
+  for (std::size_t c0 = lo; c0 < hi; c0 += kChunk) {
+    const int m = int(std::min<std::size_t>(kChunk, hi - c0));
+    for (int r = 0; r < m; ++r) {
+      const std::size_t q = std::size_t(rows[c0 + std::size_t(r)]);
+      const float* src = ro.obs.data() + q * F;
+      if (eigen) {
+        for (int f = 0; f < F; ++f) x_[t](r, f) = src[f];
+      } else {
+        std::copy(src, src + F, xr_[t].data() + std::size_t(r) * F);
+      }
+      act_[t][r] = ro.action[q];
+      logp_[t][r] = ro.logp[q];
+      adv_[t][r] = cfg.normalize_adv ? float((ro.adv[q] - mean) / (sd + 1e-8)) : ro.adv[q];
+      ret_[t][r] = ro.ret[q];
+    }
+    float* io = eigen ? nullptr : io_[t].data();
     if (eigen) {
-      for (int f = 0; f < F; ++f) x_(r, f) = src[f];
+      forward<float>(pol_.shape(), pol_.params.data(), x_[t].topRows(m), ws, m);
     } else {
-      std::copy(src, src + F, xr_.data() + std::size_t(r) * F);
+      net->forward(xr_[t].data(), m, io);
+      for (int r = 0; r < m; ++r)
+        for (int k = 0; k < O; ++k) ws.out(r, k) = io[std::size_t(r) * O + k];
     }
-    act_[r] = ro.action[q];
-    logp_[r] = ro.logp[q];
-    adv_[r] = ro.adv[q];
-    ret_[r] = ro.ret[q];
-  }
-  // normalise its advantages (in sample order: one exact result)
-  double mean = 0, sq = 0;
-  for (int r = 0; r < n; ++r) mean += adv_[r];
-  mean /= n;
-  for (int r = 0; r < n; ++r) sq += (adv_[r] - mean) * (adv_[r] - mean);
-  double sd = std::sqrt(sq / n);
-  if (cfg.normalize_adv)
-    for (int r = 0; r < n; ++r) adv_[r] = float((adv_[r] - mean) / (sd + 1e-8));
-  const int n_chunk = (n + kChunk - 1) / kChunk;
-  const double weight = 1.0 / n;
-#pragma omp parallel num_threads(T)
-  {
-    int t = omp_get_thread_num();
-    std::fill(thread_grad_[t].begin(), thread_grad_[t].end(), 0.0f);
-    thread_stats_[t] = PpoStats{};
-    thread_loss_[t] = 0;
-    Workspace<float>& ws = ws_[t];
-    DnnlNet* net = pol_.net(t);
-    if (net) net->set_params(pol_.params.data());
-    float* io = chunk_io_[t].data();
-#pragma omp for schedule(static)
-    for (int c = 0; c < n_chunk; ++c) {
-      int r0 = c * kChunk, m = std::min(kChunk, n - r0);
-      if (eigen) {
-        forward<float>(pol_.shape(), pol_.params.data(), x_.middleRows(r0, m), ws, m);
-      } else {
-        net->forward(xr_.data() + std::size_t(r0) * F, m, io);
-        for (int r = 0; r < m; ++r)
-          for (int k = 0; k < O; ++k) ws.out(r, k) = io[std::size_t(r) * O + k];
-      }
-      thread_loss_[t] += ppo_loss_grad<float>(ppo, ws, m, act_.data() + r0, logp_.data() + r0, adv_.data() + r0,
-                                              ret_.data() + r0, weight, thread_stats_[t]);
-      if (eigen) {
-        backward<float>(pol_.shape(), pol_.params.data(), x_.middleRows(r0, m), ws, m, thread_grad_[t].data());
-      } else {
-        for (int r = 0; r < m; ++r)
-          for (int k = 0; k < O; ++k) io[std::size_t(r) * O + k] = ws.d_out(r, k);
-        net->backward(io, m, thread_grad_[t].data());
-      }
+    ppo_loss_grad<float>(ppo, ws, m, act_[t].data(), logp_[t].data(), adv_[t].data(), ret_[t].data(), weight, st);
+    if (eigen) {
+      backward<float>(pol_.shape(), pol_.params.data(), x_[t].topRows(m), ws, m, g);
+    } else {
+      for (int r = 0; r < m; ++r)
+        for (int k = 0; k < O; ++k) io[std::size_t(r) * O + k] = ws.d_out(r, k);
+      net->backward(io, m, g);
     }
   }
-  // sum in thread order: deterministic for a thread count
-  std::fill(grad_.begin(), grad_.end(), 0.0f);
-  double loss = 0;
-  for (int t = 0; t < T; ++t) {
-    const float* g = thread_grad_[t].data();
-    for (std::size_t i = 0; i < grad_.size(); ++i) grad_[i] += g[i];
-    st.add(thread_stats_[t]);
-    loss += thread_loss_[t];
-  }
-  return loss;
+  double* out = stats_.data() + std::size_t(s) * kStepStats;
+  out[0] = st.policy_loss, out[1] = st.value_loss, out[2] = st.entropy, out[3] = st.approx_kl, out[4] = st.clip_frac;
+  out[5] = st.n;
 }
 
 UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, float ent_coef, int64_t iteration) {
   UpdateStats us;
   const std::size_t n = ro.n;
-  if (n == 0) return us;
   compute_gae(n, ro.next.data(), ro.terminal.data(), ro.reward.data(), ro.value.data(), ro.boot.data(), cfg.gamma,
               cfg.lambda, ro.adv.data(), ro.ret.data());
-  // explained variance of the returns by the values
-  double mr = 0, mv = 0;
-  for (std::size_t q = 0; q < n; ++q) mr += ro.ret[q];
-  mr /= double(n);
-  double var_r = 0, var_res = 0;
+  for (auto& r : rows_) r.clear();
   for (std::size_t q = 0; q < n; ++q) {
-    var_r += (ro.ret[q] - mr) * (ro.ret[q] - mr);
-    double res = ro.ret[q] - ro.value[q];
-    mv += res;
-    var_res += res * res;
+    int j = ro.shard[q] - first_;
+    if (j < 0 || j >= local_) throw std::logic_error("a sample of a shard this process does not compute");
+    rows_[std::size_t(j)].push_back(int32_t(q));
   }
-  mv /= double(n);
-  var_res = var_res / double(n) - mv * mv;
-  us.explained_var = var_r > 0 ? 1.0 - var_res / (var_r / double(n)) : 0.0;
-  for (std::size_t q = 0; q < n; ++q) {
-    if (!std::isfinite(ro.adv[q]) || !std::isfinite(ro.ret[q])) {
-      us.nonfinite = "advantages/returns";
-      return us;
+  // per shard: samples, sums of returns and residuals (explained variance), non-finite values
+  stats_.assign(std::size_t(n_shard_) * std::max(kRolloutStats, kStepStats), 0.0);
+  for (int j = 0; j < local_; ++j) {
+    double* o = stats_.data() + std::size_t(first_ + j) * kRolloutStats;
+    for (int32_t q : rows_[std::size_t(j)]) {
+      double ret = ro.ret[std::size_t(q)], res = ret - ro.value[std::size_t(q)];
+      o[0] += 1, o[1] += ret, o[2] += ret * ret, o[3] += res, o[4] += res * res;
+      if (!std::isfinite(ro.adv[std::size_t(q)]) || !std::isfinite(ro.ret[std::size_t(q)])) o[5] = 1;
     }
   }
+  gather_shards(stats_, kRolloutStats);
+  double N = 0, sr = 0, sr2 = 0, sv = 0, sv2 = 0, bad = 0;
+  for (int s = 0; s < n_shard_; ++s) {
+    const double* o = stats_.data() + std::size_t(s) * kRolloutStats;
+    N += o[0], sr += o[1], sr2 += o[2], sv += o[3], sv2 += o[4], bad += o[5];
+  }
+  if (bad > 0) {
+    us.nonfinite = "advantages/returns";
+    return us;
+  }
+  if (N == 0) return us;
+  const double var_r = sr2 / N - (sr / N) * (sr / N), var_res = sv2 / N - (sv / N) * (sv / N);
+  us.explained_var = var_r > 0 ? 1.0 - var_res / var_r : 0.0;
   PpoConfig ppo = cfg.ppo;
   ppo.ent_coef = ent_coef;
-  perm_.resize(n);
-  const int n_mb = std::max<int>(1, int(n / std::size_t(cfg.minibatch)));
+  const int n_mb = std::max<int>(1, int(int64_t(N) / cfg.minibatch));
+  const int T = pol_.threads();
+  const std::size_t P = grad_.size();
+  std::vector<double> mb_stats;  // per shard and minibatch: advantage sum and sum of squares
   for (int ep = 0; ep < cfg.epochs; ++ep) {
-    // Fisher-Yates with counter-based draws keyed by (iteration, epoch)
-    for (std::size_t q = 0; q < n; ++q) perm_[q] = int32_t(q);
-    for (std::size_t q = n - 1; q > 0; --q) {
-      double u = core::draw_uniform({seed_, core::Stream::kShuffle}, 0, uint32_t(iteration),
-                                    (uint64_t(ep) << 40) | q);
-      std::size_t j = std::min(q, std::size_t(u * double(q + 1)));
-      std::swap(perm_[q], perm_[j]);
+    // each shard's own Fisher-Yates, counter-based draws keyed by (shard, iteration, epoch)
+#pragma omp parallel for schedule(static) num_threads(T)
+    for (int j = 0; j < local_; ++j) {
+      std::vector<int32_t>& r = rows_[std::size_t(j)];
+      std::sort(r.begin(), r.end());
+      for (std::size_t q = r.size(); q-- > 1;) {
+        double u = core::draw_uniform({seed_, core::Stream::kShuffle}, uint32_t(first_ + j), uint32_t(iteration),
+                                      (uint64_t(ep) << 40) | q);
+        std::swap(r[q], r[std::min(q, std::size_t(u * double(q + 1)))]);
+      }
+    }
+    // the advantage mean and spread of every minibatch, summed over shards in shard order
+    mb_stats.assign(std::size_t(n_shard_) * n_mb * 3, 0.0);
+    for (int j = 0; j < local_; ++j) {
+      const std::vector<int32_t>& r = rows_[std::size_t(j)];
+      double* o = mb_stats.data() + std::size_t(first_ + j) * n_mb * 3;
+      for (int mb = 0; mb < n_mb; ++mb) {
+        std::size_t lo = r.size() * std::size_t(mb) / n_mb, hi = r.size() * std::size_t(mb + 1) / n_mb;
+        for (std::size_t k = lo; k < hi; ++k) {
+          double a = ro.adv[std::size_t(r[k])];
+          o[mb * 3] += 1, o[mb * 3 + 1] += a, o[mb * 3 + 2] += a * a;
+        }
+      }
+    }
+    gather_shards(mb_stats, n_mb * 3);
+    mb_mean_.assign(std::size_t(n_mb), 0.0), mb_sd_.assign(std::size_t(n_mb), 0.0), mb_count_.assign(std::size_t(n_mb), 0.0);
+    for (int mb = 0; mb < n_mb; ++mb) {
+      double c = 0, s1 = 0, s2 = 0;
+      for (int s = 0; s < n_shard_; ++s) {
+        const double* o = mb_stats.data() + (std::size_t(s) * n_mb + mb) * 3;
+        c += o[0], s1 += o[1], s2 += o[2];
+      }
+      mb_count_[mb] = std::max(1.0, c);
+      mb_mean_[mb] = s1 / mb_count_[mb];
+      mb_sd_[mb] = std::sqrt(std::max(0.0, s2 / mb_count_[mb] - mb_mean_[mb] * mb_mean_[mb]));
     }
     for (int mb = 0; mb < n_mb; ++mb) {
-      std::size_t lo = n * std::size_t(mb) / n_mb, hi = n * std::size_t(mb + 1) / n_mb;
-      loss_and_grad(ro, perm_.data() + lo, int(hi - lo), cfg, ppo, us.ppo);
-      double norm = global_norm(grad_.data(), grad_.size());
+#pragma omp parallel num_threads(T)
+      {
+        if (DnnlNet* net = pol_.net(omp_get_thread_num())) net->set_params(pol_.params.data());
+#pragma omp for schedule(static)
+        for (int j = 0; j < local_; ++j) shard_gradient(ro, j, mb, n_mb, cfg, ppo);
+      }
+      comm_.allgather(shard_grad_.data() + std::size_t(first_) * P, shard_grad_.data(), grad_counts_);
+      gather_shards(stats_, kStepStats);
+      // shard partials in shard order; each parameter's sum is independent, so threads split them
+#pragma omp parallel for schedule(static) num_threads(T)
+      for (std::size_t i = 0; i < P; ++i) {
+        float sum = 0.0f;
+        for (int s = 0; s < n_shard_; ++s) sum += shard_grad_[std::size_t(s) * P + i];
+        grad_[i] = sum;
+      }
+      for (int s = 0; s < n_shard_; ++s) {
+        const double* o = stats_.data() + std::size_t(s) * kStepStats;
+        us.ppo.add(PpoStats{o[0], o[1], o[2], o[3], o[4], o[5]});
+      }
+      double norm = global_norm(grad_.data(), P);
       if (!std::isfinite(norm)) {
         us.nonfinite = "gradient";
         return us;
       }
-      us.grad_norm += clip_global_norm(grad_.data(), grad_.size(), cfg.max_grad_norm);
-      adam_step(cfg.adam, adam, pol_.params.data(), grad_.data(), grad_.size(), lr);
+      us.grad_norm += clip_global_norm(grad_.data(), P, cfg.max_grad_norm);
+      adam_step(cfg.adam, adam, pol_.params.data(), grad_.data(), P, lr);
       us.minibatches++;
     }
   }

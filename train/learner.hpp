@@ -1,13 +1,19 @@
 // The PPO update: K epochs over shuffled minibatches; per minibatch, advantages normalised, the
-// loss and its gradient in parallel chunks (thread-local gradients summed in thread order, so one
-// thread count gives one exact result), global-norm clipping, Adam. Preallocated; no allocation
-// after the first update of the largest rollout.
+// loss and its gradient, global-norm clipping, Adam. Preallocated; no allocation after the first
+// update of the largest rollout.
+//
+// The reduction is defined over a fixed number of shards (contiguous blocks of sector instances,
+// rollout.hpp): each shard shuffles its own samples with its own keyed stream, puts the same share
+// of them into every minibatch and sums its gradient chunk by chunk in a fixed order; the shards'
+// partial sums are then added in shard order. Which thread or rank computes a shard never enters
+// the arithmetic, so R ranks x T threads give the same weights bitwise for a seed and shard count.
 #pragma once
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "train/adam.hpp"
+#include "train/comm.hpp"
 #include "train/policy.hpp"
 #include "train/ppo.hpp"
 #include "train/rollout.hpp"
@@ -16,7 +22,7 @@ namespace airlane::train {
 
 struct UpdateConfig {
   int epochs = 4;
-  int minibatch = 4096;  // samples per minibatch (the last of an epoch may be larger)
+  int minibatch = 4096;  // samples per minibatch over all shards (the last of an epoch may be larger)
   float gamma = 0.99f, lambda = 0.95f;
   bool normalize_adv = true;
   double max_grad_norm = 0.5;
@@ -34,28 +40,37 @@ struct UpdateStats {
 
 class Learner {
  public:
-  Learner(Policy& pol, uint64_t seed);
+  // `shards` in all; this process computes its block of them (block_lo over comm's ranks); the
+  // rollouts it gets hold only those shards' samples (Rollout::shard)
+  Learner(Policy& pol, uint64_t seed, int shards = 1, const Comm& comm = Comm::world());
   AdamState adam;
   // advantages and returns of the rollout, then the update; lr for this update
   UpdateStats update(Rollout& ro, const UpdateConfig& cfg, float lr, float ent_coef, int64_t iteration);
-  // one minibatch's mean loss and gradient (into grad()), used by the update and by tests
-  double loss_and_grad(const Rollout& ro, const int32_t* rows, int n, const UpdateConfig& cfg, const PpoConfig& ppo,
-                       PpoStats& st);
-  const std::vector<float>& grad() const { return grad_; }
+  int shards() const { return n_shard_; }
+  int first_shard() const { return first_; }
+  int local_shards() const { return local_; }
 
  private:
+  // shard j's (local index) gradient of minibatch mb into its block of shard_grad_
+  void shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const UpdateConfig& cfg, const PpoConfig& ppo);
+  // every shard's `width` values (this process's at their place in `all`) gathered in shard order
+  void gather_shards(std::vector<double>& all, int width);
+
   Policy& pol_;
   uint64_t seed_;
-  std::vector<float> grad_;
-  std::vector<std::vector<float>> thread_grad_;
+  const Comm& comm_;
+  int n_shard_, first_, local_;
+  std::vector<int> grad_counts_, stat_counts_;  // per rank: floats of gradients, doubles of stats
+  std::vector<float> grad_, shard_grad_;        // (P), (shards x P)
+  std::vector<std::vector<int32_t>> rows_;      // per local shard: its samples, shuffled per epoch
+  std::vector<double> stats_;                   // per shard, gathered
+  std::vector<double> mb_mean_, mb_sd_, mb_count_;
+  // per thread: a chunk's inputs, outputs, columns, workspace
   std::vector<Workspace<float>> ws_;
-  std::vector<PpoStats> thread_stats_;
-  std::vector<double> thread_loss_;
-  MatX<float> x_;                             // the minibatch, Eigen path
-  std::vector<float> xr_;                     // the minibatch as row-major samples, oneDNN path
-  std::vector<std::vector<float>> chunk_io_;  // per thread: a chunk's outputs / output gradients
-  std::vector<int32_t> perm_, act_;
-  std::vector<float> logp_, adv_, ret_;
+  std::vector<MatX<float>> x_;                // Eigen path: a chunk, samples as rows
+  std::vector<std::vector<float>> xr_, io_;   // oneDNN path: a chunk as row-major samples; outputs
+  std::vector<std::vector<int32_t>> act_;
+  std::vector<std::vector<float>> logp_, adv_, ret_;
 };
 
 }  // namespace airlane::train

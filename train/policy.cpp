@@ -104,7 +104,7 @@ void act_batch(Policy& pol, const core::BatchState& b, const core::Sector& sec, 
       std::size_t i = std::size_t(ab.lane[a]);
       int e = int(i % b.n_env_pad), s = int(i / b.n_env_pad);
       uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
-      double u = core::draw_uniform({seed, core::Stream::kPolicySample}, uint32_t(e), uint32_t(b.episode[e]),
+      double u = core::draw_uniform({seed, core::Stream::kPolicySample}, b.key(e), uint32_t(b.episode[e]),
                                     step * core::Sector::kMaxSlots + uint64_t(s));
       double c = 0;
       choice = K - 1;

@@ -2,20 +2,30 @@
 
 #include <algorithm>
 
+#include "train/comm.hpp"
+
 namespace airlane::train {
 
 void Rollout::reserve(std::size_t cap, int inputs) {
   n_in = inputs;
   obs.resize(cap * inputs);
-  for (auto* v : {&action, &next, &lane}) v->resize(cap);
+  for (auto* v : {&action, &next, &lane, &shard}) v->resize(cap);
   aircraft.resize(cap);
   terminal.resize(cap);
   for (auto* v : {&logp, &value, &reward, &boot, &adv, &ret}) v->resize(cap);
 }
 
-Collector::Collector(const core::Sector& sec, int envs, uint64_t seed, kernels::Impl impl)
+int Placement::shard_of(int g) const {
+  int s = 0;
+  while (s + 1 < shards && block_lo(total, shards, s + 1) <= g) ++s;
+  return s;
+}
+
+Collector::Collector(const core::Sector& sec, int envs, uint64_t seed, kernels::Impl impl, Placement place)
     : sec_(sec), seed_(seed), impl_(impl) {
-  kernels::init_batch(env_, sec, envs, seed);
+  if (place.total == 0) place.total = envs;
+  kernels::init_batch(env_, sec, envs, seed, place.first);
+  for (int e = 0; e < envs; ++e) shard_.push_back(place.shard_of(place.first + e));
   kernels::observe_all(env_, sec, impl);
   last_.assign(env_.n_lanes(), -1);
   actions_.assign(env_.n_lanes(), 1);
@@ -41,7 +51,8 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
       ro.value[q] = ab_.out(a, pol.shape().actions);
       ro.lane[q] = i;
       int e = int(std::size_t(i) % b.n_env_pad);
-      ro.aircraft[q] = (uint64_t(e) << 40) | (uint64_t(uint32_t(b.episode[e])) << 20) | uint64_t(b.ac_id[i]);
+      ro.shard[q] = shard_[std::size_t(e)];
+      ro.aircraft[q] = (uint64_t(b.first_env + e) << 40) | (uint64_t(uint32_t(b.episode[e])) << 20) | uint64_t(b.ac_id[i]);
       ro.next[q] = -1;
       ro.boot[q] = 0.0f;
       if (last_[i] >= 0) ro.next[last_[i]] = int32_t(q);  // the same aircraft, one step later
@@ -57,7 +68,7 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
     }
     agent_steps += ab_.n;
     for (int e = 0; e < b.n_env; ++e) {
-      if (b.episode_done[e]) done.push_back({e, b.episode[e] - 1, b.finished[e]});
+      if (b.episode_done[e]) done.push_back({b.first_env + e, b.episode[e] - 1, b.finished[e]});
     }
   }
   // chains cut by the horizon: bootstrap from the critic at the next observation

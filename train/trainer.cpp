@@ -4,7 +4,10 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <algorithm>
 #include <chrono>
+#include <cstring>
+#include <type_traits>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -15,6 +18,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "train/checkpoint.hpp"
+#include "train/comm.hpp"
 #include "train/evaluate.hpp"
 #include "train/learner.hpp"
 #include "train/rollout.hpp"
@@ -97,17 +101,19 @@ class StopSignals {
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int_);
     sigaction(SIGTERM, &sa, &old_term_);
+    sigaction(SIGUSR1, &sa, &old_usr1_);  // what mpirun forwards to every rank
   }
   ~StopSignals() {
     sigaction(SIGINT, &old_int_, nullptr);
     sigaction(SIGTERM, &old_term_, nullptr);
+    sigaction(SIGUSR1, &old_usr1_, nullptr);
   }
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
   static int caught() { return g_signal.load(); }
 
  private:
-  struct sigaction old_int_ {}, old_term_ {};
+  struct sigaction old_int_ {}, old_term_ {}, old_usr1_ {};
 };
 
 // schedules run on the iteration count, never on the clock, so a resumed run equals an uninterrupted one
@@ -147,14 +153,28 @@ std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t d
   return out;
 }
 
-// one sector trained on: its scenario, the derived sector, its simulator instances and rollout
+// sector instances per sector when n sectors train together
+int track_envs(const TrainConfig& cfg, std::size_t n) { return n == 1 ? cfg.envs : std::max(8, cfg.envs / int(n)); }
+
+// one sector trained on: its scenario, the derived sector, this process's block of its `total`
+// simulator instances (the learner's shards [s0, s0 + ns) of `shards`) and their rollout
 struct Track {
   core::Scenario scenario;
   core::Sector sec;
+  int total, first, count;
   Collector col;
   Rollout ro;
-  Track(core::Scenario s, int envs, uint64_t seed) : scenario(std::move(s)), sec(core::build_sector(scenario)), col(sec, envs, seed) {}
+  Track(core::Scenario s, int envs, uint64_t seed, int shards, int s0, int ns)
+      : scenario(std::move(s)),
+        sec(core::build_sector(scenario)),
+        total(envs),
+        first(block_lo(envs, shards, s0)),
+        count(block_lo(envs, shards, s0 + ns) - first),
+        col(sec, count, seed, kernels::Impl::kSimd, Placement{first, envs, shards}) {}
 };
+
+// FinishedEpisode records travel between ranks as bytes
+static_assert(std::is_trivially_copyable_v<FinishedEpisode>);
 
 // appends src's transitions to dst; chains stay within their own rollout
 void append_rollout(Rollout& dst, const Rollout& src) {
@@ -164,7 +184,8 @@ void append_rollout(Rollout& dst, const Rollout& src) {
     grown.reserve(std::max(off + n, dst.action.size() * 2), src.n_in);
     if (off > 0) {
       std::copy(dst.obs.begin(), dst.obs.begin() + off * F, grown.obs.begin());
-      for (auto [d, s] : {std::pair{&grown.action, &dst.action}, {&grown.next, &dst.next}, {&grown.lane, &dst.lane}})
+      for (auto [d, s] : {std::pair{&grown.action, &dst.action}, {&grown.next, &dst.next}, {&grown.lane, &dst.lane},
+                          {&grown.shard, &dst.shard}})
         std::copy(s->begin(), s->begin() + off, d->begin());
       std::copy(dst.aircraft.begin(), dst.aircraft.begin() + off, grown.aircraft.begin());
       std::copy(dst.terminal.begin(), dst.terminal.begin() + off, grown.terminal.begin());
@@ -179,6 +200,7 @@ void append_rollout(Rollout& dst, const Rollout& src) {
   for (std::size_t q = 0; q < n; ++q) dst.next[off + q] = src.next[q] < 0 ? -1 : int32_t(off) + src.next[q];
   std::copy(src.action.begin(), src.action.begin() + n, dst.action.begin() + off);
   std::copy(src.lane.begin(), src.lane.begin() + n, dst.lane.begin() + off);
+  std::copy(src.shard.begin(), src.shard.begin() + n, dst.shard.begin() + off);
   std::copy(src.aircraft.begin(), src.aircraft.begin() + n, dst.aircraft.begin() + off);
   std::copy(src.terminal.begin(), src.terminal.begin() + n, dst.terminal.begin() + off);
   for (auto [d, s] : {std::pair{&dst.logp, &src.logp}, {&dst.value, &src.value}, {&dst.reward, &src.reward},
@@ -194,10 +216,11 @@ class Trainer {
         out_(out),
         quiet_(quiet),
         scenarios_(training_scenarios(cfg, 0)),
+        shards_(std::min(cfg.shards, track_envs(cfg, scenarios_.size()))),
         shape_(shape_for(core::build_sector(scenarios_[0]))),
         pol_(shape_, cfg.threads, parse_net_impl(cfg.precision)),
         avg_(shape_, cfg.threads, pol_.impl()),
-        learner_(pol_, cfg.seed) {
+        learner_(pol_, cfg.seed, check_shards(shards_)) {
     build_tracks(0);
     if (cfg.family == "generated") {
       core::Family f = family_of(cfg);
@@ -212,6 +235,14 @@ class Trainer {
 
   void resume();
   TrainResult run();
+  // every rank needs a shard of its own
+  int check_shards(int shards) const {
+    if (shards < comm_.size()) {
+      throw core::InputError(fmt::format("shards: {} shards (at most envs per sector) cannot feed {} ranks; raise "
+                                         "shards/--envs or start fewer ranks", shards, comm_.size()));
+    }
+    return shards;
+  }
   // --init: the checkpoint's policy (its averaged weights) as the starting point; a fresh optimiser
   void warm_start(const std::string& ckpt) {
     Checkpoint ck = load_checkpoint(ckpt);
@@ -225,8 +256,15 @@ class Trainer {
  private:
   std::string path(const char* name) const { return out_ + "/" + name; }
   double elapsed() const { return seconds_before_ + seconds_since(start_); }
-  bool out_of_budget() const {
-    return cfg_.iterations > 0 ? iteration_ >= cfg_.iterations : elapsed() >= cfg_.max_minutes * 60;
+  // the ranks agree on it: rank 0's clock decides (agree_to_stop)
+  bool out_of_budget() const { return budget_spent_; }
+  // after each iteration: whether the budget is spent and which stop signal any rank caught
+  void agree_to_stop() {
+    bool spent = cfg_.iterations > 0 ? iteration_ >= cfg_.iterations : elapsed() >= cfg_.max_minutes * 60;
+    std::string flags = std::string(1, char(spent));
+    comm_.broadcast(flags);
+    budget_spent_ = flags[0] != 0;
+    signal_ = int(comm_.max(StopSignals::caught()));
   }
   // the family draw the iteration about to run trains on
   int64_t draw_for(int64_t iteration) const { return cfg_.family.empty() ? 0 : iteration / cfg_.family_redraw; }
@@ -237,11 +275,29 @@ class Trainer {
   void save(const std::string& file);
   void progress(const MetricsRow& row, double secs) const;
   int fail(const std::string& what) const;
+  // every rank's finished episodes, in (instance, episode) order
+  void gather_episodes() {
+    if (comm_.size() > 1) {
+      std::string mine(reinterpret_cast<const char*>(done_.data()), done_.size() * sizeof(FinishedEpisode));
+      done_.clear();
+      for (const std::string& b : comm_.allgather_bytes(mine)) {
+        std::size_t k = done_.size();
+        done_.resize(k + b.size() / sizeof(FinishedEpisode));
+        std::memcpy(static_cast<void*>(done_.data() + k), b.data(), b.size());
+      }
+    }
+    std::sort(done_.begin(), done_.end(),
+              [](const auto& a, const auto& b) { return a.env != b.env ? a.env < b.env : a.episode < b.episode; });
+  }
 
   TrainConfig cfg_;
   std::string out_;
   bool quiet_;
+  const Comm& comm_ = Comm::world();
   std::vector<core::Scenario> scenarios_;  // of the current draw
+  int shards_;                             // of the update's reduction (learner.hpp)
+  bool budget_spent_ = false;
+  int signal_ = 0;
   NetShape shape_;
   Policy pol_;  // the live weights the optimiser works on
   Policy avg_;  // their moving average: evaluated, kept, exported
@@ -263,11 +319,12 @@ void Trainer::build_tracks(int64_t draw) {
   draw_ = draw;
   tracks_.clear();
   const int n = int(scenarios_.size());
-  const int envs = n == 1 ? cfg_.envs : std::max(8, cfg_.envs / n);
+  const int envs = track_envs(cfg_, scenarios_.size());
   for (int j = 0; j < n; ++j) {
     // one sector keeps the run's seed (and its single-sector results); the others get their own
     uint64_t seed = cfg_.seed + 0x9E3779B97F4A7C15ull * uint64_t(j);
-    tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed));
+    tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed, shards_, learner_.first_shard(),
+                                              learner_.local_shards()));
     NetShape s = shape_for(tracks_.back()->sec);
     if (s.own != shape_.own || s.nb != shape_.nb) {
       throw core::InputError(fmt::format("scenario {}: observes {} neighbours, {} observes {}; train sectors with the same "
@@ -279,7 +336,7 @@ void Trainer::build_tracks(int64_t draw) {
 
 void Trainer::resume() {
   const std::string last = path("ckpt_last.bin");
-  Checkpoint ck = load_checkpoint(last);
+  Checkpoint ck = parse_checkpoint(comm_.read_file(last), last);
   const CheckpointMeta& m = ck.meta;
   // the simulators saved belong to the draw of the last iteration run
   build_tracks(draw_for(std::max<int64_t>(0, m.iteration - 1)));
@@ -287,9 +344,9 @@ void Trainer::resume() {
     throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\"", last,
                                       m.scenario_name(), scenario().name));
   }
-  if (m.config.envs != cfg_.envs || m.config.seed != cfg_.seed) {
-    throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {}; resume with the same", last, m.config.envs,
-                                      m.config.seed));
+  if (m.config.envs != cfg_.envs || m.config.seed != cfg_.seed || m.config.shards != cfg_.shards) {
+    throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {} --shards {}; resume with the same", last,
+                                      m.config.envs, m.config.seed, m.config.shards));
   }
   if (ck.params.size() != pol_.params.size()) throw CheckpointError(last + ": network shape mismatch");
   if (ck.env_states.size() != tracks_.size()) {
@@ -300,7 +357,18 @@ void Trainer::resume() {
   avg_.params = ck.params;
   learner_.adam = ck.adam;
   try {
-    for (std::size_t j = 0; j < tracks_.size(); ++j) core::deserialize_batch(tracks_[j]->col.env(), ck.env_states[j]);
+    // every sector's whole batch; this process takes its block (any number of ranks, same shards)
+    for (std::size_t j = 0; j < tracks_.size(); ++j) {
+      Track& t = *tracks_[j];
+      if (comm_.size() == 1) {  // the whole batch is this process's (padding lanes included, as saved)
+        core::deserialize_batch(t.col.env(), ck.env_states[j]);
+        continue;
+      }
+      core::BatchState whole;
+      core::allocate_batch(whole, t.sec, t.total, t.col.env().seed);
+      core::deserialize_batch(whole, ck.env_states[j]);
+      core::copy_instances(whole, t.first, t.col.env(), 0, t.count);
+    }
   } catch (const std::runtime_error& e) {
     throw CheckpointError(last + ": " + e.what());
   }
@@ -327,8 +395,27 @@ void Trainer::save(const std::string& file) {
   ck.params = avg_.params;
   ck.live_params = pol_.params;
   ck.adam = learner_.adam;
-  for (const auto& t : tracks_) ck.env_states.push_back(core::serialize_batch(t->col.env()));
-  save_checkpoint(file, ck);
+  for (const auto& t : tracks_) {
+    std::string mine = core::serialize_batch(t->col.env());
+    if (comm_.size() == 1) {
+      ck.env_states.push_back(std::move(mine));
+      continue;
+    }
+    // the ranks' blocks joined into the sector's whole batch, as one process would save it
+    std::vector<std::string> blocks = comm_.allgather_bytes(mine);
+    if (!comm_.root()) continue;
+    core::BatchState whole, part;
+    core::allocate_batch(whole, t->sec, t->total, t->col.env().seed);
+    for (int r = 0; r < comm_.size(); ++r) {
+      int s0 = block_lo(shards_, comm_.size(), r), s1 = block_lo(shards_, comm_.size(), r + 1);
+      int first = block_lo(t->total, shards_, s0), count = block_lo(t->total, shards_, s1) - first;
+      core::allocate_batch(part, t->sec, count, t->col.env().seed, first);
+      core::deserialize_batch(part, blocks[std::size_t(r)]);
+      core::copy_instances(part, 0, whole, first, count);
+    }
+    ck.env_states.push_back(core::serialize_batch(whole));
+  }
+  if (comm_.root()) save_checkpoint(file, ck);
 }
 
 int Trainer::fail(const std::string& what) const {
@@ -357,9 +444,11 @@ bool Trainer::iterate(MetricsRow& row) {
       append_rollout(ro_, t->ro);
     }
   }
-  for (std::size_t q = 0; q < ro_.n * std::size_t(ro_.n_in); ++q) {
-    if (!std::isfinite(ro_.obs[q])) return fail("observation"), false;
-  }
+  int64_t bad = 0;
+  for (std::size_t q = 0; q < ro_.n * std::size_t(ro_.n_in); ++q) bad |= !std::isfinite(ro_.obs[q]);
+  if (comm_.max(bad)) return fail("observation"), false;
+  agent_steps_ = steps_before + double(comm_.sum(int64_t(agent_steps_ - steps_before)));
+  gather_episodes();
   row.rollout_s = seconds_since(t0);
   auto t1 = std::chrono::steady_clock::now();
   row.lr = anneal(cfg_.lr, cfg_.lr_final, iteration_, cfg_.anneal_iterations);
@@ -441,16 +530,20 @@ TrainResult Trainer::run() {
   core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
   core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   if (!quiet_) {
-    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {} threads, {}, seed {}{}\n", out_,
-               scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""), cfg_.preset, cfg_.envs, cfg_.horizon, pol_.threads(), net_impl_name(pol_.impl()), cfg_.seed,
+    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, seed {}{}\n", out_,
+               scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""),
+               cfg_.preset, cfg_.envs, cfg_.horizon, comm_.size() > 1 ? fmt::format("{} ranks x ", comm_.size()) : "",
+               pol_.threads(), shards_, net_impl_name(pol_.impl()), cfg_.seed,
                iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
   StopSignals signals;
   start_ = std::chrono::steady_clock::now();
-  while (!out_of_budget() && !StopSignals::caught()) {
+  agree_to_stop();
+  while (!out_of_budget() && !signal_) {
     auto t0 = std::chrono::steady_clock::now();
     MetricsRow row;
     if (!iterate(row)) return result.exit_code = 1, result;
+    agree_to_stop();
     evaluate(row);
     // the row goes into the log before the log and the checkpoint are written: a resume from this
     // checkpoint must find this iteration's row (its save_s is filled in after, in memory)
@@ -458,14 +551,14 @@ TrainResult Trainer::run() {
     log_.metrics.push_back(row);
     auto t1 = std::chrono::steady_clock::now();
     if (iteration_ % cfg_.save_every == 0 || out_of_budget()) {
-      log_.write(out_, scenario().name, scenario().aircraft_per_episode);
+      if (comm_.root()) log_.write(out_, scenario().name, scenario().aircraft_per_episode);
       save(path("ckpt_last.bin"));
     }
     log_.metrics.back().save_s = seconds_since(t1);
     progress(row, seconds_since(t0));
     if (cfg_.stop_goals > 0 && !std::isnan(row.eval_goals) && row.eval_goals >= cfg_.stop_goals) break;
   }
-  log_.write(out_, scenario().name, scenario().aircraft_per_episode);
+  if (comm_.root()) log_.write(out_, scenario().name, scenario().aircraft_per_episode);
   save(path("ckpt_last.bin"));
   if (!quiet_ && ::isatty(STDOUT_FILENO)) fmt::print("\n");
   result.best_checkpoint = path("ckpt_best.bin");
@@ -473,9 +566,11 @@ TrainResult Trainer::run() {
   result.seconds_to_best = seconds_to_best_;
   result.agent_steps = agent_steps_;
   result.elapsed_s = elapsed();
-  if (int sig = StopSignals::caught()) {
-    fmt::print(stderr, "{}: saved {} at iteration {}; continue with --resume\n",
-               sig == SIGTERM ? "terminated" : "interrupted", path("ckpt_last.bin"), iteration_);
+  if (int sig = signal_) {
+    if (comm_.root()) {
+      fmt::print(stderr, "{}: saved {} at iteration {}; continue with --resume\n",
+                 sig == SIGTERM ? "terminated" : "interrupted", path("ckpt_last.bin"), iteration_);
+    }
     result.exit_code = 128 + sig;
   } else if (!quiet_) {
     fmt::print("done: {} iterations in {:.1f} s; best evaluation {:.3f} goals at {:.1f} s ({})\n", iteration_, elapsed(),

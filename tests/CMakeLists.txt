@@ -30,6 +30,13 @@ airlane_test(test_case2_score slow train/test_case2_score.cpp)
 add_test(NAME faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.sh $<TARGET_FILE:airlane>)
 set_tests_properties(faults PROPERTIES LABELS cli)
 
+# MPI: 2 ranks on loopback equal one process bitwise; resume across rank counts; eval/capacity
+# spread; a stop signal on one rank; a killed rank (in the default suite when MPI is built)
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  add_test(NAME mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_mpi.sh $<TARGET_FILE:airlane>)
+  set_tests_properties(mpi PROPERTIES LABELS "mpi;cli" TIMEOUT 600)
+endif()
+
 add_test(NAME render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_render.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(render PROPERTIES LABELS cli)
 

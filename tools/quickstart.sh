@@ -17,7 +17,7 @@ esac
 
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
           libcli11-dev nlohmann-json3-dev libfmt-dev libdnnl-dev ocl-icd-opencl-dev
-          python3 python3-dev python3-numpy pybind11-dev)
+          python3 python3-dev python3-numpy pybind11-dev libopenmpi-dev openmpi-bin)
 # the test command also builds the fuzz harnesses and the ThreadSanitizer tests with clang + libomp
 # (and the PyTorch PPO example's smoke run: python3-torch, on OpenBLAS rather than reference BLAS)
 [ "$mode" = test ] && packages+=(chromium python3-pytest clang libclang-rt-14-dev libomp-dev python3-torch libopenblas0-pthread)

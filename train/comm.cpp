@@ -97,6 +97,24 @@ void Comm::allgather(const double* mine, double* all, const std::vector<int>& co
   gather_copy(mine, all, counts, rank_);
 }
 
+void Comm::alltoall(const float* send, const std::vector<int>& send_counts, float* recv,
+                    const std::vector<int>& recv_counts) const {
+#ifdef AIRLANE_HAVE_MPI
+  if (size_ > 1) {
+    static thread_local std::vector<int> sd, rd;
+    sd.resize(send_counts.size()), rd.resize(recv_counts.size());
+    for (std::size_t r = 0, a = 0, b = 0; r < sd.size(); ++r) {
+      sd[r] = int(a), rd[r] = int(b);
+      a += std::size_t(send_counts[r]), b += std::size_t(recv_counts[r]);
+    }
+    MPI_Alltoallv(send, send_counts.data(), sd.data(), MPI_FLOAT, recv, recv_counts.data(), rd.data(), MPI_FLOAT,
+                  MPI_COMM_WORLD);
+    return;
+  }
+#endif
+  std::memmove(recv, send, sizeof(float) * std::size_t(send_counts[0]));
+}
+
 std::vector<std::string> Comm::allgather_bytes(const std::string& mine) const {
   std::vector<std::string> out(static_cast<std::size_t>(size_));
 #ifdef AIRLANE_HAVE_MPI

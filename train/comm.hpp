@@ -18,6 +18,10 @@ class Comm {
   // point into `all` at rank_'s place (in place)
   void allgather(const float* mine, float* all, const std::vector<int>& counts) const;
   void allgather(const double* mine, double* all, const std::vector<int>& counts) const;
+  // rank r sends send_counts[k] floats (consecutive blocks, in k order) to each rank k and gets
+  // recv_counts[r] floats from each rank r into recv (consecutive blocks, in r order)
+  void alltoall(const float* send, const std::vector<int>& send_counts, float* recv,
+                const std::vector<int>& recv_counts) const;
   // every rank's bytes, in rank order
   std::vector<std::string> allgather_bytes(const std::string& mine) const;
   // rank 0's bytes on every rank

@@ -15,6 +15,38 @@ namespace {
 constexpr int kRolloutStats = 6;
 // per shard and minibatch: the PPO terms and the sample count
 constexpr int kStepStats = 6;
+// the fixed tree over shards [lo, hi): halves split at lo + (hi - lo) / 2. leaf(lo, hi) gives the
+// buffer holding the sum of a range already summed (nullptr: not a leaf); elements [e0, e1) of the
+// result are added in place into the leftmost leaf's buffer, which is returned
+template <class Leaf>
+float* tree_sum(int lo, int hi, const Leaf& leaf, std::size_t e0, std::size_t e1) {
+  if (float* b = leaf(lo, hi)) return b;
+  const int mid = lo + (hi - lo) / 2;
+  float* a = tree_sum(lo, mid, leaf, e0, e1);
+  const float* c = tree_sum(mid, hi, leaf, e0, e1);
+  for (std::size_t i = e0; i < e1; ++i) a[i] += c[i];
+  return a;
+}
+
+// whether [a, b) is a node of the tree over [lo, hi)
+bool tree_node(int lo, int hi, int a, int b) {
+  if (lo == a && hi == b) return true;
+  if (hi - lo <= 1) return false;
+  const int mid = lo + (hi - lo) / 2;
+  if (b <= mid) return tree_node(lo, mid, a, b);
+  if (a >= mid) return tree_node(mid, hi, a, b);
+  return false;
+}
+
+// runs f(e0, e1) over [0, n) in blocks on T threads
+template <class F>
+void blocks(std::size_t n, int T, const F& f) {
+  constexpr std::size_t kBlock = 4096;
+  const std::ptrdiff_t nb = std::ptrdiff_t((n + kBlock - 1) / kBlock);
+#pragma omp parallel for schedule(static) num_threads(T)
+  for (std::ptrdiff_t k = 0; k < nb; ++k) f(std::size_t(k) * kBlock, std::min(n, std::size_t(k + 1) * kBlock));
+}
+
 }  // namespace
 
 Learner::Learner(Policy& pol, uint64_t seed, int shards, const Comm& comm)
@@ -28,12 +60,20 @@ Learner::Learner(Policy& pol, uint64_t seed, int shards, const Comm& comm)
   const std::size_t P = pol.params.size();
   adam.resize(P);
   grad_.assign(P, 0.0f);
-  shard_grad_.assign(std::size_t(shards) * P, 0.0f);
-  for (int r = 0; r < comm.size(); ++r) {
-    int n = block_lo(shards, comm.size(), r + 1) - block_lo(shards, comm.size(), r);
-    grad_counts_.push_back(int(n * P));
-    stat_counts_.push_back(n);  // times the width of a gather
+  shard_grad_.assign(std::size_t(local_) * P, 0.0f);
+  const int R = comm.size();
+  for (int r = 0; r <= R; ++r) rank_lo_.push_back(block_lo(shards, R, r));
+  for (int r = 0; r < R; ++r) {
+    stat_counts_.push_back(rank_lo_[r + 1] - rank_lo_[r]);
+    subtrees_ = subtrees_ && tree_node(0, shards, rank_lo_[r], rank_lo_[r + 1]);
+    slice_lo_.push_back(block_lo(int(P), R, r));
+    slices_.push_back(block_lo(int(P), R, r + 1) - slice_lo_.back());
+    gather_counts_.push_back(int(stat_counts_.back() * P));
   }
+  slice_lo_.push_back(int(P));
+  mine_.assign(std::size_t(R), slices_[std::size_t(comm.rank())]);
+  if (R > 1 && subtrees_) recv_.assign(std::size_t(R) * std::size_t(mine_[0]), 0.0f);
+  if (R > 1 && !subtrees_) all_grad_.assign(std::size_t(shards) * P, 0.0f);
   rows_.resize(std::size_t(local_));
   const int T = pol.threads(), F = pol.shape().inputs(), O = pol.shape().outputs();
   ws_.resize(T);
@@ -60,7 +100,7 @@ void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const U
   const bool eigen = pol_.impl() == NetImpl::kEigen;
   const std::size_t P = grad_.size();
   const int s = first_ + j;
-  float* g = shard_grad_.data() + std::size_t(s) * P;
+  float* g = shard_grad_.data() + std::size_t(j) * P;
   std::fill(g, g + P, 0.0f);
   const std::vector<int32_t>& rows = rows_[std::size_t(j)];
   const std::size_t n_s = rows.size();
@@ -105,6 +145,40 @@ void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const U
   double* out = stats_.data() + std::size_t(s) * kStepStats;
   out[0] = st.policy_loss, out[1] = st.value_loss, out[2] = st.entropy, out[3] = st.approx_kl, out[4] = st.clip_frac;
   out[5] = st.n;
+}
+
+void Learner::reduce_gradient() {
+  const std::size_t P = grad_.size();
+  const int T = pol_.threads(), R = comm_.size(), me = comm_.rank();
+  float* local = shard_grad_.data();
+  auto shard_leaf = [&](int lo, int hi) { return hi - lo == 1 ? local + std::size_t(lo - first_) * P : nullptr; };
+  if (R == 1) {
+    blocks(P, T, [&](std::size_t e0, std::size_t e1) { tree_sum(0, n_shard_, shard_leaf, e0, e1); });
+    std::copy(local, local + P, grad_.data());
+    return;
+  }
+  if (!subtrees_) {  // every shard's partial on every rank, then the whole tree
+    comm_.allgather(local, all_grad_.data(), gather_counts_);
+    float* all = all_grad_.data();
+    auto leaf = [&](int lo, int hi) { return hi - lo == 1 ? all + std::size_t(lo) * P : nullptr; };
+    blocks(P, T, [&](std::size_t e0, std::size_t e1) { tree_sum(0, n_shard_, leaf, e0, e1); });
+    std::copy(all, all + P, grad_.data());
+    return;
+  }
+  // this rank's subtree; then slice k of every rank's subtree sum to rank k, which finishes the
+  // tree on its slice; the finished slices to everyone
+  blocks(P, T, [&](std::size_t e0, std::size_t e1) { tree_sum(first_, first_ + local_, shard_leaf, e0, e1); });
+  comm_.alltoall(local, slices_, recv_.data(), mine_);
+  const std::size_t L = std::size_t(mine_[0]);
+  float* recv = recv_.data();
+  auto rank_leaf = [&](int lo, int hi) -> float* {
+    for (int r = 0; r < R; ++r)
+      if (rank_lo_[r] == lo && rank_lo_[r + 1] == hi) return recv + std::size_t(r) * L;
+    return nullptr;
+  };
+  const float* sum = tree_sum(0, n_shard_, rank_leaf, 0, L);
+  std::copy(sum, sum + L, grad_.data() + slice_lo_[me]);
+  comm_.allgather(grad_.data() + slice_lo_[me], grad_.data(), slices_);
 }
 
 UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, float ent_coef, int64_t iteration) {
@@ -191,15 +265,8 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
 #pragma omp for schedule(static)
         for (int j = 0; j < local_; ++j) shard_gradient(ro, j, mb, n_mb, cfg, ppo);
       }
-      comm_.allgather(shard_grad_.data() + std::size_t(first_) * P, shard_grad_.data(), grad_counts_);
+      reduce_gradient();
       gather_shards(stats_, kStepStats);
-      // shard partials in shard order; each parameter's sum is independent, so threads split them
-#pragma omp parallel for schedule(static) num_threads(T)
-      for (std::size_t i = 0; i < P; ++i) {
-        float sum = 0.0f;
-        for (int s = 0; s < n_shard_; ++s) sum += shard_grad_[std::size_t(s) * P + i];
-        grad_[i] = sum;
-      }
       for (int s = 0; s < n_shard_; ++s) {
         const double* o = stats_.data() + std::size_t(s) * kStepStats;
         us.ppo.add(PpoStats{o[0], o[1], o[2], o[3], o[4], o[5]});

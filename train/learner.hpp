@@ -5,8 +5,15 @@
 // The reduction is defined over a fixed number of shards (contiguous blocks of sector instances,
 // rollout.hpp): each shard shuffles its own samples with its own keyed stream, puts the same share
 // of them into every minibatch and sums its gradient chunk by chunk in a fixed order; the shards'
-// partial sums are then added in shard order. Which thread or rank computes a shard never enters
-// the arithmetic, so R ranks x T threads give the same weights bitwise for a seed and shard count.
+// partial sums are then added along a fixed binary tree over the shards (halves, split at
+// lo + (hi - lo) / 2). Which thread or rank computes a shard never enters the arithmetic, so R
+// ranks x T threads give the same weights bitwise for a seed and shard count.
+//
+// Across ranks: when every rank's block of shards is a node of that tree (R a power of two that
+// divides the shards, for instance), each rank adds its subtree, and the ranks finish the tree like
+// a reduce-scatter + allgather (each sums one slice of the parameters from every rank's partial:
+// 2 (R - 1) / R x parameters x 4 bytes per rank and minibatch, as a ring allreduce). Otherwise every
+// shard's partial is gathered (shards x parameters x 4 bytes): the same bits, more traffic.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -60,8 +67,16 @@ class Learner {
   uint64_t seed_;
   const Comm& comm_;
   int n_shard_, first_, local_;
-  std::vector<int> grad_counts_, stat_counts_;  // per rank: floats of gradients, doubles of stats
-  std::vector<float> grad_, shard_grad_;        // (P), (shards x P)
+  // the gradient of the minibatch from the shards' partials (the tree above) into grad_
+  void reduce_gradient();
+
+  std::vector<int> stat_counts_;             // per rank: shards (doubles of stats = shards x width)
+  std::vector<int> rank_lo_;                 // per rank + 1: its first shard
+  bool subtrees_ = true;                     // every rank's block of shards is a node of the tree
+  std::vector<int> slice_lo_, slices_, mine_;  // per rank: its slice of the parameters; my slice, R times
+  std::vector<int> gather_counts_;           // per rank: shards x P (when not subtrees_)
+  std::vector<float> grad_, shard_grad_;     // (P), (local shards x P)
+  std::vector<float> recv_, all_grad_;       // (R x my slice), (shards x P) when not subtrees_
   std::vector<std::vector<int32_t>> rows_;      // per local shard: its samples, shuffled per epoch
   std::vector<double> stats_;                   // per shard, gathered
   std::vector<double> mb_mean_, mb_sd_, mb_count_;

@@ -275,6 +275,13 @@ class Trainer {
   void save(const std::string& file);
   void progress(const MetricsRow& row, double secs) const;
   int fail(const std::string& what) const;
+  // every rank must hold the same weights and optimiser state after an update: checked this often
+  static constexpr int kCheckEvery = 10;
+  bool same_on_every_rank() const {
+    int64_t h = crc32(pol_.params.data(), pol_.params.size() * sizeof(float));
+    h = (h << 32) | crc32(learner_.adam.v.data(), learner_.adam.v.size() * sizeof(float));
+    return comm_.max(h) == -comm_.max(-h);
+  }
   // every rank's finished episodes, in (instance, episode) order
   void gather_episodes() {
     if (comm_.size() > 1) {
@@ -463,6 +470,11 @@ bool Trainer::iterate(MetricsRow& row) {
   }
   ++iteration_;
   average_params(avg_.params, pol_.params, cfg_.param_ema, iteration_);
+  if (comm_.size() > 1 && iteration_ % kCheckEvery == 0 && !same_on_every_rank()) {
+    fmt::print(stderr, "error (rank {} of {}): the ranks' parameters differ at iteration {} (a rank computed "
+               "differently: mixed builds or CPUs?); stopping\n", comm_.rank(), comm_.size(), iteration_);
+    return false;
+  }
   row.update_s = seconds_since(t1);
   const PpoStats& p = us.ppo;
   double pn = std::max(1.0, p.n);

@@ -65,6 +65,7 @@ LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, ui
     ro.next[q] = -1;
     ro.terminal[q] = 1;
     ro.boot[q] = 0;
+    ro.shard[q] = int32_t(q * kDefaultShards / ro.n);  // contiguous blocks, as a training's instances
   }
   MatX<float> x(batch, shape.inputs()), out(batch, shape.outputs());
   for (int r = 0; r < batch; ++r)
@@ -81,7 +82,7 @@ LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, ui
       for (int k = 0; k < 10; ++k) pol.infer(x, batch, out);
     }));
   }
-  Learner learner(pol, seed);
+  Learner learner(pol, seed, kDefaultShards);
   UpdateConfig cfg;
   cfg.epochs = 1;
   cfg.minibatch = batch;

@@ -32,7 +32,7 @@ void add_train(CLI::App& app) {
   c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper")->capture_default_str();
   c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
   c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
-  c->add_option("--threads", o->threads, "threads (0 = all; per rank under mpirun)");
+  c->add_option("--threads", o->threads, "threads (0 = all; under mpirun: per rank, default the cores of its host / its ranks there)");
   c->add_option("--shards", o->shards,
                 "the update's reduction units (default 8, at most --envs): one seed and shard count give the same "
                 "weights on any ranks x threads");

@@ -2,7 +2,11 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <omp.h>
+
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
@@ -18,6 +22,11 @@ namespace {
 // under mpirun: MPI up; ranks other than 0 do the same work silently and write no files
 void start_ranks(int* argc, char*** argv) {
   airlane::train::Comm::init_mpi(argc, argv);
+  // the ranks on one host share its cores (unless OMP_NUM_THREADS or --threads says otherwise)
+  const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  if (airlane::train::Comm::world().size() > 1 && local && !std::getenv("OMP_NUM_THREADS")) {
+    omp_set_num_threads(std::max(1, omp_get_num_procs() / std::max(1, std::atoi(local))));
+  }
   if (airlane::train::Comm::world().rank() > 0) {
     if (!std::freopen("/dev/null", "w", stdout)) std::perror("/dev/null");
     airlane::core::set_writes_files(false);

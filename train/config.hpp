@@ -27,7 +27,7 @@ struct TrainConfig {
   int threads = 0;
   // the update's reduction units (learner.hpp): contiguous blocks of each sector's instances, at
   // most envs per sector; a seed and shard count give one result on any ranks x threads
-  int shards = 8;
+  int shards = kDefaultShards;
   std::string precision = "fp32";  // the network's products: fp32 | bf16 (oneDNN) | eigen (the reference)
   UpdateConfig update;
   float lr = 1e-3f, lr_final = 3e-4f;         // linear over anneal_iterations

@@ -15,6 +15,8 @@ namespace {
 constexpr int kRolloutStats = 6;
 // per shard and minibatch: the PPO terms and the sample count
 constexpr int kStepStats = 6;
+// rows of the tail network
+constexpr int kTailRows = 64;
 // the fixed tree over shards [lo, hi): halves split at lo + (hi - lo) / 2. leaf(lo, hi) gives the
 // buffer holding the sum of a range already summed (nullptr: not a leaf); elements [e0, e1) of the
 // result are added in place into the leftmost leaf's buffer, which is returned
@@ -83,6 +85,8 @@ Learner::Learner(Policy& pol, uint64_t seed, int shards, const Comm& comm)
   } else {
     xr_.assign(T, std::vector<float>(std::size_t(kChunk) * F));
     io_.assign(T, std::vector<float>(std::size_t(kChunk) * O));
+    for (int t = 0; t < T; ++t)
+      tail_.emplace_back(pol.shape(), pol.impl() == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32, kTailRows);
   }
   act_.assign(T, std::vector<int32_t>(kChunk));
   for (auto* v : {&logp_, &adv_, &ret_}) v->assign(T, std::vector<float>(kChunk));
@@ -109,9 +113,12 @@ void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const U
   const double weight = 1.0 / mb_count_[std::size_t(mb)];
   PpoStats st;
   Workspace<float>& ws = ws_[t];
-  DnnlNet* net = pol_.net(t);
-  for (std::size_t c0 = lo; c0 < hi; c0 += kChunk) {
-    const int m = int(std::min<std::size_t>(kChunk, hi - c0));
+  int m = 0;
+  for (std::size_t c0 = lo; c0 < hi; c0 += std::size_t(m)) {
+    // whole chunks, then the rest in tail-network pieces: a function of the shard's slice only
+    const std::size_t left = hi - c0;
+    DnnlNet* net = left >= std::size_t(kChunk) || eigen ? pol_.net(t) : &tail_[t];
+    m = int(std::min<std::size_t>(left, left >= std::size_t(kChunk) || eigen ? kChunk : kTailRows));
     for (int r = 0; r < m; ++r) {
       const std::size_t q = std::size_t(rows[c0 + std::size_t(r)]);
       const float* src = ro.obs.data() + q * F;
@@ -261,7 +268,10 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
     for (int mb = 0; mb < n_mb; ++mb) {
 #pragma omp parallel num_threads(T)
       {
-        if (DnnlNet* net = pol_.net(omp_get_thread_num())) net->set_params(pol_.params.data());
+        if (DnnlNet* net = pol_.net(omp_get_thread_num())) {
+          net->set_params(pol_.params.data());
+          tail_[std::size_t(omp_get_thread_num())].set_params(pol_.params.data());
+        }
 #pragma omp for schedule(static)
         for (int j = 0; j < local_; ++j) shard_gradient(ro, j, mb, n_mb, cfg, ppo);
       }

@@ -27,6 +27,9 @@
 
 namespace airlane::train {
 
+// the default shard count (TrainConfig::shards)
+inline constexpr int kDefaultShards = 8;
+
 struct UpdateConfig {
   int epochs = 4;
   int minibatch = 4096;  // samples per minibatch over all shards (the last of an epoch may be larger)
@@ -84,6 +87,9 @@ class Learner {
   std::vector<Workspace<float>> ws_;
   std::vector<MatX<float>> x_;                // Eigen path: a chunk, samples as rows
   std::vector<std::vector<float>> xr_, io_;   // oneDNN path: a chunk as row-major samples; outputs
+  // oneDNN path: a smaller network for a shard's last rows (a 512-row primitive would compute a
+  // whole chunk of zeros for a few rows: each shard has a tail in every minibatch)
+  std::vector<DnnlNet> tail_;
   std::vector<std::vector<int32_t>> act_;
   std::vector<std::vector<float>> logp_, adv_, ret_;
 };

@@ -31,6 +31,10 @@ const char* net_impl_name(NetImpl i) {
 
 Policy::Policy(const NetShape& shape, int threads, NetImpl impl)
     : shape_(shape), threads_(threads > 0 ? threads : omp_get_max_threads()), impl_(impl) {
+  // a oneDNN primitive called outside an active parallel region (a team of one thread is not
+  // active) runs on omp_get_max_threads() threads: the process's count must be the policy's, or
+  // --threads 1 (an MPI rank on each core) would oversubscribe the cores
+  if (threads > 0) omp_set_num_threads(threads);
   params.assign(ParamLayout(shape).total, 0.0f);
   ws_.resize(threads_);
   for (auto& w : ws_) w.resize(shape_, kChunk);

@@ -278,8 +278,9 @@ class Trainer {
   // every rank must hold the same weights and optimiser state after an update: checked this often
   static constexpr int kCheckEvery = 10;
   bool same_on_every_rank() const {
-    int64_t h = crc32(pol_.params.data(), pol_.params.size() * sizeof(float));
-    h = (h << 32) | crc32(learner_.adam.v.data(), learner_.adam.v.size() * sizeof(float));
+    uint64_t w = crc32(pol_.params.data(), pol_.params.size() * sizeof(float));
+    w = (w << 32) | crc32(learner_.adam.v.data(), learner_.adam.v.size() * sizeof(float));
+    const int64_t h = int64_t(w >> 1);  // non-negative, so -h is too: min = -max(-h)
     return comm_.max(h) == -comm_.max(-h);
   }
   // every rank's finished episodes, in (instance, episode) order

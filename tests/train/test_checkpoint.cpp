@@ -87,6 +87,25 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   fs::remove_all(c);
 }
 
+TEST_CASE("the update's shards fix the result: 1 thread = 2 threads bitwise; another shard count differs") {
+  auto run = [](int threads, int shards, bool precision_bf16) {
+    std::string d = tmpdir("th" + std::to_string(threads) + "s" + std::to_string(shards) + (precision_bf16 ? "b" : "f"));
+    auto c = small_config(3);
+    c.threads = threads, c.shards = shards;
+    if (precision_bf16) c.precision = "bf16";
+    REQUIRE(train::run_training(c, d, false, true).exit_code == 0);
+    auto p = train::load_checkpoint(d + "/ckpt_last.bin").live_params;
+    fs::remove_all(d);
+    return p;
+  };
+  for (bool bf16 : {false, true}) {
+    auto one = run(1, 8, bf16);
+    CHECK(one == run(2, 8, bf16));
+    CHECK(one != run(2, 4, bf16));
+  }
+  CHECK(run(1, 3, false) == run(2, 3, false));  // 3 shards on 2 threads: uneven blocks, a lopsided tree
+}
+
 TEST_CASE("several sectors and a generated family: one policy, every sector's simulator saved; resume is bitwise") {
   auto several = [](int64_t it) {
     auto c = small_config(it);

@@ -64,3 +64,40 @@ TEST_CASE("chains cut at the horizon bootstrap from the critic; terminal ones do
   }
   CHECK(cut > 0);
 }
+
+TEST_CASE("an instance does the same wherever it runs: blocks of a run with their offsets equal the whole batch") {
+  core::Sector sec = core::build_sector(core::load_scenario("case2"));
+  train::Policy pol(train::shape_for(sec), 2);
+  train::init_params(pol.shape(), pol.params.data(), 1);
+  const int E = 40, S = 8;
+  // the whole run in one collector, and the same run as the blocks of shards [0, 3) and [3, 8)
+  train::Collector whole(sec, E, 9, kernels::Impl::kSimd, train::Placement{0, E, S});
+  const int cut = train::block_lo(E, S, 3);  // instance 15
+  train::Collector lo(sec, cut, 9, kernels::Impl::kSimd, train::Placement{0, E, S});
+  train::Collector hi(sec, E - cut, 9, kernels::Impl::kSimd, train::Placement{cut, E, S});
+  train::Rollout rw, rl, rh;
+  std::vector<train::FinishedEpisode> dw, dl, dh;
+  for (int round = 0; round < 6; ++round) {  // 6 x 100 decision steps: episodes end and reset
+    whole.collect(pol, 100, rw, dw);
+    lo.collect(pol, 100, rl, dl);
+    hi.collect(pol, 100, rh, dh);
+    REQUIRE(core::first_difference(lo.env(), whole.env(), cut, 0) == "");
+    REQUIRE(core::first_difference(hi.env(), whole.env(), E - cut, cut) == "");
+    REQUIRE(rl.n + rh.n == rw.n);
+  }
+  // finished episodes carry the instance's index in the run; shards are the blocks
+  REQUIRE(!dh.empty());
+  for (const auto& f : dh) CHECK(f.env >= cut);
+  for (std::size_t q = 0; q < rh.n; ++q) CHECK(rh.shard[q] == train::Placement{cut, E, S}.shard_of(cut + int(rh.lane[q] % hi.env().n_env_pad)));
+  CHECK(train::Placement{0, E, S}.shard_of(0) == 0);
+  CHECK(train::Placement{0, E, S}.shard_of(4) == 0);
+  CHECK(train::Placement{0, E, S}.shard_of(5) == 1);
+  CHECK(train::Placement{0, E, S}.shard_of(39) == 7);
+  // the blocks joined back into one batch (what a checkpoint under MPI holds) hash as the whole
+  core::BatchState joined;
+  core::allocate_batch(joined, sec, E, 9);
+  core::copy_instances(lo.env(), 0, joined, 0, cut);
+  core::copy_instances(hi.env(), 0, joined, cut, E - cut);
+  CHECK(core::hash_state(joined) == core::hash_state(whole.env()));
+  CHECK_THROWS_AS(core::copy_instances(hi.env(), 0, joined, cut + 1, E - cut), core::InputError);
+}

@@ -1,8 +1,8 @@
 // The network's forward and backward on oneDNN matmul primitives, one chunk of kChunk rows at a
 // time, for one thread (the learner and the policy run one DnnlNet per thread inside their own
-// OpenMP loops; oneDNN runs a primitive sequentially when called inside a parallel region, so
-// thread-local results are summed in thread order as on the Eigen path and one seed + one thread
-// count + one ISA give one exact result). Primitives and buffers are made once; nothing allocates
+// OpenMP loops; oneDNN runs a primitive sequentially when called inside an active parallel region,
+// so a chunk's result does not depend on the thread that computes it, and the learner's sums over
+// shards (learner.hpp) give one exact result per seed, shard count and ISA). Primitives and buffers are made once; nothing allocates
 // per call. fp32: fp32 everywhere. bf16: the matmul inputs (activations, weights, gradients of
 // activations) are rounded to bf16, products accumulate in fp32, outputs, parameters and
 // parameter gradients stay fp32 (the standard mixed-precision recipe).

@@ -21,14 +21,6 @@ Comm g_world;
 
 const Comm& Comm::world() { return g_world; }
 
-bool Comm::built_with_mpi() {
-#ifdef AIRLANE_HAVE_MPI
-  return true;
-#else
-  return false;
-#endif
-}
-
 void Comm::init_mpi(int* argc, char*** argv) {
 #ifdef AIRLANE_HAVE_MPI
   if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK") && !std::getenv("PMI_RANK")) return;

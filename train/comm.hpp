@@ -38,7 +38,6 @@ class Comm {
   // under mpirun (OMPI_COMM_WORLD_SIZE set) starts MPI; a no-op otherwise or without MPI support
   static void init_mpi(int* argc, char*** argv);
   static void finalize_mpi();
-  static bool built_with_mpi();
 
  private:
   int rank_ = 0, size_ = 1;

@@ -93,10 +93,9 @@ Learner::Learner(Policy& pol, uint64_t seed, int shards, const Comm& comm)
 }
 
 void Learner::gather_shards(std::vector<double>& all, int width) {
-  std::vector<int>& counts = stat_counts_;
-  std::vector<int> scaled(counts.size());
-  for (std::size_t r = 0; r < counts.size(); ++r) scaled[r] = counts[r] * width;
-  comm_.allgather(all.data() + std::size_t(first_) * width, all.data(), scaled);
+  gather_counts_doubles_.resize(stat_counts_.size());
+  for (std::size_t r = 0; r < stat_counts_.size(); ++r) gather_counts_doubles_[r] = stat_counts_[r] * width;
+  comm_.allgather(all.data() + std::size_t(first_) * width, all.data(), gather_counts_doubles_);
 }
 
 void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const UpdateConfig& cfg, const PpoConfig& ppo) {
@@ -227,7 +226,6 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
   const int n_mb = std::max<int>(1, int(int64_t(N) / cfg.minibatch));
   const int T = pol_.threads();
   const std::size_t P = grad_.size();
-  std::vector<double> mb_stats;  // per shard and minibatch: advantage sum and sum of squares
   for (int ep = 0; ep < cfg.epochs; ++ep) {
     // each shard's own Fisher-Yates, counter-based draws keyed by (shard, iteration, epoch)
 #pragma omp parallel for schedule(static) num_threads(T)
@@ -241,10 +239,10 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
       }
     }
     // the advantage mean and spread of every minibatch, summed over shards in shard order
-    mb_stats.assign(std::size_t(n_shard_) * n_mb * 3, 0.0);
+    mb_stats_.assign(std::size_t(n_shard_) * n_mb * 3, 0.0);
     for (int j = 0; j < local_; ++j) {
       const std::vector<int32_t>& r = rows_[std::size_t(j)];
-      double* o = mb_stats.data() + std::size_t(first_ + j) * n_mb * 3;
+      double* o = mb_stats_.data() + std::size_t(first_ + j) * n_mb * 3;
       for (int mb = 0; mb < n_mb; ++mb) {
         std::size_t lo = r.size() * std::size_t(mb) / n_mb, hi = r.size() * std::size_t(mb + 1) / n_mb;
         for (std::size_t k = lo; k < hi; ++k) {
@@ -253,12 +251,12 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
         }
       }
     }
-    gather_shards(mb_stats, n_mb * 3);
+    gather_shards(mb_stats_, n_mb * 3);
     mb_mean_.assign(std::size_t(n_mb), 0.0), mb_sd_.assign(std::size_t(n_mb), 0.0), mb_count_.assign(std::size_t(n_mb), 0.0);
     for (int mb = 0; mb < n_mb; ++mb) {
       double c = 0, s1 = 0, s2 = 0;
       for (int s = 0; s < n_shard_; ++s) {
-        const double* o = mb_stats.data() + (std::size_t(s) * n_mb + mb) * 3;
+        const double* o = mb_stats_.data() + (std::size_t(s) * n_mb + mb) * 3;
         c += o[0], s1 += o[1], s2 += o[2];
       }
       mb_count_[mb] = std::max(1.0, c);

@@ -83,6 +83,8 @@ class Learner {
   std::vector<std::vector<int32_t>> rows_;      // per local shard: its samples, shuffled per epoch
   std::vector<double> stats_;                   // per shard, gathered
   std::vector<double> mb_mean_, mb_sd_, mb_count_;
+  std::vector<double> mb_stats_;             // per shard and minibatch: count, advantage sum, sum of squares
+  std::vector<int> gather_counts_doubles_;   // per rank: doubles of a gather_shards
   // per thread: a chunk's inputs, outputs, columns, workspace
   std::vector<Workspace<float>> ws_;
   std::vector<MatX<float>> x_;                // Eigen path: a chunk, samples as rows

@@ -1,6 +1,7 @@
 #include "core/scenario.hpp"
 
 #include "core/io.hpp"
+#include "core/sector.hpp"
 
 #include <fmt/format.h>
 
@@ -152,7 +153,7 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     else if (v == "remove") s.on_conflict = OnConflict::kRemove;
     else r.fail("on_conflict", "expected \"continue\" or \"remove\", got \"" + v + "\"");
   }
-  if (doc.contains("neighbours")) s.neighbours = r.integer(doc["neighbours"], "neighbours", 1, 8);
+  if (doc.contains("neighbours")) s.neighbours = r.integer(doc["neighbours"], "neighbours", 1, Sector::kMaxNeighbours);
   if (doc.contains("reward")) {
     const json& w = doc["reward"];
     if (!w.is_object()) r.fail("reward", "expected an object");

@@ -57,6 +57,7 @@ struct Sector {
   int n_obs = 0;                         // observation width: 6 + 8 * neighbours
   static constexpr int kOwnFeatures = 6;
   static constexpr int kNeighbourFeatures = 8;
+  static constexpr int kMaxNeighbours = 16;  // N observed (scenario "neighbours", at most)
   // observation scales (README, "Observation")
   static constexpr double kDistScaleNm = 20;  // neighbour distance: min(d / 20, 2) - 1
   static constexpr double kSepScaleNm = 10;   // separation features: value / 10 nm

@@ -12,7 +12,7 @@
 namespace airlane::kernels {
 
 inline constexpr float kInf = std::numeric_limits<float>::infinity();
-inline constexpr int kMaxNeighbours = 8;
+inline constexpr int kMaxNeighbours = core::Sector::kMaxNeighbours;
 
 template <class T>
 constexpr int kW = Lanes<T>::kWidth;

@@ -308,13 +308,14 @@ class CallableController : public kernels::Controller {
 py::object evaluate(py::object policy, const std::string& scenario, int episodes, uint64_t seed, int threads,
                     bool baselines) {
   if (episodes < 1) value_error("episodes: expected at least 1");
-  core::Sector sec = core::build_sector(scenario_of(scenario));
+  core::Scenario sc = scenario_of(scenario);
+  if (py::isinstance<PyPolicy>(policy)) sc = train::observed_by(sc, policy.cast<PyPolicy&>().policy().shape());
+  core::Sector sec = core::build_sector(sc);
   std::vector<tools::ControllerResult> res;
   kernels::RunOptions ro;
   ro.envs = episodes, ro.episodes = 1, ro.seed = seed, ro.threads = threads;
   if (py::isinstance<PyPolicy>(policy)) {
     PyPolicy& p = policy.cast<PyPolicy&>();
-    if (train::shape_for(sec).nb != p.policy().shape().nb) value_error("policy: observes another number of neighbours than " + scenario);
     py::gil_scoped_release nogil;
     res.push_back({"learned (greedy)", train::evaluate_policy(sec, p.policy(), episodes, seed, true, threads)});
   } else if (py::isinstance<py::function>(policy)) {

@@ -47,8 +47,7 @@ double capacity_of(const std::vector<Point>& pts) {
 }
 
 Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
-  core::Scenario sc = core::scale_arrivals(base, scale);
-  core::Sector sec = core::build_sector(sc);
+  core::Sector sec = sector_for(core::scale_arrivals(base, scale), controller);
   auto ctl = make_controller(controller, sec, true, o.seed, train::parse_net_impl(o.precision));
   kernels::RunOptions ro;
   ro.envs = o.episodes;
@@ -64,7 +63,7 @@ Point measure(const core::Scenario& base, double scale, const std::string& contr
     delay += e.m.mean_delay_s();
   }
   double n = double(eps.size());
-  return {scale, core::arrivals_per_hour(sc), goals / n, spawned > 0 ? goals / spawned : 0.0, los / n, delay / n};
+  return {scale, core::arrivals_per_hour(sec.scenario), goals / n, spawned > 0 ? goals / spawned : 0.0, los / n, delay / n};
 }
 
 nlohmann::json to_json(const Curve& c) {

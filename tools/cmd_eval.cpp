@@ -21,8 +21,8 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
   };
   std::vector<Row> rows;
   for (int k = 0; k < sectors; ++k) {
-    core::Sector sec = core::build_sector(core::generate_scenario(fam, core::kFamilyReportSeed + uint64_t(k)));
-    if (train::shape_for(sec).nb != pol.shape().nb) throw core::InputError("--generated: the policy observes another number of neighbours");
+    core::Sector sec =
+        core::build_sector(train::observed_by(core::generate_scenario(fam, core::kFamilyReportSeed + uint64_t(k)), pol.shape()));
     Row r{sec.scenario.name, sec.scenario.aircraft_per_episode, {}, {}, {}};
     std::vector<kernels::EpisodeRecord> res[3] = {
         train::evaluate_policy(sec, pol, episodes, seed, true, threads),
@@ -112,11 +112,7 @@ void add_eval(CLI::App& app) {
     }
     core::Scenario sc = o->scenario.empty() ? core::parse_scenario(lp.scenario_json, o->policy + " (scenario)")
                                             : core::load_scenario(o->scenario);
-    core::Sector sec = core::build_sector(sc);
-    if (train::shape_for(sec).nb != lp.policy->shape().nb) {
-      throw core::InputError(fmt::format("{}: observes {} neighbour features, scenario {} gives {}", o->policy,
-                                              lp.policy->shape().nb, sc.name, train::shape_for(sec).nb));
-    }
+    core::Sector sec = core::build_sector(train::observed_by(sc, lp.policy->shape()));
     std::string mode = o->sample ? "sampled" : "greedy";
     std::vector<ControllerResult> res = {
         {"learned (" + mode + ")", train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};

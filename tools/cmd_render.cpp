@@ -23,8 +23,8 @@ void add_render(CLI::App& app) {
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy)");
   c->add_option("-o,--out", o->out, "output .html")->required();
   c->callback([o] {
-    core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
     std::string name = !o->policy.empty() ? o->policy : (o->baseline.empty() ? "rule" : o->baseline);
+    core::Sector sec = sector_for(core::load_scenario(o->scenario), name);
     auto ctl = make_controller(name, sec, !o->sample, o->seed);
     ReplayRecorder rec(sec);
     kernels::RunOptions ro;

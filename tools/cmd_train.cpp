@@ -13,9 +13,9 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string preset = "default", config, out, precision, init, family, family_file;
+    std::string preset = "default", config, out, precision, init, family, family_file, encoder;
     std::vector<std::string> scenarios;
-    int envs = 0, threads = 0, shards = 0, eval_episodes = 0;
+    int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
     double max_minutes = -1, reward_delay = -1;
     uint64_t seed = 1;
@@ -38,6 +38,12 @@ void add_train(CLI::App& app) {
                 "weights on any ranks x threads");
   c->add_option("--precision", o->precision, "the network's products: fp32 (oneDNN, default) | bf16 | eigen (reference)")
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}));
+  c->add_option("--encoder", o->encoder,
+                "paper (the N closest neighbours -> FC 32, default) | attention (over every observed neighbour; "
+                "widths: config keys enc_dim, heads, head_dim)")
+      ->check(CLI::IsMember({"paper", "attention"}));
+  c->add_option("--neighbours", o->neighbours, "neighbours observed (default: the scenario's, 3 in the built-in ones)")
+      ->check(CLI::Range(1, core::Sector::kMaxNeighbours));
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
   c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
@@ -63,6 +69,8 @@ void add_train(CLI::App& app) {
     if (o->threads > 0) cfg.threads = o->threads;
     if (o->shards > 0) cfg.shards = o->shards;
     if (!o->precision.empty()) cfg.precision = o->precision;
+    if (!o->encoder.empty()) cfg.encoder = o->encoder;
+    if (o->neighbours > 0) cfg.neighbours = o->neighbours;
     cfg.seed = o->seed;
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
@@ -84,7 +92,7 @@ void add_train(CLI::App& app) {
     }
     nlohmann::json all = nlohmann::json::object();
     for (const auto& name : names) {
-      core::Sector sec = core::build_sector(core::load_scenario(name));
+      core::Sector sec = core::build_sector(train::observed_by(core::load_scenario(name), lp.policy->shape()));
       std::vector<ControllerResult> res = {
           {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, o->eval_episodes, eval_seed, true, cfg.threads)},
           {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},

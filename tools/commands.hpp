@@ -28,6 +28,10 @@ void add_render(CLI::App& app);
 void add_plot(CLI::App& app);
 void add_capacity(CLI::App& app);
 
+// the sector `controller` (as make_controller takes it) flies: a learned policy decides how many
+// neighbours it observes, so its count replaces the scenario's
+core::Sector sector_for(core::Scenario sc, const std::string& controller);
+
 // "hold" | "random" | "rule" | a checkpoint path
 std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec,
                                                      bool greedy, uint64_t seed,

@@ -62,8 +62,9 @@ nlohmann::json CheckpointMeta::to_json() const {
   const ObsScales& o = obs_scales;
   return {{"config", config_to_json(config)},
           {"scenario", scenario},
-          {"shape", {{"own", shape.own}, {"nb", shape.nb}, {"enc", shape.enc}, {"hidden", shape.hidden},
-                     {"actions", shape.actions}}},
+          {"shape", {{"encoder", encoder_name(shape.encoder)}, {"own", shape.own}, {"nb", shape.nb}, {"enc", shape.enc},
+                     {"hidden", shape.hidden}, {"actions", shape.actions}, {"heads", shape.heads},
+                     {"head_dim", shape.head_dim}}},
           {"iteration", iteration},
           {"best_score", best_score},
           {"elapsed_s", elapsed_s},
@@ -94,16 +95,12 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     m.shape.enc = int(whole(s.at("enc"), 1 << 20));
     m.shape.hidden = int(whole(s.at("hidden"), 1 << 20));
     m.shape.actions = int(whole(s.at("actions"), 1 << 20));
-    const NetShape& h = m.shape;
-    // a network this airlane can build and feed (up to 8 neighbours, as scenarios allow)
-    if (h.own != core::Sector::kOwnFeatures || h.nb < core::Sector::kNeighbourFeatures ||
-        h.nb % core::Sector::kNeighbourFeatures || h.nb > 8 * core::Sector::kNeighbourFeatures || h.enc < 1 ||
-        h.enc > 4096 || h.hidden < 1 || h.hidden > 4096 || h.actions != 3) {
-      throw CheckpointError(fmt::format("{}: configuration section: shape: expected own {}, nb a multiple of {} up to {}, "
-                                        "enc and hidden in [1, 4096], actions 3; got {}",
-                                        path, core::Sector::kOwnFeatures, core::Sector::kNeighbourFeatures,
-                                        8 * core::Sector::kNeighbourFeatures, s.dump()));
-    }
+    // written before the attention encoder: the paper's
+    m.shape.encoder = parse_encoder(s.value("encoder", std::string("paper")), path + ": configuration section: shape.encoder");
+    m.shape.heads = int(whole(s.value("heads", nlohmann::json(2)), 1 << 20));
+    m.shape.head_dim = int(whole(s.value("head_dim", nlohmann::json(16)), 1 << 20));
+    std::string bad = shape_problem(m.shape);
+    if (!bad.empty()) throw CheckpointError(fmt::format("{}: configuration section: shape: {}; got {}", path, bad, s.dump()));
     field = "iteration";
     m.iteration = whole(j.at("iteration"), std::numeric_limits<int64_t>::max());
     field = "best_score";
@@ -124,6 +121,16 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     throw CheckpointError(fmt::format("{}: configuration section: {}: missing or malformed", path, field));
   }
   return m;
+}
+
+std::string shape_problem(const NetShape& h) {
+  const int F = core::Sector::kNeighbourFeatures, N = core::Sector::kMaxNeighbours;
+  if (h.own != core::Sector::kOwnFeatures || h.nb < F || h.nb % F || h.nb > N * F || h.actions != 3) {
+    return fmt::format("expected own {}, nb a multiple of {} up to {}, actions 3", core::Sector::kOwnFeatures, F, N * F);
+  }
+  if (h.enc < 1 || h.enc > 4096 || h.hidden < 1 || h.hidden > 4096) return "expected enc and hidden in [1, 4096]";
+  if (h.heads < 1 || h.heads > 64 || h.head_dim < 1 || h.head_dim > 512) return "expected heads in [1, 64], head_dim in [1, 512]";
+  return "";
 }
 
 uint32_t crc32(const void* data, std::size_t n, uint32_t crc) {

@@ -63,6 +63,9 @@ struct Checkpoint {
   std::vector<std::string> env_states;  // one per sector trained on, in order
 };
 
+// why this airlane cannot build or feed a network of shape s ("" when it can)
+std::string shape_problem(const NetShape& s);
+
 uint32_t crc32(const void* data, std::size_t n, uint32_t crc = 0);
 void save_checkpoint(const std::string& path, const Checkpoint& ck);
 // throws CheckpointError for a damaged file (naming what is wrong), core::IoError if it cannot be read

@@ -7,6 +7,7 @@
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
+#include "core/sector.hpp"
 
 namespace airlane::train {
 
@@ -111,6 +112,15 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   }
   if (c.shards < 1 || c.shards > 4096) {
     throw core::InputError(fmt::format("{}: shards: expected 1 to 4096, got {}", source, c.shards));
+  }
+  parse_encoder(c.encoder, source + ": encoder");
+  if (c.enc_dim < 1 || c.enc_dim > 4096 || c.heads < 1 || c.heads > 64 || c.head_dim < 1 || c.head_dim > 512) {
+    throw core::InputError(fmt::format("{}: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got {}, {}, {}", source,
+                                       c.enc_dim, c.heads, c.head_dim));
+  }
+  if (c.neighbours > core::Sector::kMaxNeighbours) {
+    throw core::InputError(fmt::format("{}: neighbours: expected 0 (the scenario's) to {}, got {}", source,
+                                       core::Sector::kMaxNeighbours, c.neighbours));
   }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));

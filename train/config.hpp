@@ -43,6 +43,11 @@ struct TrainConfig {
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
   std::string init;              // warm start: a checkpoint whose policy weights start this run
   double reward_delay_per_s = 0;  // > 0: replaces the scenario's reward.delay_per_s (0: keep it)
+  // the network's encoder (train/mlp.hpp): "paper" (N closest -> FC 32) or "attention"; for
+  // attention, enc_dim is the neighbour embedding's width and heads x head_dim the attended width
+  std::string encoder = "paper";
+  int enc_dim = 32, heads = 2, head_dim = 16;
+  int neighbours = 0;  // > 0: the neighbours observed (replaces the scenario's "neighbours")
 };
 
 // every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
@@ -58,7 +63,8 @@ struct TrainConfig {
   X(confirm_episodes, confirm_episodes) X(save_every, save_every) X(stop_goals, stop_goals) \
   X(reward_delay_per_s, reward_delay_per_s) X(init, init) \
   X(family, family) X(family_file, family_file) X(family_sectors, family_sectors) X(family_redraw, family_redraw) \
-  X(family_eval_sectors, family_eval_sectors)
+  X(family_eval_sectors, family_eval_sectors) X(encoder, encoder) X(enc_dim, enc_dim) X(heads, heads) \
+  X(head_dim, head_dim) X(neighbours, neighbours)
 
 // "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
 TrainConfig preset_config(const std::string& name);

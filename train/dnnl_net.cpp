@@ -109,6 +109,7 @@ struct Act {
 struct DnnlNet::Impl {
   NetShape s;
   bool bf16;
+  bool attention;  // the encoder runs over Eigen in fp32 (train/mlp.hpp), the trunk here
   int M;
   dnnl::stream stream;
   std::vector<uint8_t> scratchpad;
@@ -118,17 +119,26 @@ struct DnnlNet::Impl {
   std::vector<uint16_t> pb;  // bf16 copy of the parameters
   Act x, z, h1, h2, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
   std::vector<float> e, out, d_z;            // only ever matmul outputs: fp32
+  MatX<float> xc;                            // attention: the chunk column-major, for Eigen
+  Workspace<float> aws;                      // attention: its activations
 
   Mm f_enc, f_fc1, f_fc2, f_head, g_head, b_h2, g_fc2, b_h1, g_fc1, b_z, g_enc;
 
   Impl(const NetShape& shape, Precision prec, int rows)
-      : s(shape), bf16(prec == Precision::kBf16), M(rows), stream(cpu_engine()) {
+      : s(shape), bf16(prec == Precision::kBf16), attention(shape.encoder == Encoder::kAttention), M(rows),
+        stream(cpu_engine()) {
     ParamLayout L(s);
-    enc_w = L.get("encoder.weight").offset, enc_b = L.get("encoder.bias").offset;
+    enc_w = L.get(attention ? "attn.embed.weight" : "encoder.weight").offset;
+    enc_b = L.get(attention ? "attn.embed.bias" : "encoder.bias").offset;
     fc1_w = L.get("fc1.weight").offset, fc1_b = L.get("fc1.bias").offset;
     fc2_w = L.get("fc2.weight").offset, fc2_b = L.get("fc2.bias").offset;
     head_w = L.get("policy.weight").offset, head_b = L.get("policy.bias").offset;  // policy then value: one head
-    const memory::dim I = s.inputs(), NB = s.nb, EN = s.enc, Z = s.own + s.enc, H = s.hidden, O = s.outputs(), m = M;
+    const memory::dim I = s.inputs(), NB = s.nb, EN = s.encoded(), Z = s.own + s.encoded(), H = s.hidden, O = s.outputs(),
+                      m = M;
+    if (attention) {
+      xc.resize(m, I);
+      aws.resize(s, int(m));
+    }
     x.resize(std::size_t(m) * I, bf16);
     e.assign(std::size_t(m) * EN, 0.0f);
     z.resize(std::size_t(m) * Z, bf16);
@@ -144,7 +154,7 @@ struct DnnlNet::Impl {
     const dt in = bf16 ? dt::bf16 : dt::f32;
     auto& sp = scratchpad;
     // forward: weights [out, in] row-major are (in x out) views with strides {1, in}
-    f_enc = Mm(m, NB, EN, {I, 1}, {1, NB}, in, true, true, false, sp);
+    if (!attention) f_enc = Mm(m, NB, EN, {I, 1}, {1, NB}, in, true, true, false, sp);
     f_fc1 = Mm(m, Z, H, {Z, 1}, {1, Z}, in, true, true, false, sp);
     f_fc2 = Mm(m, H, H, {H, 1}, {1, H}, in, true, true, false, sp);
     f_head = Mm(m, H, O, {H, 1}, {1, H}, in, true, false, false, sp);
@@ -155,7 +165,7 @@ struct DnnlNet::Impl {
     b_h1 = Mm(m, H, H, {H, 1}, {H, 1}, in, false, false, false, sp);
     g_fc1 = Mm(H, m, Z, {1, H}, {Z, 1}, in, false, false, true, sp);
     b_z = Mm(m, H, Z, {H, 1}, {Z, 1}, in, false, false, false, sp);
-    g_enc = Mm(EN, m, NB, {1, EN}, {I, 1}, in, false, false, true, sp);
+    if (!attention) g_enc = Mm(EN, m, NB, {1, EN}, {I, 1}, in, false, false, true, sp);
   }
 
   const void* w(std::size_t off) const { return bf16 ? static_cast<const void*>(pb.data() + off) : p + off; }
@@ -166,12 +176,19 @@ struct DnnlNet::Impl {
   }
 
   void forward(const float* xin, int n, float* y) {
-    const int I = s.inputs(), EN = s.enc, Z = s.own + s.enc, O = s.outputs();
+    const int I = s.inputs(), EN = s.encoded(), Z = s.own + EN, O = s.outputs();
     std::memcpy(x.f.data(), xin, sizeof(float) * std::size_t(n) * I);
     std::fill(x.f.begin() + std::size_t(n) * I, x.f.end(), 0.0f);  // padding rows: zeros
     void* sp = scratchpad.data();
-    const void* xm = x.mm(bf16);
-    f_enc.run(stream, x_at(xm, s.own), w(enc_w), p + enc_b, e.data(), sp);
+    if (attention) {  // padding rows see no neighbour: e = 0 there
+      for (int c = 0; c < I; ++c)
+        for (int r = 0; r < M; ++r) xc(r, c) = x.f[std::size_t(r) * I + c];
+      attention_forward<float>(s, p, xc, aws, M);
+      for (int r = 0; r < M; ++r)
+        for (int c = 0; c < EN; ++c) e[std::size_t(r) * EN + c] = aws.e(r, c);
+    } else {
+      f_enc.run(stream, x_at(x.mm(bf16), s.own), w(enc_w), p + enc_b, e.data(), sp);
+    }
     // z = [own, e]: fc1 sees the concatenation
     for (int r = 0; r < M; ++r) {
       std::memcpy(z.f.data() + std::size_t(r) * Z, x.f.data() + std::size_t(r) * I, sizeof(float) * s.own);
@@ -184,7 +201,7 @@ struct DnnlNet::Impl {
   }
 
   void backward(const float* dy, int n, float* g) {
-    const int EN = s.enc, Z = s.own + s.enc, H = s.hidden, O = s.outputs();
+    const int EN = s.encoded(), Z = s.own + EN, H = s.hidden, O = s.outputs();
     std::memcpy(d_out.f.data(), dy, sizeof(float) * std::size_t(n) * O);
     std::fill(d_out.f.begin() + std::size_t(n) * O, d_out.f.end(), 0.0f);  // padding rows add nothing
     void* sp = scratchpad.data();
@@ -213,6 +230,12 @@ struct DnnlNet::Impl {
     colsum(d_h1.f.data(), H, g + fc1_b);
     // encoder: its part of dz, gated
     b_z.run(stream, dh1, w(fc1_w), nullptr, d_z.data(), sp);
+    if (attention) {  // the encoder's gradients over Eigen, for the n real rows
+      for (int c = 0; c < EN; ++c)
+        for (int r = 0; r < n; ++r) aws.d_e(r, c) = d_z[std::size_t(r) * Z + s.own + c];
+      attention_backward<float>(s, p, xc, aws, n, g);
+      return;
+    }
     for (int r = 0; r < M; ++r)
       for (int c = 0; c < EN; ++c) {
         std::size_t k = std::size_t(r) * EN + c;

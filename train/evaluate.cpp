@@ -12,11 +12,29 @@ namespace airlane::train {
 
 static_assert(std::is_trivially_copyable_v<core::EpisodeMetrics>, "episode metrics travel as bytes");
 
+static_assert(NetShape::kNbFeatures == core::Sector::kNeighbourFeatures);
+
 NetShape shape_for(const core::Sector& sec) {
   NetShape s;
   s.own = core::Sector::kOwnFeatures;
   s.nb = core::Sector::kNeighbourFeatures * sec.scenario.neighbours;
   return s;
+}
+
+NetShape shape_for(const core::Sector& sec, const TrainConfig& cfg) {
+  NetShape s = shape_for(sec);
+  s.encoder = parse_encoder(cfg.encoder, "encoder");
+  if (s.encoder == Encoder::kAttention) {
+    s.enc = cfg.enc_dim;
+    s.heads = cfg.heads;
+    s.head_dim = cfg.head_dim;
+  }
+  return s;
+}
+
+core::Scenario observed_by(core::Scenario sc, const NetShape& policy) {
+  sc.neighbours = policy.neighbours();
+  return sc;
 }
 
 LoadedPolicy load_policy(const std::string& path, int threads, NetImpl impl) {

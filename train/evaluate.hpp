@@ -6,6 +6,7 @@
 #include "core/sector.hpp"
 #include "kernels/runner.hpp"
 #include "train/comm.hpp"
+#include "train/config.hpp"
 #include "train/policy.hpp"
 
 namespace airlane::train {
@@ -19,8 +20,13 @@ struct LoadedPolicy {
 
 // the checkpoint's policy (its PARM weights), run with `impl`; under MPI rank 0 reads the file
 LoadedPolicy load_policy(const std::string& checkpoint, int threads, NetImpl impl = NetImpl::kFp32);
-// the network shape a sector's observations need
+// the network shape a sector's observations need (the paper's encoder)
 NetShape shape_for(const core::Sector& sec);
+// ... with the encoder the training settings ask for
+NetShape shape_for(const core::Sector& sec, const TrainConfig& cfg);
+
+// a learned policy decides how many neighbours it observes: sc with the count of `policy`
+core::Scenario observed_by(core::Scenario sc, const NetShape& policy);
 
 // kernels::run_episodes over the ranks of `comm`: each runs its block of the instances (their
 // random-draw keys unchanged), every rank gets all records in (env, episode) order: the same

@@ -17,8 +17,19 @@ namespace airlane::train {
 namespace {
 
 // the export order is PyTorch's module order
-constexpr const char* kOrder[] = {"encoder.weight", "encoder.bias", "fc1.weight",    "fc1.bias",     "fc2.weight",
-                                  "fc2.bias",       "policy.weight", "policy.bias", "value.weight", "value.bias"};
+std::vector<const char*> export_order(Encoder e) {
+  std::vector<const char*> names;
+  if (e == Encoder::kAttention) {
+    names = {"attn.embed.weight", "attn.embed.bias", "attn.query.weight", "attn.query.bias", "attn.key.weight",
+             "attn.value.weight"};
+  } else {
+    names = {"encoder.weight", "encoder.bias"};
+  }
+  for (const char* n : {"fc1.weight", "fc1.bias", "fc2.weight", "fc2.bias", "policy.weight", "policy.bias",
+                        "value.weight", "value.bias"})
+    names.push_back(n);
+  return names;
+}
 
 }  // namespace
 
@@ -30,7 +41,7 @@ void export_safetensors(const std::string& checkpoint, const std::string& out_pa
   // offsets into the data block in export order
   nlohmann::json header;
   std::string data;
-  for (const char* name : kOrder) {
+  for (const char* name : export_order(s.encoder)) {
     const auto& t = layout.get(name);
     nlohmann::json shape = t.cols == 1 ? nlohmann::json::array({t.rows}) : nlohmann::json::array({t.rows, t.cols});
     header[name] = {{"dtype", "F32"}, {"shape", shape}, {"data_offsets", {data.size(), data.size() + t.size() * 4}}};
@@ -39,7 +50,13 @@ void export_safetensors(const std::string& checkpoint, const std::string& out_pa
   header["__metadata__"] = {{"format", "pt"},
                             {"ownship_size", std::to_string(s.own)},
                             {"neighbour_size", std::to_string(s.nb)},
-                            {"input_order", "ownship, neighbours; fc1 takes [ownship, encoder(neighbours)]"},
+                            {"encoder", encoder_name(s.encoder)},
+                            {"heads", std::to_string(s.heads)},
+                            {"head_dim", std::to_string(s.head_dim)},
+                            {"input_order", s.encoder == Encoder::kAttention
+                                                ? "ownship, neighbours (8 features each, missing ones all zero); fc1 "
+                                                  "takes [ownship, attention(ownship, neighbours)]"
+                                                : "ownship, neighbours; fc1 takes [ownship, encoder(neighbours)]"},
                             {"observation_scales", meta.to_json()["obs_scales"].dump()},
                             {"scenario", meta.scenario_name()},
                             {"scenario_json", meta.scenario.dump()},
@@ -84,25 +101,47 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
     }
     return d;
   };
-  auto enc = dims("encoder.weight"), fc1 = dims("fc1.weight");
-  if (enc.size() != 2 || fc1.size() != 2) throw fail("encoder.weight and fc1.weight: expected 2-D");
+  const nlohmann::json meta = h.contains("__metadata__") && h["__metadata__"].is_object() ? h["__metadata__"] : nlohmann::json::object();
+  // a whole number from the metadata (safetensors metadata values are strings)
+  auto meta_int = [&](const char* key) {
+    std::string v = meta.contains(key) && meta[key].is_string() ? meta[key].get<std::string>() : "";
+    if (v.empty() || v.size() > 6 || v.find_first_not_of("0123456789") != std::string::npos)
+      throw fail(fmt::format("__metadata__.{}: expected a whole number as a string, got {}", key,
+                             meta.contains(key) ? meta[key].dump() : "nothing"));
+    return std::stoi(v);
+  };
   NetShape s;
-  s.enc = enc[0];
-  s.nb = enc[1];
-  s.hidden = fc1[0];
-  s.own = fc1[1] - s.enc;
   s.actions = 3;
-  if (s.own != core::Sector::kOwnFeatures || s.nb % core::Sector::kNeighbourFeatures || s.nb > 8 * core::Sector::kNeighbourFeatures) {
-    throw fail(fmt::format("the tensors observe {} ownship + {} neighbour features; expected {} + a multiple of {} (up to {})",
-                           s.own, s.nb, core::Sector::kOwnFeatures, core::Sector::kNeighbourFeatures,
-                           8 * core::Sector::kNeighbourFeatures));
+  auto fc1 = dims("fc1.weight");
+  if (fc1.size() != 2) throw fail("fc1.weight: expected 2-D");
+  s.hidden = fc1[0];
+  if (h.contains("attn.embed.weight")) {  // the attention encoder: N and the heads come from the metadata
+    s.encoder = Encoder::kAttention;
+    auto emb = dims("attn.embed.weight"), q = dims("attn.query.weight");
+    if (emb.size() != 2 || q.size() != 2) throw fail("attn.embed.weight and attn.query.weight: expected 2-D");
+    s.enc = emb[0];
+    s.own = q[1];
+    s.nb = meta_int("neighbour_size");
+    s.heads = meta_int("heads");
+    if (s.heads < 1 || q[0] % s.heads) throw fail(fmt::format("attn.query.weight: {} rows do not split into {} heads", q[0], s.heads));
+    s.head_dim = q[0] / s.heads;
+  } else {
+    auto enc = dims("encoder.weight");
+    if (enc.size() != 2) throw fail("encoder.weight: expected 2-D");
+    s.enc = enc[0];
+    s.nb = enc[1];
+    s.own = fc1[1] - s.enc;
   }
-  if (s.enc > 4096 || s.hidden > 4096) throw fail("encoder or hidden width above 4096");
+  std::string bad = shape_problem(s);
+  if (!bad.empty()) {
+    throw fail(fmt::format("the tensors give a network of {} ownship + {} neighbour features, encoder {}, hidden {}: {}",
+                           s.own, s.nb, s.enc, s.hidden, bad));
+  }
   ParamLayout layout(s);
   SafetensorsPolicy out;
   out.shape = s;
   out.params.assign(layout.total, 0.0f);
-  for (const char* name : kOrder) {
+  for (const char* name : export_order(s.encoder)) {
     const auto& t = layout.get(name);
     auto d = dims(name);
     bool ok = t.cols == 1 ? (d.size() == 1 && d[0] == t.rows) : (d.size() == 2 && d[0] == t.rows && d[1] == t.cols);
@@ -121,11 +160,8 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
       if (!std::isfinite(v)) throw fail(fmt::format("parameter {} of {} is {}", k, name, v));
     }
   }
-  if (h.contains("__metadata__") && h["__metadata__"].is_object()) {
-    const auto& m = h["__metadata__"];
-    if (m.contains("scenario") && m["scenario"].is_string()) out.scenario_name = m["scenario"];
-    if (m.contains("scenario_json") && m["scenario_json"].is_string()) out.scenario_json = m["scenario_json"];
-  }
+  if (meta.contains("scenario") && meta["scenario"].is_string()) out.scenario_name = meta["scenario"];
+  if (meta.contains("scenario_json") && meta["scenario_json"].is_string()) out.scenario_json = meta["scenario_json"];
   return out;
 }
 

@@ -1,20 +1,47 @@
 #include "train/mlp.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
+#include "core/error.hpp"
 #include "core/rng.hpp"
 
 namespace airlane::train {
+
+Encoder parse_encoder(const std::string& name, const std::string& field) {
+  if (name == "paper") return Encoder::kPaper;
+  if (name == "attention") return Encoder::kAttention;
+  throw core::InputError(field + ": expected paper or attention, got \"" + name + "\"");
+}
+
+const char* encoder_name(Encoder e) { return e == Encoder::kAttention ? "attention" : "paper"; }
+
+std::string NetShape::describe() const {
+  std::string d = std::string(encoder_name(encoder)) + " encoder";
+  if (encoder == Encoder::kAttention) d += " (" + std::to_string(heads) + " x " + std::to_string(head_dim) + " heads)";
+  return d + ", " + std::to_string(own) + " + " + std::to_string(nb) + " inputs, encoder width " + std::to_string(enc) +
+         ", hidden " + std::to_string(hidden);
+}
 
 ParamLayout::ParamLayout(const NetShape& s) {
   auto add = [&](const std::string& name, int rows, int cols) {
     tensors.push_back({name, rows, cols, total});
     total += std::size_t(rows) * cols;
   };
-  add("encoder.weight", s.enc, s.nb);
-  add("encoder.bias", s.enc, 1);
-  add("fc1.weight", s.hidden, s.own + s.enc);
+  if (s.encoder == Encoder::kAttention) {
+    const int A = s.heads * s.head_dim;
+    add("attn.embed.weight", s.enc, NetShape::kNbFeatures);
+    add("attn.embed.bias", s.enc, 1);
+    add("attn.query.weight", A, s.own);
+    add("attn.query.bias", A, 1);
+    add("attn.key.weight", A, s.enc);
+    add("attn.value.weight", A, s.enc);
+  } else {
+    add("encoder.weight", s.enc, s.nb);
+    add("encoder.bias", s.enc, 1);
+  }
+  add("fc1.weight", s.hidden, s.own + s.encoded());
   add("fc1.bias", s.hidden, 1);
   add("fc2.weight", s.hidden, s.hidden);
   add("fc2.bias", s.hidden, 1);
@@ -33,8 +60,22 @@ const ParamLayout::Tensor& ParamLayout::get(const std::string& name) const {
 
 template <class S>
 void Workspace<S>::resize(const NetShape& s, int rows) {
-  e.resize(rows, s.enc);
-  d_e.resize(rows, s.enc);
+  e.resize(rows, s.encoded());
+  d_e.resize(rows, s.encoded());
+  if (s.encoder == Encoder::kAttention) {
+    const int RN = rows * s.neighbours(), A = s.heads * s.head_dim;
+    xn.resize(RN, NetShape::kNbFeatures);
+    hn.resize(RN, s.enc);
+    d_hn.resize(RN, s.enc);
+    q.resize(rows, A);
+    d_q.resize(rows, A);
+    kn.resize(RN, A);
+    vn.resize(RN, A);
+    d_kn.resize(RN, A);
+    d_vn.resize(RN, A);
+    alpha.resize(RN, s.heads);
+    mask.resize(rows, s.neighbours());
+  }
   h1.resize(rows, s.hidden);
   d_h1.resize(rows, s.hidden);
   h2.resize(rows, s.hidden);
@@ -71,12 +112,23 @@ using VecMapMut = Eigen::Map<Eigen::Matrix<S, 1, Eigen::Dynamic>>;
 
 // the offsets of ParamLayout by arithmetic (no allocation on the hot path; a test checks both agree)
 struct Offsets {
-  std::size_t enc_w, enc_b, fc1_w, fc1_b, fc2_w, fc2_b, head_w, head_b;
+  std::size_t enc_w, enc_b, q_w, q_b, k_w, v_w, fc1_w, fc1_b, fc2_w, fc2_b, head_w, head_b;
   explicit Offsets(const NetShape& s) {
     enc_w = 0;
-    enc_b = enc_w + std::size_t(s.enc) * s.nb;
-    fc1_w = enc_b + s.enc;
-    fc1_b = fc1_w + std::size_t(s.hidden) * (s.own + s.enc);
+    if (s.encoder == Encoder::kAttention) {
+      const std::size_t A = std::size_t(s.heads) * s.head_dim;
+      enc_b = enc_w + std::size_t(s.enc) * NetShape::kNbFeatures;
+      q_w = enc_b + s.enc;
+      q_b = q_w + A * s.own;
+      k_w = q_b + A;
+      v_w = k_w + A * s.enc;
+      fc1_w = v_w + A * s.enc;
+    } else {
+      enc_b = enc_w + std::size_t(s.enc) * s.nb;
+      q_w = q_b = k_w = v_w = 0;
+      fc1_w = enc_b + s.enc;
+    }
+    fc1_b = fc1_w + std::size_t(s.hidden) * (s.own + s.encoded());
     fc2_w = fc1_b + s.hidden;
     fc2_b = fc2_w + std::size_t(s.hidden) * s.hidden;
     head_w = fc2_b + s.hidden;
@@ -84,28 +136,151 @@ struct Offsets {
   }
 };
 
+// the attention encoder's forward: ws.e (rows x heads dk) = attention of own over the neighbours
+template <class S>
+void attend_forward(const NetShape& s, const S* p, const Offsets& off, const Eigen::Ref<const MatX<S>>& x,
+                    Workspace<S>& ws, int rows) {
+  const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N;
+  RowMap<S> we(p + off.enc_w, s.enc, F), wq(p + off.q_w, A, s.own), wk(p + off.k_w, A, s.enc),
+      wv(p + off.v_w, A, s.enc);
+  VecMap<S> be(p + off.enc_b, s.enc), bq(p + off.q_b, A);
+  // one row per (sample, neighbour); valid = the separation feature is set
+  for (int j = 0; j < N; ++j) {
+    for (int f = 0; f < F; ++f)
+      for (int r = 0; r < rows; ++r) ws.xn(r * N + j, f) = x(r, s.own + F * j + f);
+    for (int r = 0; r < rows; ++r) ws.mask(r, j) = x(r, s.own + F * j + 1) > S(0) ? S(1) : S(0);
+  }
+  auto xn = ws.xn.topRows(RN);
+  auto hn = ws.hn.topRows(RN);
+  hn.noalias() = xn * we.transpose();
+  hn.rowwise() += be;
+  hn = hn.cwiseMax(S(0));
+  auto q = ws.q.topRows(rows);
+  q.noalias() = x.topLeftCorner(rows, s.own) * wq.transpose();
+  q.rowwise() += bq;
+  ws.kn.topRows(RN).noalias() = hn * wk.transpose();
+  ws.vn.topRows(RN).noalias() = hn * wv.transpose();
+  const S scale = S(1) / std::sqrt(S(dk));
+  for (int r = 0; r < rows; ++r) {
+    for (int h = 0; h < H; ++h) {
+      const S* qh = ws.q.data() + std::size_t(r) * A + std::size_t(h) * dk;
+      S top = -std::numeric_limits<S>::infinity();
+      for (int j = 0; j < N; ++j) {
+        S sc = 0;
+        if (ws.mask(r, j) != S(0)) {
+          const S* kj = ws.kn.data() + std::size_t(r * N + j) * A + std::size_t(h) * dk;
+          for (int c = 0; c < dk; ++c) sc += qh[c] * kj[c];
+          sc *= scale;
+          top = std::max(top, sc);
+        }
+        ws.alpha(r * N + j, h) = sc;
+      }
+      S sum = 0;
+      for (int j = 0; j < N; ++j) {
+        S w = ws.mask(r, j) != S(0) ? std::exp(ws.alpha(r * N + j, h) - top) : S(0);
+        ws.alpha(r * N + j, h) = w;
+        sum += w;
+      }
+      for (int c = 0; c < dk; ++c) ws.e(r, h * dk + c) = S(0);
+      if (sum == S(0)) continue;  // no neighbour: a = 0
+      for (int j = 0; j < N; ++j) {
+        S w = ws.alpha(r * N + j, h) / sum;
+        ws.alpha(r * N + j, h) = w;
+        const S* vj = ws.vn.data() + std::size_t(r * N + j) * A + std::size_t(h) * dk;
+        for (int c = 0; c < dk; ++c) ws.e(r, h * dk + c) += w * vj[c];
+      }
+    }
+  }
+}
+
+// its backward: parameter gradients from ws.d_e (d loss / d a)
+template <class S>
+void attend_backward(const NetShape& s, const S* p, const Offsets& off, const Eigen::Ref<const MatX<S>>& x,
+                     Workspace<S>& ws, int rows, S* g) {
+  const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N;
+  RowMap<S> wk(p + off.k_w, A, s.enc), wv(p + off.v_w, A, s.enc);
+  RowMapMut<S> gwe(g + off.enc_w, s.enc, F), gwq(g + off.q_w, A, s.own), gwk(g + off.k_w, A, s.enc),
+      gwv(g + off.v_w, A, s.enc);
+  VecMapMut<S> gbe(g + off.enc_b, s.enc), gbq(g + off.q_b, A);
+  const S scale = S(1) / std::sqrt(S(dk));
+  for (int r = 0; r < rows; ++r) {
+    for (int h = 0; h < H; ++h) {
+      S* dq = ws.d_q.data() + std::size_t(r) * A + std::size_t(h) * dk;
+      const S* qh = ws.q.data() + std::size_t(r) * A + std::size_t(h) * dk;
+      for (int c = 0; c < dk; ++c) dq[c] = S(0);
+      // d alpha_j = da . v_j; d score_j = alpha_j (d alpha_j - sum_i alpha_i d alpha_i)
+      S dot = 0;
+      for (int j = 0; j < N; ++j) {
+        const std::size_t row = std::size_t(r * N + j) * A + std::size_t(h) * dk;
+        S da = 0, w = ws.alpha(r * N + j, h);
+        for (int c = 0; c < dk; ++c) {
+          da += ws.d_e(r, h * dk + c) * ws.vn.data()[row + c];
+          ws.d_vn.data()[row + c] = w * ws.d_e(r, h * dk + c);
+        }
+        ws.d_kn.data()[row] = da;  // d alpha_j, kept in the first slot until the dot is known
+        dot += w * da;
+      }
+      for (int j = 0; j < N; ++j) {
+        const std::size_t row = std::size_t(r * N + j) * A + std::size_t(h) * dk;
+        S ds = ws.alpha(r * N + j, h) * (ws.d_kn.data()[row] - dot) * scale;
+        const S* kj = ws.kn.data() + row;
+        for (int c = 0; c < dk; ++c) {
+          dq[c] += ds * kj[c];
+          ws.d_kn.data()[row + c] = ds * qh[c];
+        }
+      }
+    }
+  }
+  auto d_q = ws.d_q.topRows(rows);
+  gwq.noalias() += d_q.transpose() * x.topLeftCorner(rows, s.own);
+  // bias sums as plain loops: Eigen's vectorised colwise().sum() of a row-major block into a Map
+  // peels by the destination's alignment, so the rounding would depend on where grad lies
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < A; ++c) gbq[c] += ws.d_q(r, c);
+  auto hn = ws.hn.topRows(RN);
+  auto d_kn = ws.d_kn.topRows(RN);
+  auto d_vn = ws.d_vn.topRows(RN);
+  gwk.noalias() += d_kn.transpose() * hn;
+  gwv.noalias() += d_vn.transpose() * hn;
+  auto d_hn = ws.d_hn.topRows(RN);
+  d_hn.noalias() = d_kn * wk;
+  d_hn.noalias() += d_vn * wv;
+  d_hn = (hn.array() > S(0)).select(d_hn, S(0));
+  gwe.noalias() += d_hn.transpose() * ws.xn.topRows(RN);
+  for (int c = 0; c < s.enc; ++c) {
+    S sum = 0;
+    for (int r = 0; r < RN; ++r) sum += d_hn(r, c);
+    gbe[c] += sum;
+  }
+}
+
 }  // namespace
 
 template <class S>
 void forward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows) {
   Offsets off(s);
-  RowMap<S> we(p + off.enc_w, s.enc, s.nb), w1(p + off.fc1_w, s.hidden, s.own + s.enc),
-      w2(p + off.fc2_w, s.hidden, s.hidden), wh(p + off.head_w, s.outputs(), s.hidden);
-  VecMap<S> be(p + off.enc_b, s.enc), b1(p + off.fc1_b, s.hidden), b2(p + off.fc2_b, s.hidden),
-      bh(p + off.head_b, s.outputs());
+  const int E = s.encoded();
+  RowMap<S> w1(p + off.fc1_w, s.hidden, s.own + E), w2(p + off.fc2_w, s.hidden, s.hidden),
+      wh(p + off.head_w, s.outputs(), s.hidden);
+  VecMap<S> b1(p + off.fc1_b, s.hidden), b2(p + off.fc2_b, s.hidden), bh(p + off.head_b, s.outputs());
   auto own = x.topLeftCorner(rows, s.own);
-  auto nb = x.block(0, s.own, rows, s.nb);
   auto e = ws.e.topRows(rows);
   auto h1 = ws.h1.topRows(rows);
   auto h2 = ws.h2.topRows(rows);
   auto out = ws.out.topRows(rows);
-  // encoder: relu(nb We^T + be)
-  e.noalias() = nb * we.transpose();
-  e.rowwise() += be;
-  e = e.cwiseMax(S(0));
+  if (s.encoder == Encoder::kAttention) {
+    attend_forward(s, p, off, x, ws, rows);
+  } else {
+    // encoder: relu(nb We^T + be)
+    RowMap<S> we(p + off.enc_w, s.enc, s.nb);
+    VecMap<S> be(p + off.enc_b, s.enc);
+    e.noalias() = x.block(0, s.own, rows, s.nb) * we.transpose();
+    e.rowwise() += be;
+    e = e.cwiseMax(S(0));
+  }
   // fc1 on [own, e] without building the concatenation
   h1.noalias() = own * w1.leftCols(s.own).transpose();
-  h1.noalias() += e * w1.rightCols(s.enc).transpose();
+  h1.noalias() += e * w1.rightCols(E).transpose();
   h1.rowwise() += b1;
   h1 = h1.cwiseMax(S(0));
   h2.noalias() = h1 * w2.transpose();
@@ -119,14 +294,13 @@ void forward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, 
 template <class S>
 void backward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows, S* g) {
   Offsets off(s);
-  RowMap<S> w1(p + off.fc1_w, s.hidden, s.own + s.enc), w2(p + off.fc2_w, s.hidden, s.hidden),
+  const int E = s.encoded();
+  RowMap<S> w1(p + off.fc1_w, s.hidden, s.own + E), w2(p + off.fc2_w, s.hidden, s.hidden),
       wh(p + off.head_w, s.outputs(), s.hidden);
-  RowMapMut<S> gwe(g + off.enc_w, s.enc, s.nb), gw1(g + off.fc1_w, s.hidden, s.own + s.enc),
-      gw2(g + off.fc2_w, s.hidden, s.hidden), gwh(g + off.head_w, s.outputs(), s.hidden);
-  VecMapMut<S> gbe(g + off.enc_b, s.enc), gb1(g + off.fc1_b, s.hidden), gb2(g + off.fc2_b, s.hidden),
-      gbh(g + off.head_b, s.outputs());
+  RowMapMut<S> gw1(g + off.fc1_w, s.hidden, s.own + E), gw2(g + off.fc2_w, s.hidden, s.hidden),
+      gwh(g + off.head_w, s.outputs(), s.hidden);
+  VecMapMut<S> gb1(g + off.fc1_b, s.hidden), gb2(g + off.fc2_b, s.hidden), gbh(g + off.head_b, s.outputs());
   auto own = x.topLeftCorner(rows, s.own);
-  auto nb = x.block(0, s.own, rows, s.nb);
   auto e = ws.e.topRows(rows);
   auto h1 = ws.h1.topRows(rows);
   auto h2 = ws.h2.topRows(rows);
@@ -146,15 +320,34 @@ void backward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x,
   d_h1.noalias() = d_h2 * w2;
   d_h1 = (h1.array() > S(0)).select(d_h1, S(0));
   gw1.leftCols(s.own).noalias() += d_h1.transpose() * own;
-  gw1.rightCols(s.enc).noalias() += d_h1.transpose() * e;
+  gw1.rightCols(E).noalias() += d_h1.transpose() * e;
   gb1 += d_h1.colwise().sum();
   // encoder
-  d_e.noalias() = d_h1 * w1.rightCols(s.enc);
+  d_e.noalias() = d_h1 * w1.rightCols(E);
+  if (s.encoder == Encoder::kAttention) {
+    attend_backward(s, p, off, x, ws, rows, g);
+    return;
+  }
+  RowMapMut<S> gwe(g + off.enc_w, s.enc, s.nb);
+  VecMapMut<S> gbe(g + off.enc_b, s.enc);
   d_e = (e.array() > S(0)).select(d_e, S(0));
-  gwe.noalias() += d_e.transpose() * nb;
+  gwe.noalias() += d_e.transpose() * x.block(0, s.own, rows, s.nb);
   gbe += d_e.colwise().sum();
 }
 
+template <class S>
+void attention_forward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows) {
+  attend_forward(s, p, Offsets(s), x, ws, rows);
+}
+
+template <class S>
+void attention_backward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows,
+                        S* g) {
+  attend_backward(s, p, Offsets(s), x, ws, rows, g);
+}
+
+template void attention_forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int);
+template void attention_backward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int, float*);
 template struct Workspace<float>;
 template struct Workspace<double>;
 template void forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int);

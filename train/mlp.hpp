@@ -3,6 +3,14 @@
 //   [ownship (6), encoded (32)] -> FC 256, ReLU    "fc1"
 //   -> FC 256, ReLU                                "fc2"
 //   -> policy logits (3), value (1)                "policy", "value"
+// The attention encoder (Encoder::kAttention) replaces "encoder" by scaled dot-product attention of
+// the ownship over its N neighbours (the authors' D2MAV-A idea): each neighbour's 8 features are
+// embedded by one shared layer, h_j = relu(We x_j + be) ("attn.embed"); the ownship's query
+// q = Wq own + bq ("attn.query"), keys k_j = Wk h_j, values v_j = Wv h_j ("attn.key", "attn.value",
+// no bias), per head a_h = sum_j softmax_j(q_h . k_hj / sqrt(dk)) v_hj over the valid neighbours
+// (a missing neighbour's block is all zeros; its separation feature, the block's second, is > 0
+// for every real one), a = 0 when there is none; fc1 takes [own, a_1 .. a_heads]. Its weights do
+// not depend on N.
 // Parameters live in one flat array (PyTorch nn.Linear layout: weight [out, in] row-major, then
 // bias), so Adam, clipping, checkpoints and export all see one buffer. Batches are samples-as-rows:
 // X is (B x 30) column-major, ownship features first. Templated on the scalar so a double path
@@ -15,10 +23,26 @@
 
 namespace airlane::train {
 
+enum class Encoder { kPaper, kAttention };
+// "paper" | "attention"; throws core::InputError naming `field`
+Encoder parse_encoder(const std::string& name, const std::string& field);
+const char* encoder_name(Encoder e);
+
 struct NetShape {
+  static constexpr int kNbFeatures = 8;  // per neighbour (core::Sector::kNeighbourFeatures)
+  Encoder encoder = Encoder::kPaper;
   int own = 6, nb = 24, enc = 32, hidden = 256, actions = 3;
+  int heads = 2, head_dim = 16;  // attention only; enc is then the neighbour embedding's width
   int inputs() const { return own + nb; }
   int outputs() const { return actions + 1; }  // logits, then the value
+  int neighbours() const { return nb / kNbFeatures; }
+  int encoded() const { return encoder == Encoder::kAttention ? heads * head_dim : enc; }  // fc1 takes own + this
+  // the same parameters (an attention network's do not depend on the neighbour count)
+  bool same_weights(const NetShape& o) const {
+    return encoder == o.encoder && own == o.own && enc == o.enc && hidden == o.hidden && actions == o.actions &&
+           (encoder == Encoder::kAttention ? heads == o.heads && head_dim == o.head_dim : nb == o.nb);
+  }
+  std::string describe() const;  // "paper encoder, 6 + 24 inputs" / "attention encoder (2 x 16 heads), ..."
 };
 
 // where each tensor sits in the flat parameter array
@@ -29,7 +53,7 @@ struct ParamLayout {
     std::size_t offset;
     std::size_t size() const { return std::size_t(rows) * cols; }
   };
-  std::vector<Tensor> tensors;  // encoder.weight, encoder.bias, fc1.*, fc2.*, policy.*, value.*
+  std::vector<Tensor> tensors;  // encoder.* (or attn.*), fc1.*, fc2.*, policy.*, value.*
   std::size_t total = 0;
   explicit ParamLayout(const NetShape& s);
   const Tensor& get(const std::string& name) const;
@@ -40,8 +64,16 @@ using MatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;  // column-major
 
 // activations of one chunk of samples, preallocated for `rows` samples
 template <class S>
+using RowMatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// activations of one chunk of samples, preallocated for `rows` samples; e is the encoder's output
+// (rows x encoded()); the attention buffers hold one row per (sample, neighbour), sample-major
+template <class S>
 struct Workspace {
   MatX<S> e, h1, h2, out, d_out, d_h2, d_h1, d_e;
+  MatX<S> xn, hn, d_hn;              // (rows N x 8), (rows N x enc)
+  RowMatX<S> q, kn, vn, d_q, d_kn, d_vn;  // (rows x heads dk), (rows N x heads dk)
+  RowMatX<S> alpha, mask;            // (rows N x heads) attention weights, (rows x N) 1 = valid
   void resize(const NetShape& s, int rows);
   int rows() const { return int(out.rows()); }
 };
@@ -57,5 +89,14 @@ void forward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>
 template <class S>
 void backward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows,
               S* grad);
+
+// the attention encoder alone (s.encoder == kAttention): ws.e (rows x encoded()) = attention of the
+// ownship over x's neighbours; and, after it on the same rows, grad += its parameters' gradients
+// given d(loss)/d(e) in ws.d_e (oneDNN's trunk uses these: train/dnnl_net.hpp)
+template <class S>
+void attention_forward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows);
+template <class S>
+void attention_backward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws,
+                        int rows, S* grad);
 
 }  // namespace airlane::train

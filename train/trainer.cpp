@@ -129,6 +129,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // the scenario as trained: the config's reward.delay_per_s when it sets one
 core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
+  if (cfg.neighbours > 0) s.neighbours = cfg.neighbours;
   return s;
 }
 
@@ -217,7 +218,7 @@ class Trainer {
         quiet_(quiet),
         scenarios_(training_scenarios(cfg, 0)),
         shards_(std::min(cfg.shards, track_envs(cfg, scenarios_.size()))),
-        shape_(shape_for(core::build_sector(scenarios_[0]))),
+        shape_(shape_for(core::build_sector(scenarios_[0]), cfg)),
         pol_(shape_, cfg.threads, parse_net_impl(cfg.precision)),
         avg_(shape_, cfg.threads, pol_.impl()),
         learner_(pol_, cfg.seed, check_shards(shards_)) {
@@ -246,9 +247,9 @@ class Trainer {
   // --init: the checkpoint's policy (its averaged weights) as the starting point; a fresh optimiser
   void warm_start(const std::string& ckpt) {
     Checkpoint ck = load_checkpoint(ckpt);
-    if (ck.meta.shape.own != shape_.own || ck.meta.shape.nb != shape_.nb || ck.params.size() != pol_.params.size()) {
-      throw CheckpointError(fmt::format("{}: --init: its network observes {} + {} features, scenario {} gives {} + {}",
-                                        ckpt, ck.meta.shape.own, ck.meta.shape.nb, scenarios_[0].name, shape_.own, shape_.nb));
+    if (!ck.meta.shape.same_weights(shape_) || ck.params.size() != pol_.params.size()) {
+      throw CheckpointError(fmt::format("{}: --init: its network is {}; this run's (scenario {}) is {}", ckpt,
+                                        ck.meta.shape.describe(), scenarios_[0].name, shape_.describe()));
     }
     pol_.params = ck.params;
   }
@@ -333,7 +334,7 @@ void Trainer::build_tracks(int64_t draw) {
     uint64_t seed = cfg_.seed + 0x9E3779B97F4A7C15ull * uint64_t(j);
     tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed, shards_, learner_.first_shard(),
                                               learner_.local_shards()));
-    NetShape s = shape_for(tracks_.back()->sec);
+    NetShape s = shape_for(tracks_.back()->sec, cfg_);
     if (s.own != shape_.own || s.nb != shape_.nb) {
       throw core::InputError(fmt::format("scenario {}: observes {} neighbours, {} observes {}; train sectors with the same "
                                          "neighbours together", scenarios_[std::size_t(j)].name, s.nb / 8,
@@ -356,7 +357,9 @@ void Trainer::resume() {
     throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {} --shards {}; resume with the same", last,
                                       m.config.envs, m.config.seed, m.config.shards));
   }
-  if (ck.params.size() != pol_.params.size()) throw CheckpointError(last + ": network shape mismatch");
+  if (!m.shape.same_weights(shape_) || m.shape.nb != shape_.nb || ck.params.size() != pol_.params.size()) {
+    throw CheckpointError(fmt::format("{}: its network is {}; this run asks for {}", last, m.shape.describe(), shape_.describe()));
+  }
   if (ck.env_states.size() != tracks_.size()) {
     throw CheckpointError(fmt::format("{}: holds {} sectors' simulators, this run trains on {}", last,
                                       ck.env_states.size(), tracks_.size()));

@@ -96,8 +96,8 @@ TEST_CASE("field errors name the field and what was expected") {
         "f.json: on_conflict: expected \"continue\" or \"remove\", got \"explode\"");
   CHECK(error_of(R"({"reward": {"closest_over": "some"}, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
         "f.json: reward.closest_over: expected \"all\" or \"neighbours\", got \"some\"");
-  CHECK(error_of(R"({"neighbours": 9, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
-        "f.json: neighbours: expected an integer in [1, 8], got 9");
+  CHECK(error_of(R"({"neighbours": 17, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
+        "f.json: neighbours: expected an integer in [1, 16], got 17");
 }
 
 TEST_CASE("geometry the model cannot fly is refused with the routes named") {

@@ -169,7 +169,8 @@ TEST_CASE("--init starts from a checkpoint's policy; a network of another shape 
   } catch (const core::InputError& e) {
     msg = e.what();
   }
-  CHECK(msg.find("--init: its network observes 6 + 24 features, scenario case2 gives 6 + 32") != std::string::npos);
+  CHECK(msg.find("--init: its network is paper encoder, 6 + 24 inputs, encoder width 32, hidden 256; this run's "
+                 "(scenario case2) is paper encoder, 6 + 32 inputs") != std::string::npos);
   fs::remove_all(a);
   fs::remove_all(b);
 }
@@ -327,4 +328,121 @@ TEST_CASE("safetensors export: PyTorch layout, and y = x W^T + b reproduces airl
     CHECK(out(r, 3) == doctest::Approx(value[0]).epsilon(1e-4));
   }
   fs::remove_all(d);
+}
+
+TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the encoder, export reproduces airlane") {
+  auto config = [](int threads) {
+    auto c = small_config(2);
+    c.encoder = "attention";
+    c.neighbours = 6;
+    c.heads = 2;
+    c.head_dim = 8;
+    c.enc_dim = 16;
+    c.threads = threads;
+    return c;
+  };
+  std::string a = tmpdir("att1"), b = tmpdir("att2");
+  REQUIRE(train::run_training(config(1), a, false, true).exit_code == 0);
+  REQUIRE(train::run_training(config(2), b, false, true).exit_code == 0);
+  auto ck = train::load_checkpoint(a + "/ckpt_last.bin");
+  CHECK(ck.live_params == train::load_checkpoint(b + "/ckpt_last.bin").live_params);
+  CHECK(ck.meta.shape.encoder == train::Encoder::kAttention);
+  CHECK(ck.meta.shape.nb == 6 * 8);
+  CHECK(ck.meta.scenario["neighbours"] == 6);
+
+  // a paper-encoder run cannot resume or warm-start from it
+  auto paper = small_config(3);
+  paper.init = a + "/ckpt_last.bin";
+  std::string msg;
+  try {
+    train::run_training(paper, tmpdir("att3"), false, true);
+  } catch (const core::InputError& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("--init: its network is attention encoder (2 x 8 heads), 6 + 48 inputs") != std::string::npos);
+
+  // the exported tensors, as the README's PyTorch module uses them, give airlane's outputs
+  train::export_safetensors(a + "/ckpt_last.bin", a + "/p.safetensors");
+  std::string f = core::read_file(a + "/p.safetensors");
+  uint64_t n;
+  std::memcpy(&n, f.data(), 8);
+  auto h = nlohmann::json::parse(f.substr(8, n));
+  CHECK(h["__metadata__"]["encoder"] == "attention");
+  CHECK(h["__metadata__"]["heads"] == "2");
+  CHECK(h["attn.key.weight"]["shape"] == nlohmann::json::array({16, 16}));
+  CHECK(!h.contains("attn.key.bias"));
+  const char* data = f.data() + 8 + n;
+  auto tensor = [&](const std::string& name) {
+    auto off = h[name]["data_offsets"];
+    std::size_t lo = off[0], hi = off[1];
+    std::vector<float> v((hi - lo) / 4);
+    std::memcpy(v.data(), data + lo, hi - lo);
+    return v;
+  };
+  auto linear = [](const std::vector<float>& w, const std::vector<float>* bias, const std::vector<double>& x, std::size_t out) {
+    std::vector<double> y(out);
+    for (std::size_t o = 0; o < out; ++o) {
+      double s = bias ? (*bias)[o] : 0.0;
+      for (std::size_t i = 0; i < x.size(); ++i) s += double(w[o * x.size() + i]) * x[i];
+      y[o] = s;
+    }
+    return y;
+  };
+  auto relu = [](std::vector<double> v) {
+    for (auto& x : v) x = std::max(0.0, x);
+    return v;
+  };
+  auto we = tensor("attn.embed.weight"), be = tensor("attn.embed.bias"), wq = tensor("attn.query.weight"),
+       bq = tensor("attn.query.bias"), wk = tensor("attn.key.weight"), wv = tensor("attn.value.weight"),
+       w1 = tensor("fc1.weight"), b1 = tensor("fc1.bias"), w2 = tensor("fc2.weight"), b2 = tensor("fc2.bias"),
+       wp = tensor("policy.weight"), bp = tensor("policy.bias"), wval = tensor("value.weight"), bval = tensor("value.bias");
+  auto lp = train::load_policy(a + "/p.safetensors", 1);
+  REQUIRE(lp.policy->shape().encoder == train::Encoder::kAttention);
+  const int N = 6, I = 6 + 8 * N;
+  train::MatX<float> x(5, I), out(5, 4);
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < I; ++c) x(r, c) = float(std::sin(r * 31 + c));
+  for (int c = 6; c < I; ++c) x(0, c) = 0;  // sample 0: no neighbour
+  for (int c = 6 + 8 * 4; c < I; ++c) x(2, c) = 0;  // sample 2: the last two missing
+  lp.policy->infer(x, 5, out);
+  for (int r = 0; r < 5; ++r) {
+    std::vector<double> own(6);
+    for (int c = 0; c < 6; ++c) own[c] = x(r, c);
+    auto q = linear(wq, &bq, own, 16);
+    std::vector<std::vector<double>> k, v;
+    std::vector<bool> real;
+    for (int j = 0; j < N; ++j) {
+      std::vector<double> xj(8);
+      for (int c = 0; c < 8; ++c) xj[c] = x(r, 6 + 8 * j + c);
+      auto hj = relu(linear(we, &be, xj, 16));
+      k.push_back(linear(wk, nullptr, hj, 16));
+      v.push_back(linear(wv, nullptr, hj, 16));
+      real.push_back(xj[1] > 0);
+    }
+    std::vector<double> att(16, 0.0);
+    for (int hd = 0; hd < 2; ++hd) {
+      std::vector<double> sc(N, -1e300);
+      double top = -1e300, sum = 0;
+      for (int j = 0; j < N; ++j) {
+        if (!real[j]) continue;
+        double d = 0;
+        for (int c = 0; c < 8; ++c) d += q[hd * 8 + c] * k[j][hd * 8 + c];
+        sc[j] = d / std::sqrt(8.0);
+        top = std::max(top, sc[j]);
+      }
+      for (int j = 0; j < N; ++j) sum += real[j] ? std::exp(sc[j] - top) : 0.0;
+      for (int j = 0; j < N; ++j)
+        for (int c = 0; c < 8; ++c) att[hd * 8 + c] += real[j] ? std::exp(sc[j] - top) / sum * v[j][hd * 8 + c] : 0.0;
+    }
+    std::vector<double> cat = own;
+    cat.insert(cat.end(), att.begin(), att.end());
+    auto h1 = relu(linear(w1, &b1, cat, 256));
+    auto h2 = relu(linear(w2, &b2, h1, 256));
+    auto logits = linear(wp, &bp, h2, 3);
+    auto value = linear(wval, &bval, h2, 1);
+    for (int c = 0; c < 3; ++c) CHECK(out(r, c) == doctest::Approx(logits[c]).epsilon(1e-4));
+    CHECK(out(r, 3) == doctest::Approx(value[0]).epsilon(1e-4));
+  }
+  fs::remove_all(a);
+  fs::remove_all(b);
 }

@@ -57,18 +57,18 @@ void check_close(const std::vector<float>& got, const std::vector<float>& want, 
   CHECK(r <= rel);
 }
 
-void compare(Precision prec, double rel_out, double rel_grad, int n) {
-  NetShape s;
+void compare(Precision prec, double rel_out, double rel_grad, int n, NetShape s = NetShape()) {
   std::vector<float> params(ParamLayout(s).total);
   init_params(s, params.data(), 3);
   // non-zero biases, so that the bias terms are checked too
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u(-1, 1);
   ParamLayout L(s);
-  for (const char* b : {"encoder.bias", "fc1.bias", "fc2.bias", "policy.bias", "value.bias"})
-    for (std::size_t i = 0; i < L.get(b).size(); ++i) params[L.get(b).offset + i] = 0.1f * u(rng);
+  for (const auto& t : L.tensors)
+    if (t.cols == 1)
+      for (std::size_t i = 0; i < t.size(); ++i) params[t.offset + i] = 0.1f * u(rng);
   std::vector<float> x(std::size_t(n) * s.inputs()), d_out(std::size_t(n) * 4);
-  for (float& v : x) v = u(rng);
+  for (float& v : x) v = u(rng);  // attention: each neighbour real with probability 1/2 (its feature 1 > 0)
   // output gradients with a non-zero mean: a bias gradient is a sum over rows, and a sum that
   // cancels to near zero would make any summation order look wrong relative to it
   for (float& v : d_out) v = 0.5f + u(rng);
@@ -98,6 +98,14 @@ TEST_CASE("oneDNN fp32 network == Eigen reference to float rounding (a partial l
 
 TEST_CASE("oneDNN bf16 network == Eigen reference within bf16 rounding") {
   compare(Precision::kBf16, 1e-2, 0.1, 2 * kDnnlRows + 5);
+}
+
+TEST_CASE("attention encoder (Eigen, fp32) + oneDNN trunk == the Eigen network") {
+  NetShape s;
+  s.encoder = Encoder::kAttention;
+  s.nb = 8 * NetShape::kNbFeatures;
+  compare(Precision::kFp32, 1e-5, 1e-5, 2 * kDnnlRows + 37, s);
+  compare(Precision::kBf16, 1e-2, 0.1, kDnnlRows + 5, s);
 }
 
 TEST_CASE("oneDNN network: the same inputs give the same bits, call after call") {

@@ -57,10 +57,58 @@ TEST_CASE("parameter layout: PyTorch tensor shapes, contiguous, in the documente
   CHECK(l.total == std::size_t(32 * 24 + 32 + 256 * 38 + 256 + 256 * 256 + 256 + 4 * 256 + 4));
 }
 
+// an attention network over 4 neighbours; sample 0 sees none, sample 1 all four, the rest a random
+// subset (a neighbour is real when its separation feature, its block's second, is > 0)
+NetShape attention_shape() {
+  NetShape s;
+  s.encoder = Encoder::kAttention;
+  s.nb = 4 * NetShape::kNbFeatures;
+  s.enc = 8;
+  s.heads = 2;
+  s.head_dim = 3;
+  s.hidden = 24;
+  return s;
+}
+void set_neighbours(const NetShape& s, MatX<double>& x) {
+  for (int j = 0; j < s.neighbours(); ++j) {
+    const int c = s.own + NetShape::kNbFeatures * j;
+    for (int f = 0; f < NetShape::kNbFeatures; ++f) x(0, c + f) = 0;
+    x(1, c + 1) = 0.5;
+  }
+}
+
+TEST_CASE("parameter layout of the attention encoder: PyTorch shapes, independent of the neighbour count") {
+  NetShape s;
+  s.encoder = Encoder::kAttention;
+  s.nb = 8 * NetShape::kNbFeatures;
+  ParamLayout l(s);
+  CHECK(l.get("attn.embed.weight").rows == 32);
+  CHECK(l.get("attn.embed.weight").cols == 8);
+  CHECK(l.get("attn.query.weight").rows == 32);  // 2 heads x 16
+  CHECK(l.get("attn.query.weight").cols == 6);
+  CHECK(l.get("attn.key.weight").cols == 32);
+  CHECK(l.get("attn.value.weight").rows == 32);
+  CHECK(l.get("fc1.weight").cols == 6 + 32);
+  CHECK(l.tensors.front().offset == 0);
+  CHECK(l.get("fc1.weight").offset == std::size_t(32 * 8 + 32 + 32 * 6 + 32 + 32 * 32 + 32 * 32));
+  NetShape three = s;
+  three.nb = 3 * NetShape::kNbFeatures;
+  CHECK(ParamLayout(three).total == l.total);
+  CHECK(three.same_weights(s));
+  NetShape paper;
+  CHECK(!paper.same_weights(s));
+}
+
 TEST_CASE("finite-difference check of every parameter tensor under the full PPO loss") {
   NetShape s;
   s.hidden = 24;  // a narrower net keeps the check fast; the code path is the same
   s.enc = 8;
+  bool attention = false;
+  SUBCASE("paper encoder") {}
+  SUBCASE("attention encoder") {
+    s = attention_shape();
+    attention = true;
+  }
   ParamLayout l(s);
   std::vector<float> pf(l.total);
   init_params(s, pf.data(), 3);
@@ -72,6 +120,7 @@ TEST_CASE("finite-difference check of every parameter tensor under the full PPO 
     for (std::size_t i = 0; i < t.size(); ++i)
       if (t.cols == 1 || t.name == "policy.weight") p[t.offset + i] += u(rng);
   Batch b = make_batch(s, 24, 5);
+  if (attention) set_neighbours(s, b.x);
   PpoConfig cfg;
   cfg.ent_coef = 0.05f;
   Workspace<double> ws;
@@ -99,8 +148,53 @@ TEST_CASE("finite-difference check of every parameter tensor under the full PPO 
   }
 }
 
+TEST_CASE("attention: permuting the neighbours or adding missing ones changes nothing; no neighbour, a = 0") {
+  NetShape s = attention_shape();
+  ParamLayout l(s);
+  std::vector<float> pf(l.total);
+  init_params(s, pf.data(), 4);
+  std::vector<double> p(pf.begin(), pf.end());
+  for (std::size_t i = 0; i < l.get("attn.query.weight").size(); ++i) p[l.get("attn.query.weight").offset + i] *= 5;
+  Batch b = make_batch(s, 16, 8);
+  set_neighbours(s, b.x);
+  Workspace<double> ws;
+  ws.resize(s, 16);
+  forward<double>(s, p.data(), b.x, ws, 16);
+  MatX<double> out = ws.out.topRows(16), enc = ws.e.topRows(16);
+  CHECK(enc.row(0).cwiseAbs().maxCoeff() == 0.0);  // sample 0 sees no neighbour
+  CHECK(enc.row(1).cwiseAbs().maxCoeff() > 0.0);
+  // the neighbour blocks reversed: the same outputs (up to the order of the sums)
+  MatX<double> rev = b.x;
+  const int F = NetShape::kNbFeatures, N = s.neighbours();
+  for (int j = 0; j < N; ++j) rev.middleCols(s.own + F * j, F) = b.x.middleCols(s.own + F * (N - 1 - j), F);
+  forward<double>(s, p.data(), rev, ws, 16);
+  CHECK((ws.out.topRows(16) - out).cwiseAbs().maxCoeff() < 1e-12);
+  // two more, missing, neighbours (all-zero blocks): bit for bit the same, same weights
+  NetShape wide = s;
+  wide.nb += 2 * F;
+  MatX<double> xw = MatX<double>::Zero(16, wide.inputs());
+  xw.leftCols(s.inputs()) = b.x;
+  Workspace<double> ww;
+  ww.resize(wide, 16);
+  forward<double>(wide, p.data(), xw, ww, 16);
+  CHECK(ww.out.topRows(16) == out);
+  // and the attention weights of a sample sum to 1 per head over its real neighbours
+  for (int r = 1; r < 16; ++r) {
+    for (int h = 0; h < s.heads; ++h) {
+      double sum = 0, real = 0;
+      for (int j = 0; j < N; ++j) sum += ws.alpha(r * N + j, h), real += ws.mask(r, j);
+      CHECK(sum == doctest::Approx(real > 0 ? 1.0 : 0.0));
+    }
+  }
+}
+
 TEST_CASE("the float network agrees with the double reference") {
   NetShape s;
+  SUBCASE("paper encoder") {}
+  SUBCASE("attention encoder") {
+    s.encoder = Encoder::kAttention;
+    s.nb = 8 * NetShape::kNbFeatures;
+  }
   ParamLayout l(s);
   std::vector<float> pf(l.total);
   init_params(s, pf.data(), 11);
@@ -231,6 +325,37 @@ TEST_CASE("GAE and Monte-Carlo returns against a plain per-trajectory loop") {
       // Monte-Carlo: A's first return is the discounted reward sum
       double mc = -0.1 + 0.99 * (-0.05) + 0.99 * 0.99 * 0.0 + 0.99 * 0.99 * 0.99 * (-1.0);
       CHECK(ret[0] == doctest::Approx(mc).epsilon(1e-5));
+    }
+  }
+}
+
+TEST_CASE("the gradient's bits do not depend on where the parameters and the gradient lie in memory") {
+  // found in training: Eigen's vectorised colwise().sum() of a row-major block peels by the
+  // destination's alignment, so a bias gradient rounded differently from one run to the next
+  for (Encoder enc : {Encoder::kPaper, Encoder::kAttention}) {
+    NetShape s;
+    s.encoder = enc;
+    s.nb = 6 * NetShape::kNbFeatures;
+    ParamLayout l(s);
+    std::vector<float> base(l.total);
+    init_params(s, base.data(), 3);
+    const int n = 100;
+    MatX<float> x = make_batch(s, n, 1).x.cast<float>();
+    Workspace<float> ws;
+    ws.resize(s, 512);
+    std::vector<float> want;
+    for (int shift = 0; shift < 16; ++shift) {
+      std::vector<float> pbuf(l.total + 16), gbuf(l.total + 16, 0.0f);
+      std::copy(base.begin(), base.end(), pbuf.begin() + shift);
+      forward<float>(s, pbuf.data() + shift, x, ws, n);
+      for (int r = 0; r < n; ++r)
+        for (int k = 0; k < 4; ++k) ws.d_out(r, k) = 0.1f * float(r % 7) - 0.3f + float(k);
+      float* g = gbuf.data() + (15 - shift);
+      backward<float>(s, pbuf.data() + shift, x, ws, n, g);
+      std::vector<float> got(g, g + l.total);
+      if (shift == 0) want = got;
+      CAPTURE(shift);
+      CHECK(got == want);
     }
   }
 }

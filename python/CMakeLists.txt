@@ -4,6 +4,7 @@ target_link_libraries(_airlane PRIVATE airlane_train)
 set(AIRLANE_PY_DIR ${PROJECT_BINARY_DIR}/python/airlane)
 set_target_properties(_airlane PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${AIRLANE_PY_DIR})
 configure_file(airlane/__init__.py ${AIRLANE_PY_DIR}/__init__.py COPYONLY)
+configure_file(airlane/torch_policy.py ${AIRLANE_PY_DIR}/torch_policy.py COPYONLY)
 
 if(BUILD_TESTING)
   add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)

@@ -4,9 +4,11 @@
 # Each training is followed by a 200-episode greedy evaluation beside the baselines.
 # Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,curve.svg,summary.txt}.
 # Usage: tools/reproduce.sh [BUILD_DIR]      (about an hour on the 2-core machine)
+#        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
+set_name="${2:-all}"
 CASE1_MIN="${CASE1_MIN:-6}"
 CASE2_MIN="${CASE2_MIN:-5}"
 HARD_MIN="${HARD_MIN:-3}"
@@ -22,6 +24,14 @@ run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished r
 }
 
 mkdir -p runs docs/results
+if [ "$set_name" = attention ]; then
+  att=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001)
+  run att-case3-seed1 15 -- --scenario case3 --seed 1 "${att[@]}"
+  run att-case3-seed2 15 -- --scenario case3 --seed 2 "${att[@]}"
+  run att-case3-seed3 15 -- --scenario case3 --seed 3 "${att[@]}"
+  run att-case1-dense-seed1 15 -- --scenario case1-dense --seed 1 "${att[@]}"
+  exit 0
+fi
 for seed in 1 2 3; do
   run "case1-seed$seed" "$CASE1_MIN" -- --scenario case1 --seed "$seed"
   run "case2-seed$seed" "$CASE2_MIN" -- --scenario case2 --seed "$seed"

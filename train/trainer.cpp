@@ -546,10 +546,11 @@ TrainResult Trainer::run() {
   core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
   core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   if (!quiet_) {
-    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, seed {}{}\n", out_,
+    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "
+               "{} neighbours, seed {}{}\n", out_,
                scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""),
                cfg_.preset, cfg_.envs, cfg_.horizon, comm_.size() > 1 ? fmt::format("{} ranks x ", comm_.size()) : "",
-               pol_.threads(), shards_, net_impl_name(pol_.impl()), cfg_.seed,
+               pol_.threads(), shards_, net_impl_name(pol_.impl()), encoder_name(shape_.encoder), shape_.neighbours(), cfg_.seed,
                iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
   StopSignals signals;

@@ -11,6 +11,11 @@ import airlane
 from conftest import run_cli
 
 
+def write_json(path, obj):
+    path.write_text(json.dumps(obj))
+    return path
+
+
 def read_csv(path):
     with open(path) as f:
         return list(csv.DictReader(f))
@@ -322,3 +327,29 @@ def test_policy_from_safetensors_equals_the_checkpoint(checkpoint, tmp_path):
     bad.write_bytes(st.read_bytes()[:100])
     with pytest.raises(ValueError, match="bad.safetensors"):
         airlane.Policy(str(bad))
+
+
+@pytest.mark.parametrize("encoder", ["paper", "attention"])
+def test_pytorch_module_of_the_export_reproduces_airlane(encoder, checkpoint, tmp_path):
+    torch = pytest.importorskip("torch")
+    from airlane.torch_policy import load_module
+
+    ckpt = checkpoint
+    if encoder == "attention":  # 5 neighbours, 3 heads of 4: shapes the defaults would not catch
+        run_cli("train", "--scenario", "case2", "--envs", "16", "--iterations", "2", "--threads", "2", "--encoder",
+                "attention", "--neighbours", "5", "--config", write_json(tmp_path / "c.json", {"heads": 3, "head_dim": 4}),
+                "--out", tmp_path / "run")
+        ckpt = str(tmp_path / "run" / "ckpt_last.bin")
+    st = tmp_path / "p.safetensors"
+    run_cli("export", ckpt, "-o", st)
+    pol = airlane.Policy(ckpt)
+    net = load_module(str(st))
+    x = np.random.default_rng(1).normal(size=(300, pol.obs_dim)).astype(np.float32)
+    x[:5, 6:] = 0  # no neighbour
+    if encoder == "attention":
+        x[5:40, 6 + 8 * 3:] = 0  # the last two missing
+    p, v = pol.probs(x)
+    with torch.no_grad():
+        tp, tv = net(torch.from_numpy(x))
+    np.testing.assert_allclose(tp.numpy(), p, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(tv.numpy().reshape(-1), np.asarray(v).reshape(-1), rtol=1e-4, atol=1e-5)

@@ -99,6 +99,21 @@ echo '{"envs": 5000000000}' > "$tmp/bad.json"   # found by fuzz_config: wrapped 
 expect 2 "$tmp/bad.json: envs: expected a whole number below 2^31, got 5000000000" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
 echo '{"param_ema": 1}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: param_ema: expected a decay below 1, got 1" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
+echo '{"encoder": "transformer"}' > "$tmp/enc.json"
+expect 2 "$tmp/enc.json: encoder: expected paper or attention, got \"transformer\"" -- "$bin" train --config "$tmp/enc.json" --out "$tmp/x"
+echo '{"heads": 0}' > "$tmp/heads.json"
+expect 2 "$tmp/heads.json: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got 32, 0, 16" -- "$bin" train --config "$tmp/heads.json" --out "$tmp/x"
+expect 2 "--neighbours" -- "$bin" train --neighbours 17 --out "$tmp/x"
+# an attention policy over 5 neighbours flies case2 (3 in its file) with its own 5: eval, sim, capacity
+"$bin" train --scenario case2 --envs 16 --iterations 1 --encoder attention --neighbours 5 --out "$tmp/att" > "$tmp/att.log" \
+  || { echo "FAIL: attention training"; fail=1; }
+grep -q "attention encoder, 5 neighbours" "$tmp/att.log" || { echo "FAIL: the banner names the encoder"; fail=1; }
+"$bin" eval --policy "$tmp/att/ckpt_last.bin" --scenario case2 --episodes 2 --no-baselines > /dev/null || { echo "FAIL: eval of an attention policy"; fail=1; }
+"$bin" sim --scenario case2 --envs 1 --episodes 1 --policy "$tmp/att/ckpt_last.bin" --dump-policy "$tmp/att_pol.csv" > /dev/null \
+  || { echo "FAIL: sim with an attention policy"; fail=1; }
+head -1 "$tmp/att_pol.csv" | grep -q ",in_45,p_0," || { echo "FAIL: the attention policy sees 6 + 8 x 5 inputs"; fail=1; }
+"$bin" capacity --scenario case2 --policy "$tmp/att/ckpt_last.bin" --scales 1 --episodes 2 --json > /dev/null \
+  || { echo "FAIL: capacity of an attention policy"; fail=1; }
 head -c 1000 "$tmp/run/ckpt_last.bin" > "$tmp/trunc.bin"
 expect 2 "truncated or padded" -- "$bin" eval --policy "$tmp/trunc.bin" --episodes 1
 

@@ -51,6 +51,48 @@ std::string error_loading(const std::string& path) {
   return "";
 }
 
+// an exported file as a PyTorch loader sees it: the header and each tensor's floats
+struct Exported {
+  nlohmann::json header;
+  std::string bytes;
+  std::size_t data0 = 0;
+  std::vector<float> tensor(const std::string& name) const {
+    auto off = header[name]["data_offsets"];
+    std::size_t lo = off[0], hi = off[1];
+    std::vector<float> v((hi - lo) / 4);
+    std::memcpy(v.data(), bytes.data() + data0 + lo, hi - lo);
+    return v;
+  }
+};
+
+Exported read_export(const std::string& path) {
+  Exported e;
+  e.bytes = core::read_file(path);
+  uint64_t n;
+  std::memcpy(&n, e.bytes.data(), 8);
+  REQUIRE(n % 8 == 0);
+  e.header = nlohmann::json::parse(e.bytes.substr(8, n));
+  e.data0 = 8 + n;
+  return e;
+}
+
+// nn.Linear written out, in double: y = W x (+ b), W [out, in] row-major
+std::vector<double> linear(const std::vector<float>& w, const std::vector<float>* bias, const std::vector<double>& x,
+                           std::size_t out) {
+  std::vector<double> y(out);
+  for (std::size_t o = 0; o < out; ++o) {
+    double s = bias ? (*bias)[o] : 0.0;
+    for (std::size_t i = 0; i < x.size(); ++i) s += double(w[o * x.size() + i]) * x[i];
+    y[o] = s;
+  }
+  return y;
+}
+
+std::vector<double> relu(std::vector<double> v) {
+  for (auto& x : v) x = std::max(0.0, x);
+  return v;
+}
+
 }  // namespace
 
 TEST_CASE("CRC-32 of the standard check string") { CHECK(train::crc32("123456789", 9) == 0xCBF43926u); }
@@ -275,38 +317,18 @@ TEST_CASE("safetensors export: PyTorch layout, and y = x W^T + b reproduces airl
   std::string d = tmpdir("export");
   REQUIRE(train::run_training(small_config(1), d, false, true).exit_code == 0);
   train::export_safetensors(d + "/ckpt_last.bin", d + "/policy.safetensors");
-  std::string f = core::read_file(d + "/policy.safetensors");
-  uint64_t n;
-  std::memcpy(&n, f.data(), 8);
-  REQUIRE(n % 8 == 0);
-  auto h = nlohmann::json::parse(f.substr(8, n));
+  Exported ex = read_export(d + "/policy.safetensors");
+  const nlohmann::json& h = ex.header;
   CHECK(h["__metadata__"]["ownship_size"] == "6");
   CHECK(h["__metadata__"]["neighbour_size"] == "24");
   CHECK(h["__metadata__"]["scenario"] == "case2");
   CHECK(h["fc1.weight"]["shape"] == nlohmann::json::array({256, 38}));
   CHECK(h["encoder.bias"]["shape"] == nlohmann::json::array({32}));
   CHECK(h["value.weight"]["dtype"] == "F32");
-  const char* data = f.data() + 8 + n;
-  auto tensor = [&](const std::string& name) {
-    auto off = h[name]["data_offsets"];
-    std::size_t a = off[0], b = off[1];
-    std::vector<float> v((b - a) / 4);
-    std::memcpy(v.data(), data + a, b - a);
-    return v;
-  };
   // the PyTorch module, written out: relu(Linear) layers on [ownship, encoder(neighbours)]
-  auto linear = [](const std::vector<float>& w, const std::vector<float>& bias, const std::vector<double>& x) {
-    std::vector<double> y(bias.size());
-    for (std::size_t o = 0; o < y.size(); ++o) {
-      double s = bias[o];
-      for (std::size_t i = 0; i < x.size(); ++i) s += double(w[o * x.size() + i]) * x[i];
-      y[o] = s;
-    }
-    return y;
-  };
-  auto relu = [](std::vector<double> v) {
-    for (auto& x : v) x = std::max(0.0, x);
-    return v;
+  auto dense = [&](const char* layer, const std::vector<double>& x) {
+    std::vector<float> b = ex.tensor(std::string(layer) + ".bias");
+    return linear(ex.tensor(std::string(layer) + ".weight"), &b, x, b.size());
   };
   auto lp = train::load_policy(d + "/ckpt_last.bin", 1);
   train::MatX<float> x(5, 30), out(5, 4);
@@ -317,13 +339,13 @@ TEST_CASE("safetensors export: PyTorch layout, and y = x W^T + b reproduces airl
     std::vector<double> own(6), nb(24);
     for (int c = 0; c < 6; ++c) own[c] = x(r, c);
     for (int c = 0; c < 24; ++c) nb[c] = x(r, 6 + c);
-    auto e = relu(linear(tensor("encoder.weight"), tensor("encoder.bias"), nb));
+    auto e = relu(dense("encoder", nb));
     std::vector<double> cat = own;
     cat.insert(cat.end(), e.begin(), e.end());
-    auto h1 = relu(linear(tensor("fc1.weight"), tensor("fc1.bias"), cat));
-    auto h2 = relu(linear(tensor("fc2.weight"), tensor("fc2.bias"), h1));
-    auto logits = linear(tensor("policy.weight"), tensor("policy.bias"), h2);
-    auto value = linear(tensor("value.weight"), tensor("value.bias"), h2);
+    auto h1 = relu(dense("fc1", cat));
+    auto h2 = relu(dense("fc2", h1));
+    auto logits = dense("policy", h2);
+    auto value = dense("value", h2);
     for (int k = 0; k < 3; ++k) CHECK(out(r, k) == doctest::Approx(logits[k]).epsilon(1e-4));
     CHECK(out(r, 3) == doctest::Approx(value[0]).epsilon(1e-4));
   }
@@ -363,35 +385,13 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
 
   // the exported tensors, as the README's PyTorch module uses them, give airlane's outputs
   train::export_safetensors(a + "/ckpt_last.bin", a + "/p.safetensors");
-  std::string f = core::read_file(a + "/p.safetensors");
-  uint64_t n;
-  std::memcpy(&n, f.data(), 8);
-  auto h = nlohmann::json::parse(f.substr(8, n));
+  Exported ex = read_export(a + "/p.safetensors");
+  const nlohmann::json& h = ex.header;
   CHECK(h["__metadata__"]["encoder"] == "attention");
   CHECK(h["__metadata__"]["heads"] == "2");
   CHECK(h["attn.key.weight"]["shape"] == nlohmann::json::array({16, 16}));
   CHECK(!h.contains("attn.key.bias"));
-  const char* data = f.data() + 8 + n;
-  auto tensor = [&](const std::string& name) {
-    auto off = h[name]["data_offsets"];
-    std::size_t lo = off[0], hi = off[1];
-    std::vector<float> v((hi - lo) / 4);
-    std::memcpy(v.data(), data + lo, hi - lo);
-    return v;
-  };
-  auto linear = [](const std::vector<float>& w, const std::vector<float>* bias, const std::vector<double>& x, std::size_t out) {
-    std::vector<double> y(out);
-    for (std::size_t o = 0; o < out; ++o) {
-      double s = bias ? (*bias)[o] : 0.0;
-      for (std::size_t i = 0; i < x.size(); ++i) s += double(w[o * x.size() + i]) * x[i];
-      y[o] = s;
-    }
-    return y;
-  };
-  auto relu = [](std::vector<double> v) {
-    for (auto& x : v) x = std::max(0.0, x);
-    return v;
-  };
+  auto tensor = [&](const char* name) { return ex.tensor(name); };
   auto we = tensor("attn.embed.weight"), be = tensor("attn.embed.bias"), wq = tensor("attn.query.weight"),
        bq = tensor("attn.query.bias"), wk = tensor("attn.key.weight"), wv = tensor("attn.value.weight"),
        w1 = tensor("fc1.weight"), b1 = tensor("fc1.bias"), w2 = tensor("fc2.weight"), b2 = tensor("fc2.bias"),

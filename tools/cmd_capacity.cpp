@@ -47,8 +47,7 @@ double capacity_of(const std::vector<Point>& pts) {
 }
 
 Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
-  core::Sector sec = sector_for(core::scale_arrivals(base, scale), controller);
-  auto ctl = make_controller(controller, sec, true, o.seed, train::parse_net_impl(o.precision));
+  auto [sec, ctl] = make_flight(controller, core::scale_arrivals(base, scale), true, o.seed, train::parse_net_impl(o.precision));
   kernels::RunOptions ro;
   ro.envs = o.episodes;
   ro.episodes = 1;

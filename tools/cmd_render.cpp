@@ -24,8 +24,7 @@ void add_render(CLI::App& app) {
   c->add_option("-o,--out", o->out, "output .html")->required();
   c->callback([o] {
     std::string name = !o->policy.empty() ? o->policy : (o->baseline.empty() ? "rule" : o->baseline);
-    core::Sector sec = sector_for(core::load_scenario(o->scenario), name);
-    auto ctl = make_controller(name, sec, !o->sample, o->seed);
+    auto [sec, ctl] = make_flight(name, core::load_scenario(o->scenario), !o->sample, o->seed);
     ReplayRecorder rec(sec);
     kernels::RunOptions ro;
     ro.envs = 1;

@@ -31,8 +31,8 @@ void add_sim(CLI::App& app) {
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy arg-max)");
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
-    core::Sector sec = sector_for(core::load_scenario(o->scenario), o->policy);
-    auto ctl = make_controller(o->policy, sec, !o->sample, o->seed, train::parse_net_impl(o->precision));
+    auto [sec, ctl] = make_flight(o->policy, core::load_scenario(o->scenario), !o->sample, o->seed,
+                                  train::parse_net_impl(o->precision));
     kernels::RunOptions ro;
     ro.envs = o->envs;
     ro.episodes = o->episodes;

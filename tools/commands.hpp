@@ -28,14 +28,15 @@ void add_render(CLI::App& app);
 void add_plot(CLI::App& app);
 void add_capacity(CLI::App& app);
 
-// the sector `controller` (as make_controller takes it) flies: a learned policy decides how many
-// neighbours it observes, so its count replaces the scenario's
-core::Sector sector_for(core::Scenario sc, const std::string& controller);
-
-// "hold" | "random" | "rule" | a checkpoint path
-std::unique_ptr<kernels::Controller> make_controller(const std::string& policy, const core::Sector& sec,
-                                                     bool greedy, uint64_t seed,
-                                                     train::NetImpl impl = train::NetImpl::kFp32);
+// a controller and the sector it flies: a learned policy decides how many neighbours it observes,
+// so its count replaces the scenario's
+struct Flight {
+  core::Sector sec;
+  std::unique_ptr<kernels::Controller> ctl;
+};
+// policy: "hold" | "random" | "rule" | a checkpoint or exported .safetensors file (read once)
+Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, uint64_t seed,
+                   train::NetImpl impl = train::NetImpl::kFp32);
 
 // the learned-policy controller inside c, or nullptr for a baseline
 airlane::train::PolicyController* policy_controller(kernels::Controller* c);

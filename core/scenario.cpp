@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -266,6 +267,29 @@ Scenario scale_arrivals(Scenario s, double scale) {
     r.arrival.mean_s *= scale;
   }
   return s;
+}
+
+std::vector<double> parse_arrival_scales(const std::string& text, const std::string& what) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(cell, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != cell.size() || !(x > 0) || x > 100) {
+      throw InputError(fmt::format("{}: expected comma-separated numbers in (0, 100], got \"{}\"", what, cell));
+    }
+    v.push_back(x);
+  }
+  if (v.empty()) throw InputError(what + ": expected at least one scale");
+  std::sort(v.begin(), v.end(), std::greater<>());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
 }
 
 double arrivals_per_hour(const Scenario& s) {

@@ -65,6 +65,9 @@ std::vector<std::string> builtin_scenario_names();
 std::string scenario_to_json(const Scenario& s);
 // every route's inter-arrival gaps multiplied by `scale` (> 0): scale < 1 is denser traffic
 Scenario scale_arrivals(Scenario s, double scale);
+// "1,0.8,0.6": inter-arrival multipliers in (0, 100], distinct, lightest traffic first; a bad
+// cell throws InputError naming `what` (the option or field) and the cell
+std::vector<double> parse_arrival_scales(const std::string& text, const std::string& what);
 // the nominal arrival rate: sum over routes of 3600 / mean gap [aircraft per hour]
 double arrivals_per_hour(const Scenario& s);
 

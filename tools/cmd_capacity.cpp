@@ -75,28 +75,6 @@ nlohmann::json to_json(const Curve& c) {
   return {{"controller", c.controller}, {"points", pts}, {"capacity_per_hour", c.capacity_per_hour}};
 }
 
-std::vector<double> parse_scales(const std::string& text) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) {
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(cell, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != cell.size() || !(x > 0) || x > 100) {
-      throw core::InputError(fmt::format("--scales: expected comma-separated numbers in (0, 100], got \"{}\"", cell));
-    }
-    v.push_back(x);
-  }
-  if (v.empty()) throw core::InputError("--scales: expected at least one scale");
-  std::sort(v.begin(), v.end(), std::greater<>());  // lightest traffic first
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
-}
 
 }  // namespace
 
@@ -121,7 +99,7 @@ void add_capacity(CLI::App& app) {
     std::vector<std::string> controllers = o->policies;
     controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
     if (controllers.empty()) throw core::InputError("capacity: expected --policy CKPT or --baseline rule|hold");
-    std::vector<double> scales = parse_scales(o->scales);
+    std::vector<double> scales = core::parse_arrival_scales(o->scales, "--scales");
     core::Scenario base = core::load_scenario(o->scenario);
     std::vector<Curve> curves;
     for (const auto& name : controllers) {

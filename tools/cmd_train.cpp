@@ -13,7 +13,7 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string preset = "default", config, out, precision, init, family, family_file, encoder;
+    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales;
     std::vector<std::string> scenarios;
     int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
@@ -51,6 +51,9 @@ void add_train(CLI::App& app) {
   c->add_option("--reward-delay", o->reward_delay,
                 "reward per second of delay (the config key reward_delay_per_s; 0 = the scenario's, the paper's: none)")
       ->check(CLI::Range(0.0, 1.0));
+  c->add_option("--arrival-scales", o->arrival_scales,
+                "train each sector at each of these inter-arrival multipliers too, e.g. 1,0.8,0.6,0.5 (< 1: denser; "
+                "the config key arrival_scales)");
   c->add_option("--init", o->init, "warm start from this checkpoint's policy (e.g. fine-tune a generalist)");
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
@@ -76,6 +79,10 @@ void add_train(CLI::App& app) {
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
     if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;
     if (!o->init.empty()) cfg.init = o->init;
+    if (!o->arrival_scales.empty()) {
+      core::parse_arrival_scales(o->arrival_scales, "--arrival-scales");
+      cfg.arrival_scales = o->arrival_scales;
+    }
     train::TrainResult r = train::run_training(cfg, o->out, o->resume);
     g_exit_code = r.exit_code;
     if (r.exit_code != 0 || o->eval_episodes <= 0) return;

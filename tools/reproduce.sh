@@ -30,6 +30,14 @@ if [ "$set_name" = attention ]; then
   run att-case3-seed2 15 -- --scenario case3 --seed 2 "${att[@]}"
   run att-case3-seed3 15 -- --scenario case3 --seed 3 "${att[@]}"
   run att-case1-dense-seed1 15 -- --scenario case1-dense --seed 1 "${att[@]}"
+  for seed in 1 2 3; do
+    run "att-case1-seed$seed" 15 -- --scenario case1 --seed "$seed" "${att[@]}"
+    run "att-case2-seed$seed" 10 -- --scenario case2 --seed "$seed" "${att[@]}"
+  done
+  for c in case1 case2; do  # capacity of the seed-1 specialist beside the baselines
+    "$bin" capacity --scenario "$c" --policy "runs/att-$c-seed1/ckpt_best.bin" --baseline rule --baseline hold \
+      --episodes 200 --seed 2024 --json -o "docs/results/capacity-$c-attention.svg" > "docs/results/capacity-$c-attention.json"
+  done
   exit 0
 fi
 for seed in 1 2 3; do

@@ -137,7 +137,8 @@ core::Family family_of(const TrainConfig& cfg) {
   return cfg.family_file.empty() ? core::Family{} : core::load_family(cfg.family_file);
 }
 
-// the sectors trained on during family draw `draw` (0 when not a family run)
+}  // namespace
+
 std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t draw) {
   std::vector<core::Scenario> out;
   if (cfg.family == "generated") {
@@ -145,14 +146,25 @@ std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t d
     for (int j = 0; j < cfg.family_sectors; ++j) {
       out.push_back(with_config(core::generate_scenario(f, core::family_train_seed(cfg.seed, draw, j)), cfg));
     }
-    return out;
+  } else {
+    std::stringstream ss(cfg.scenario);
+    std::string name;
+    while (std::getline(ss, name, ',')) out.push_back(with_config(core::load_scenario(name), cfg));
+    if (out.empty()) throw core::InputError("scenario: expected a built-in name or a file");
   }
-  std::stringstream ss(cfg.scenario);
-  std::string name;
-  while (std::getline(ss, name, ',')) out.push_back(with_config(core::load_scenario(name), cfg));
-  if (out.empty()) throw core::InputError("scenario: expected a built-in name or a file");
-  return out;
+  if (cfg.arrival_scales.empty()) return out;
+  // each sector at each traffic density, named after its multiplier (case1@x0.6)
+  std::vector<core::Scenario> scaled;
+  for (const auto& s : out) {
+    for (double k : core::parse_arrival_scales(cfg.arrival_scales, "arrival_scales")) {
+      scaled.push_back(core::scale_arrivals(s, k));
+      scaled.back().name = fmt::format("{}@x{}", s.name, k);
+    }
+  }
+  return scaled;
 }
+
+namespace {
 
 // sector instances per sector when n sectors train together
 int track_envs(const TrainConfig& cfg, std::size_t n) { return n == 1 ? cfg.envs : std::max(8, cfg.envs / int(n)); }

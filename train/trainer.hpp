@@ -38,6 +38,10 @@ struct TrainResult {
   double agent_steps = 0, elapsed_s = 0;  // over the whole run (a resumed run: since its start)
 };
 
+// the sectors trained on during family draw `draw` (0 when not a family run): the listed or drawn
+// ones, with the config's reward and observation, each at every arrival scale when there are any
+std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t draw);
+
 // runs a training into directory `out`; resume continues ckpt_last.bin there. SIGINT and SIGTERM
 // save ckpt_last.bin and return 130 / 143.
 TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool resume, bool quiet = false);

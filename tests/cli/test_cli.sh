@@ -104,6 +104,12 @@ expect 2 "$tmp/enc.json: encoder: expected paper or attention, got \"transformer
 echo '{"heads": 0}' > "$tmp/heads.json"
 expect 2 "$tmp/heads.json: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got 32, 0, 16" -- "$bin" train --config "$tmp/heads.json" --out "$tmp/x"
 expect 2 "--neighbours" -- "$bin" train --neighbours 17 --out "$tmp/x"
+expect 2 "--arrival-scales: expected comma-separated numbers in (0, 100], got \"fast\"" -- "$bin" train --arrival-scales 1,fast --out "$tmp/x"
+echo '{"arrival_scales": "1,-2"}' > "$tmp/scales.json"
+expect 2 "$tmp/scales.json: arrival_scales: expected comma-separated numbers in (0, 100], got \"-2\"" -- "$bin" train --config "$tmp/scales.json" --out "$tmp/x"
+"$bin" train --scenario case2 --envs 16 --iterations 1 --arrival-scales 1,0.5 --out "$tmp/scaled" > "$tmp/scaled.log" \
+  || { echo "FAIL: training across arrival scales"; fail=1; }
+grep -q "on case2@x1 and 1 more sectors" "$tmp/scaled.log" || { echo "FAIL: the banner names the scaled sectors"; fail=1; }
 # an attention policy over 5 neighbours flies case2 (3 in its file) with its own 5: eval, sim, capacity
 "$bin" train --scenario case2 --envs 16 --iterations 1 --encoder attention --neighbours 5 --out "$tmp/att" > "$tmp/att.log" \
   || { echo "FAIL: attention training"; fail=1; }

@@ -186,6 +186,26 @@ TEST_CASE("several sectors and a generated family: one policy, every sector's si
   fs::remove_all(d);
 }
 
+TEST_CASE("arrival scales: every sector at every traffic density, named after its multiplier") {
+  train::TrainConfig c;
+  c.scenario = "case1,case2";
+  c.reward_delay_per_s = 0.001;
+  c.arrival_scales = "0.5,1,0.5";  // sorted lightest first, the repeat dropped
+  std::vector<core::Scenario> s = train::training_scenarios(c, 0);
+  REQUIRE(s.size() == 4);
+  CHECK(s[0].name == "case1@x1");
+  CHECK(s[1].name == "case1@x0.5");
+  CHECK(s[2].name == "case2@x1");
+  CHECK(s[3].name == "case2@x0.5");
+  CHECK(s[1].routes[0].arrival.choices_s == std::vector<double>{120, 150, 180});  // case1: {240, 300, 360} s
+  CHECK(core::arrivals_per_hour(s[1]) == doctest::Approx(72.0));                  // 3 routes x 3600 / 150 s
+  CHECK(core::arrivals_per_hour(s[2]) == doctest::Approx(24.0));
+  CHECK(s[3].reward_delay_per_s == 0.001);  // the config applies to the scaled copies too
+  c.arrival_scales = "1,0";
+  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), "arrival_scales: expected comma-separated numbers in (0, 100], got \"0\"",
+                       core::InputError);
+}
+
 TEST_CASE("--init starts from a checkpoint's policy; a network of another shape is refused") {
   std::string a = tmpdir("ia"), b = tmpdir("ib");
   REQUIRE(train::run_training(small_config(2), a, false, true).exit_code == 0);

@@ -34,9 +34,13 @@ if [ "$set_name" = attention ]; then
     run "att-case1-seed$seed" 15 -- --scenario case1 --seed "$seed" "${att[@]}"
     run "att-case2-seed$seed" 10 -- --scenario case2 --seed "$seed" "${att[@]}"
   done
-  for c in case1 case2; do  # capacity of the seed-1 specialist beside the baselines
-    "$bin" capacity --scenario "$c" --policy "runs/att-$c-seed1/ckpt_best.bin" --baseline rule --baseline hold \
-      --episodes 200 --seed 2024 --json -o "docs/results/capacity-$c-attention.svg" > "docs/results/capacity-$c-attention.json"
+  # trained across traffic densities too (for capacity), then the capacity of both kinds beside the baselines
+  run att-case1-rates-seed1 15 -- --scenario case1 --arrival-scales 1,0.8,0.6,0.5 --seed 1 "${att[@]}"
+  run att-case2-rates-seed1 10 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed 1 "${att[@]}"
+  for c in case1 case2; do
+    "$bin" capacity --scenario "$c" --policy "runs/att-$c-rates-seed1/ckpt_best.bin" --policy "runs/att-$c-seed1/ckpt_best.bin" \
+      --baseline rule --baseline hold --episodes 200 --seed 2024 --json -o "docs/results/capacity-$c-attention.svg" \
+      > "docs/results/capacity-$c-attention.json"
   done
   exit 0
 fi

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
@@ -74,7 +73,6 @@ nlohmann::json to_json(const Curve& c) {
   }
   return {{"controller", c.controller}, {"points", pts}, {"capacity_per_hour", c.capacity_per_hour}};
 }
-
 
 }  // namespace
 

@@ -154,9 +154,10 @@ std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t d
   }
   if (cfg.arrival_scales.empty()) return out;
   // each sector at each traffic density, named after its multiplier (case1@x0.6)
+  const std::vector<double> scales = core::parse_arrival_scales(cfg.arrival_scales, "arrival_scales");
   std::vector<core::Scenario> scaled;
   for (const auto& s : out) {
-    for (double k : core::parse_arrival_scales(cfg.arrival_scales, "arrival_scales")) {
+    for (double k : scales) {
       scaled.push_back(core::scale_arrivals(s, k));
       scaled.back().name = fmt::format("{}@x{}", s.name, k);
     }

@@ -19,6 +19,13 @@ const std::vector<std::pair<std::string_view, std::string_view>>& builtin_scenar
 
 namespace {
 
+bool observation_from(const std::string& name, Observation& o) {
+  if (name == "paper") o = Observation::kPaper;
+  else if (name == "timing") o = Observation::kTiming;
+  else return false;
+  return true;
+}
+
 using nlohmann::json;
 
 // walks a JSON document, naming the field of every error
@@ -98,7 +105,7 @@ Scenario read_scenario(const Reader& r, const json& doc) {
   if (!doc.is_object()) r.fail("(top level)", "expected a JSON object");
   r.only_keys(doc, "", {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
                         "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s",
-                        "on_conflict", "neighbours", "reward", "routes"});
+                        "on_conflict", "neighbours", "observation", "reward", "routes"});
   Scenario s;
   s.source = r.source();
   if (doc.contains("name")) s.name = r.string(doc["name"], "name");
@@ -155,6 +162,10 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     else r.fail("on_conflict", "expected \"continue\" or \"remove\", got \"" + v + "\"");
   }
   if (doc.contains("neighbours")) s.neighbours = r.integer(doc["neighbours"], "neighbours", 1, Sector::kMaxNeighbours);
+  if (doc.contains("observation")) {
+    std::string v = r.string(doc["observation"], "observation");
+    if (!observation_from(v, s.observation)) r.fail("observation", "expected \"paper\" or \"timing\", got \"" + v + "\"");
+  }
   if (doc.contains("reward")) {
     const json& w = doc["reward"];
     if (!w.is_object()) r.fail("reward", "expected an object");
@@ -244,6 +255,7 @@ std::string scenario_to_json(const Scenario& s) {
   doc["substep_s"] = s.substep_s;
   doc["on_conflict"] = s.on_conflict == OnConflict::kRemove ? "remove" : "continue";
   doc["neighbours"] = s.neighbours;
+  if (s.observation != Observation::kPaper) doc["observation"] = observation_name(s.observation);
   doc["reward"] = {{"alpha", s.reward_alpha}, {"beta", s.reward_beta}, {"los_nm", s.reward_los_nm},
                    {"outer_nm", s.reward_outer_nm},
                    {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
@@ -291,6 +303,14 @@ std::vector<double> parse_arrival_scales(const std::string& text, const std::str
   v.erase(std::unique(v.begin(), v.end()), v.end());
   return v;
 }
+
+Observation parse_observation(const std::string& name, const std::string& field) {
+  Observation o{};
+  if (!observation_from(name, o)) throw InputError(field + ": expected paper or timing, got \"" + name + "\"");
+  return o;
+}
+
+const char* observation_name(Observation o) { return o == Observation::kTiming ? "timing" : "paper"; }
 
 double arrivals_per_hour(const Scenario& s) {
   double rate = 0;

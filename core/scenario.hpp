@@ -29,6 +29,14 @@ struct Route {
 
 enum class OnConflict { kContinue, kRemove };
 enum class ClosestOver { kAll, kNeighbours };
+// the observation (README, "Observation"): the paper's, or "timing", where two slots of every
+// neighbour block carry when the pair reaches the point they share (crossing, merge, or the
+// trailing aircraft's place on a common path) instead of a constant and the neighbour's own
+// distance to its next conflict point
+enum class Observation { kPaper, kTiming };
+// "paper" | "timing"; throws InputError naming `field`
+Observation parse_observation(const std::string& name, const std::string& field);
+const char* observation_name(Observation o);
 
 struct Scenario {
   std::string name = "unnamed";
@@ -47,6 +55,7 @@ struct Scenario {
   double substep_s = 1;
   OnConflict on_conflict = OnConflict::kContinue;
   int neighbours = 3;
+  Observation observation = Observation::kPaper;
   double reward_alpha = 0.1, reward_beta = 0.005;
   double reward_los_nm = 3, reward_outer_nm = 10;
   // the delay term (off in the paper): each physics sub-step adds -w (dt - progress / initial speed),

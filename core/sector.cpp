@@ -203,6 +203,8 @@ Sector build_sector(const Scenario& s) {
         c.id = int(sec.conflict_points.size());
         if (c.merge) {
           ab.always = ba.always = true;
+          ab.shared_from_own_nm = ba.shared_from_other_nm = float(c.along_a_nm);
+          ab.shared_from_other_nm = ba.shared_from_own_nm = float(c.along_b_nm);
         } else {
           ab.cross_along_own_nm.push_back(float(c.along_a_nm));
           ab.cross_along_other_nm.push_back(float(c.along_b_nm));

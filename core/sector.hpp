@@ -33,6 +33,8 @@ struct ConflictPoint {
 // which aircraft of route b an aircraft of route a may observe (paper 3.1, state space)
 struct RoutePairRule {
   bool always = false;  // same route, or routes that merge (after the merge they are one route)
+  // always: where the shared path starts on each route (the merge point; 0, 0 for the same route)
+  float shared_from_own_nm = 0, shared_from_other_nm = 0;
   // crossings: allowed while ownship along < a_along and intruder along < b_along
   std::vector<float> cross_along_own_nm, cross_along_other_nm;
   bool can_meet = true;  // false: the polylines never come within the separation minimum
@@ -61,6 +63,9 @@ struct Sector {
   // observation scales (README, "Observation")
   static constexpr double kDistScaleNm = 20;  // neighbour distance: min(d / 20, 2) - 1
   static constexpr double kSepScaleNm = 10;   // separation features: value / 10 nm
+  // observation "timing": time to the shared point min(t / 300 s, 2) - 1; who is first there
+  // clamp((t_own - t_neighbour) / 120 s, -1, 1)
+  static constexpr double kTimeScaleS = 300, kGapScaleS = 120;
 
   int n_route() const { return int(routes.size()); }
   const RoutePairRule& rule(int own, int other) const { return pair_rule[own * n_route() + other]; }

@@ -27,6 +27,9 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   const T half_sep(float(0.5 * sc.separation_nm / Sector::kSepScaleNm));
   const T sep_feat(float(sc.separation_nm / Sector::kSepScaleNm));
   const T inv_dist(float(1.0 / Sector::kDistScaleNm)), two(2.0f);
+  const bool timing = sc.observation == core::Observation::kTiming;
+  const T inv_time(float(1.0 / Sector::kTimeScaleS)), inv_gap(float(1.0 / Sector::kGapScaleS));
+  const T s_per_h(3600.0f), min_tas(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
   // raw pointers: stores into obs must not make the compiler reload the field pointers
@@ -34,6 +37,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   const float* __restrict py = b.y.data();
   const float* __restrict pactive = b.active.data();
   const float* __restrict palong = b.along.data();
+  const float* __restrict ptas = b.tas.data();
 
   // own features I = (to exit, speed, acceleration, to next conflict point, route, half LOS)
   for (int s = 0; s < b.n_slot; ++s) {
@@ -66,13 +70,16 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t io = b.slot_index(o, e);
       T nd[kMaxNeighbours], nj[kMaxNeighbours];
+      T nt[kMaxNeighbours], ng[kMaxNeighbours];  // timing: own time to the shared point, who is first
       for (int k = 0; k < N; ++k) {
         nd[k] = inf;
         nj[k] = T(-1.0f);
+        nt[k] = ng[k] = zero;
       }
       T c2 = inf;
       if (used[o]) {
         T xo = ld<T>(b.x, io), yo = ld<T>(b.y, io), ao = ld<T>(b.along, io);
+        T vo = vmax(ld<T>(b.tas, io), min_tas);  // free lanes hold 0 kt
         for (int j = 0; j < b.n_slot; ++j) {
           if (j == o || !used[j]) continue;
           std::size_t ij = b.slot_index(j, e);
@@ -95,6 +102,28 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           // insertion into the sorted list; strict < keeps the lower slot first on ties
           T dc = select(allow, d2, inf), jc = T(float(j));
           if (!any(dc < nd[N - 1])) continue;
+          T tc = zero, gc = zero;
+          if (timing) {
+            // the point both reach: the first crossing neither has passed, or on a shared path
+            // (same route, or after the merge) the merge point or the leading aircraft's place
+            T other = Lanes<T>::load(palong + ij), own_left = zero, other_left = zero;
+            if (rule.always) {
+              T po = ao - T(rule.shared_from_own_nm), pj = other - T(rule.shared_from_other_nm);
+              T meet = vmax(vmax(po, pj), zero);
+              own_left = meet - po;
+              other_left = meet - pj;
+            } else {
+              for (int c = int(rule.cross_along_own_nm.size()) - 1; c >= 0; --c) {
+                auto before = mask_and(ao < T(rule.cross_along_own_nm[c]), other < T(rule.cross_along_other_nm[c]));
+                own_left = select(before, T(rule.cross_along_own_nm[c]) - ao, own_left);
+                other_left = select(before, T(rule.cross_along_other_nm[c]) - other, other_left);
+              }
+            }
+            T t_own = own_left / vo * s_per_h;
+            T t_other = other_left / vmax(Lanes<T>::load(ptas + ij), min_tas) * s_per_h;
+            tc = vmin(t_own * inv_time, two) - one;
+            gc = vmax(vmin((t_own - t_other) * inv_gap, one), -one);
+          }
           for (int k = 0; k < N; ++k) {
             auto closer = dc < nd[k];
             T kd = nd[k], kj = nj[k];
@@ -102,6 +131,13 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
             nj[k] = select(closer, jc, kj);
             dc = select(closer, kd, dc);
             jc = select(closer, kj, jc);
+            if (timing) {
+              T kt = nt[k], kg = ng[k];
+              nt[k] = select(closer, tc, kt);
+              ng[k] = select(closer, gc, kg);
+              tc = select(closer, kt, tc);
+              gc = select(closer, kg, gc);
+            }
           }
         }
       }
@@ -117,6 +153,10 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         T slot = select(valid, nj[k], T(-1.0f));
         for (int f = 0; f < Sector::kOwnFeatures; ++f) {
           st<T>(b.obs, base + (2 + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
+        }
+        if (timing) {  // in place of the neighbour's distance to its next conflict point and half LOS
+          st<T>(b.obs, base + (2 + 3) * SP, select(valid, nt[k], zero));
+          st<T>(b.obs, base + (2 + 5) * SP, select(valid, ng[k], zero));
         }
         st<T>(b.nb_mask, k * SP + io, select(valid, one, zero));
       }

@@ -13,7 +13,7 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales;
+    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales, observation;
     std::vector<std::string> scenarios;
     int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
@@ -44,6 +44,10 @@ void add_train(CLI::App& app) {
       ->check(CLI::IsMember({"paper", "attention"}));
   c->add_option("--neighbours", o->neighbours, "neighbours observed (default: the scenario's, 3 in the built-in ones)")
       ->check(CLI::Range(1, core::Sector::kMaxNeighbours));
+  c->add_option("--observation", o->observation,
+                "paper (default: the scenario's) | timing (each neighbour block also tells when the pair reaches the "
+                "point they share, README \"Observation\")")
+      ->check(CLI::IsMember({"paper", "timing"}));
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
   c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
@@ -74,6 +78,7 @@ void add_train(CLI::App& app) {
     if (!o->precision.empty()) cfg.precision = o->precision;
     if (!o->encoder.empty()) cfg.encoder = o->encoder;
     if (o->neighbours > 0) cfg.neighbours = o->neighbours;
+    if (!o->observation.empty()) cfg.observation = o->observation;
     cfg.seed = o->seed;
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;

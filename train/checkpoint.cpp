@@ -64,14 +64,15 @@ nlohmann::json CheckpointMeta::to_json() const {
           {"scenario", scenario},
           {"shape", {{"encoder", encoder_name(shape.encoder)}, {"own", shape.own}, {"nb", shape.nb}, {"enc", shape.enc},
                      {"hidden", shape.hidden}, {"actions", shape.actions}, {"heads", shape.heads},
-                     {"head_dim", shape.head_dim}}},
+                     {"head_dim", shape.head_dim}, {"observation", core::observation_name(shape.observation)}}},
           {"iteration", iteration},
           {"best_score", best_score},
           {"elapsed_s", elapsed_s},
           {"seconds_to_best", seconds_to_best},
           {"agent_steps", agent_steps},
           {"obs_scales", {{"distance_nm", o.distance_nm}, {"separation_nm", o.separation_nm}, {"route_nm", o.route_nm},
-                          {"tas_min_kt", o.tas_min_kt}, {"tas_max_kt", o.tas_max_kt}, {"accel_kt_s", o.accel_kt_s}}}};
+                          {"tas_min_kt", o.tas_min_kt}, {"tas_max_kt", o.tas_max_kt}, {"accel_kt_s", o.accel_kt_s},
+                          {"time_s", o.time_s}, {"gap_s", o.gap_s}}}};
 }
 
 CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::string& path) {
@@ -99,6 +100,9 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     m.shape.encoder = parse_encoder(s.value("encoder", std::string("paper")), path + ": configuration section: shape.encoder");
     m.shape.heads = int(whole(s.value("heads", nlohmann::json(2)), 1 << 20));
     m.shape.head_dim = int(whole(s.value("head_dim", nlohmann::json(16)), 1 << 20));
+    // written before the timing observation: the paper's
+    m.shape.observation = core::parse_observation(s.value("observation", std::string("paper")),
+                                                  path + ": configuration section: shape.observation");
     std::string bad = shape_problem(m.shape);
     if (!bad.empty()) throw CheckpointError(fmt::format("{}: configuration section: shape: {}; got {}", path, bad, s.dump()));
     field = "iteration";
@@ -114,7 +118,9 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     field = "obs_scales";
     const auto& o = j.at("obs_scales");
     m.obs_scales = {o.at("distance_nm"), o.at("separation_nm"), o.at("route_nm"),
-                    o.at("tas_min_kt"),  o.at("tas_max_kt"),    o.at("accel_kt_s")};
+                    o.at("tas_min_kt"),  o.at("tas_max_kt"),    o.at("accel_kt_s"),
+                    // written before the timing observation: its scales were never used
+                    o.value("time_s", core::Sector::kTimeScaleS), o.value("gap_s", core::Sector::kGapScaleS)};
   } catch (const core::InputError&) {
     throw;
   } catch (const std::exception&) {

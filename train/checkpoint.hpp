@@ -37,6 +37,7 @@ inline constexpr uint32_t kCheckpointVersion = 3;
 struct ObsScales {
   double distance_nm = core::Sector::kDistScaleNm, separation_nm = core::Sector::kSepScaleNm;
   double route_nm = 0, tas_min_kt = 0, tas_max_kt = 0, accel_kt_s = 0;
+  double time_s = core::Sector::kTimeScaleS, gap_s = core::Sector::kGapScaleS;  // the timing observation's
   static ObsScales of(const core::Sector& sec);
 };
 

@@ -122,6 +122,7 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
     throw core::InputError(fmt::format("{}: neighbours: expected 0 (the scenario's) to {}, got {}", source,
                                        core::Sector::kMaxNeighbours, c.neighbours));
   }
+  if (!c.observation.empty()) core::parse_observation(c.observation, source + ": observation");
   if (!c.arrival_scales.empty()) core::parse_arrival_scales(c.arrival_scales, source + ": arrival_scales");
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));

@@ -48,6 +48,7 @@ struct TrainConfig {
   std::string encoder = "paper";
   int enc_dim = 32, heads = 2, head_dim = 16;
   int neighbours = 0;  // > 0: the neighbours observed (replaces the scenario's "neighbours")
+  std::string observation;  // "paper" | "timing" replaces the scenario's "observation" ("": keep it)
   // "1,0.8,0.6": every sector is trained on at each of these inter-arrival multipliers (one
   // sector each, core::scale_arrivals; < 1 is denser traffic); "" = at its own rate only
   std::string arrival_scales;
@@ -67,7 +68,7 @@ struct TrainConfig {
   X(reward_delay_per_s, reward_delay_per_s) X(init, init) \
   X(family, family) X(family_file, family_file) X(family_sectors, family_sectors) X(family_redraw, family_redraw) \
   X(family_eval_sectors, family_eval_sectors) X(encoder, encoder) X(enc_dim, enc_dim) X(heads, heads) \
-  X(head_dim, head_dim) X(neighbours, neighbours) X(arrival_scales, arrival_scales)
+  X(head_dim, head_dim) X(neighbours, neighbours) X(observation, observation) X(arrival_scales, arrival_scales)
 
 // "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
 TrainConfig preset_config(const std::string& name);

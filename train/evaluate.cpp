@@ -18,6 +18,7 @@ NetShape shape_for(const core::Sector& sec) {
   NetShape s;
   s.own = core::Sector::kOwnFeatures;
   s.nb = core::Sector::kNeighbourFeatures * sec.scenario.neighbours;
+  s.observation = sec.scenario.observation;
   return s;
 }
 
@@ -34,6 +35,7 @@ NetShape shape_for(const core::Sector& sec, const TrainConfig& cfg) {
 
 core::Scenario observed_by(core::Scenario sc, const NetShape& policy) {
   sc.neighbours = policy.neighbours();
+  sc.observation = policy.observation;
   return sc;
 }
 

@@ -53,6 +53,7 @@ void export_safetensors(const std::string& checkpoint, const std::string& out_pa
                             {"encoder", encoder_name(s.encoder)},
                             {"heads", std::to_string(s.heads)},
                             {"head_dim", std::to_string(s.head_dim)},
+                            {"observation", core::observation_name(s.observation)},
                             {"input_order", s.encoder == Encoder::kAttention
                                                 ? "ownship, neighbours (8 features each, missing ones all zero); fc1 "
                                                   "takes [ownship, attention(ownship, neighbours)]"
@@ -131,6 +132,10 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
     s.enc = enc[0];
     s.nb = enc[1];
     s.own = fc1[1] - s.enc;
+  }
+  if (meta.contains("observation")) {  // exports written before the timing observation: the paper's
+    if (!meta["observation"].is_string()) throw fail("__metadata__.observation: expected \"paper\" or \"timing\"");
+    s.observation = core::parse_observation(meta["observation"].get<std::string>(), path + ": __metadata__.observation");
   }
   std::string bad = shape_problem(s);
   if (!bad.empty()) {

@@ -20,8 +20,8 @@ const char* encoder_name(Encoder e) { return e == Encoder::kAttention ? "attenti
 std::string NetShape::describe() const {
   std::string d = std::string(encoder_name(encoder)) + " encoder";
   if (encoder == Encoder::kAttention) d += " (" + std::to_string(heads) + " x " + std::to_string(head_dim) + " heads)";
-  return d + ", " + std::to_string(own) + " + " + std::to_string(nb) + " inputs, encoder width " + std::to_string(enc) +
-         ", hidden " + std::to_string(hidden);
+  return d + ", " + std::to_string(own) + " + " + std::to_string(nb) + " inputs (" + core::observation_name(observation) +
+         " observation), encoder width " + std::to_string(enc) + ", hidden " + std::to_string(hidden);
 }
 
 ParamLayout::ParamLayout(const NetShape& s) {

@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "core/scenario.hpp"
+
 namespace airlane::train {
 
 enum class Encoder { kPaper, kAttention };
@@ -33,13 +35,15 @@ struct NetShape {
   Encoder encoder = Encoder::kPaper;
   int own = 6, nb = 24, enc = 32, hidden = 256, actions = 3;
   int heads = 2, head_dim = 16;  // attention only; enc is then the neighbour embedding's width
+  core::Observation observation = core::Observation::kPaper;  // what the inputs mean (core/scenario.hpp)
   int inputs() const { return own + nb; }
   int outputs() const { return actions + 1; }  // logits, then the value
   int neighbours() const { return nb / kNbFeatures; }
   int encoded() const { return encoder == Encoder::kAttention ? heads * head_dim : enc; }  // fc1 takes own + this
-  // the same parameters (an attention network's do not depend on the neighbour count)
+  // the same parameters over the same kind of inputs (an attention network's do not depend on the
+  // neighbour count)
   bool same_weights(const NetShape& o) const {
-    return encoder == o.encoder && own == o.own && enc == o.enc && hidden == o.hidden && actions == o.actions &&
+    return encoder == o.encoder && observation == o.observation && own == o.own && enc == o.enc && hidden == o.hidden && actions == o.actions &&
            (encoder == Encoder::kAttention ? heads == o.heads && head_dim == o.head_dim : nb == o.nb);
   }
   std::string describe() const;  // "paper encoder, 6 + 24 inputs" / "attention encoder (2 x 16 heads), ..."

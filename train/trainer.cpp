@@ -130,6 +130,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
   if (cfg.neighbours > 0) s.neighbours = cfg.neighbours;
+  if (!cfg.observation.empty()) s.observation = core::parse_observation(cfg.observation, "observation");
   return s;
 }
 
@@ -348,10 +349,11 @@ void Trainer::build_tracks(int64_t draw) {
     tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed, shards_, learner_.first_shard(),
                                               learner_.local_shards()));
     NetShape s = shape_for(tracks_.back()->sec, cfg_);
-    if (s.own != shape_.own || s.nb != shape_.nb) {
-      throw core::InputError(fmt::format("scenario {}: observes {} neighbours, {} observes {}; train sectors with the same "
-                                         "neighbours together", scenarios_[std::size_t(j)].name, s.nb / 8,
-                                         scenarios_[0].name, shape_.nb / 8));
+    if (s.own != shape_.own || s.nb != shape_.nb || s.observation != shape_.observation) {
+      throw core::InputError(fmt::format("scenario {}: observes {} neighbours ({} observation), {} observes {} ({}); train "
+                                         "sectors with the same neighbours and observation together",
+                                         scenarios_[std::size_t(j)].name, s.nb / 8, core::observation_name(s.observation),
+                                         scenarios_[0].name, shape_.nb / 8, core::observation_name(shape_.observation)));
     }
   }
 }
@@ -560,10 +562,11 @@ TrainResult Trainer::run() {
   core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   if (!quiet_) {
     fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "
-               "{} neighbours, seed {}{}\n", out_,
+               "{} neighbours, {} observation, seed {}{}\n", out_,
                scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""),
                cfg_.preset, cfg_.envs, cfg_.horizon, comm_.size() > 1 ? fmt::format("{} ranks x ", comm_.size()) : "",
-               pol_.threads(), shards_, net_impl_name(pol_.impl()), encoder_name(shape_.encoder), shape_.neighbours(), cfg_.seed,
+               pol_.threads(), shards_, net_impl_name(pol_.impl()), encoder_name(shape_.encoder), shape_.neighbours(),
+               core::observation_name(shape_.observation), cfg_.seed,
                iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
   StopSignals signals;

@@ -120,6 +120,16 @@ grep -q "attention encoder, 5 neighbours" "$tmp/att.log" || { echo "FAIL: the ba
 head -1 "$tmp/att_pol.csv" | grep -q ",in_45,p_0," || { echo "FAIL: the attention policy sees 6 + 8 x 5 inputs"; fail=1; }
 "$bin" capacity --scenario case2 --policy "$tmp/att/ckpt_last.bin" --scales 1 --episodes 2 --json > /dev/null \
   || { echo "FAIL: capacity of an attention policy"; fail=1; }
+# the timing observation: named in the banner; sim flies the policy with it (block 0's last input,
+# in_13, is the paper's constant 0.15 or padding 0 otherwise)
+expect 2 "--observation" -- "$bin" train --observation eta --out "$tmp/x"
+"$bin" train --scenario case2 --envs 16 --iterations 1 --observation timing --out "$tmp/tim" > "$tmp/tim.log" \
+  || { echo "FAIL: training with the timing observation"; fail=1; }
+grep -q "3 neighbours, timing observation" "$tmp/tim.log" || { echo "FAIL: the banner names the observation"; fail=1; }
+"$bin" sim --scenario case2 --envs 2 --episodes 1 --policy "$tmp/tim/ckpt_last.bin" --dump-policy "$tmp/tim_pol.csv" > /dev/null \
+  || { echo "FAIL: sim with a timing policy"; fail=1; }
+awk -F, 'NR > 1 && $18 != 0 && $18 != 0.15 { n++ } END { exit !(n > 0) }' "$tmp/tim_pol.csv" \
+  || { echo "FAIL: sim did not observe with the policy's timing observation"; fail=1; }
 head -c 1000 "$tmp/run/ckpt_last.bin" > "$tmp/trunc.bin"
 expect 2 "truncated or padded" -- "$bin" eval --policy "$tmp/trunc.bin" --episodes 1
 

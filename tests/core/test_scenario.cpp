@@ -39,7 +39,13 @@ TEST_CASE("a good file and every built-in scenario parse") {
     Scenario t = parse_scenario(scenario_to_json(s), "roundtrip");
     CHECK(t.routes.size() == s.routes.size());
     CHECK(t.aircraft_per_episode == s.aircraft_per_episode);
+    CHECK(t.observation == Observation::kPaper);
   }
+  // the timing observation round-trips; the paper's is the default and is not written
+  Scenario timing = load_scenario("case1");
+  CHECK(scenario_to_json(timing).find("observation") == std::string::npos);
+  timing.observation = Observation::kTiming;
+  CHECK(parse_scenario(scenario_to_json(timing), "roundtrip").observation == Observation::kTiming);
   // the shipped file and the built-in are the same scenario
   CHECK(load_scenario(std::string(AIRLANE_SOURCE_DIR) + "/scenarios/case1.json").routes.size() == 3);
 }
@@ -98,6 +104,8 @@ TEST_CASE("field errors name the field and what was expected") {
         "f.json: reward.closest_over: expected \"all\" or \"neighbours\", got \"some\"");
   CHECK(error_of(R"({"neighbours": 17, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
         "f.json: neighbours: expected an integer in [1, 16], got 17");
+  CHECK(error_of(R"({"observation": "eta", "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
+        "f.json: observation: expected \"paper\" or \"timing\", got \"eta\"");
 }
 
 TEST_CASE("geometry the model cannot fly is refused with the routes named") {

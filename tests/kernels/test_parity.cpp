@@ -10,8 +10,9 @@ using namespace airlane;
 namespace {
 
 // runs `steps` decision steps of random actions on scalar and simd side by side, seed by seed
-void check_parity(const char* scenario, int seeds, int envs, int steps) {
-  core::Sector sec = core::build_sector(core::load_scenario(scenario));
+void check_parity(const core::Scenario& s, int seeds, int envs, int steps) {
+  const std::string scenario = s.name + (s.observation == core::Observation::kTiming ? " (timing)" : "");
+  core::Sector sec = core::build_sector(s);
   for (int seed = 0; seed < seeds; ++seed) {
     core::BatchState sc, vc;
     kernels::init_batch(sc, sec, envs, uint64_t(seed));
@@ -36,10 +37,26 @@ void check_parity(const char* scenario, int seeds, int envs, int steps) {
   }
 }
 
+void check_parity(const char* name, int seeds, int envs, int steps) {
+  check_parity(core::load_scenario(name), seeds, envs, steps);
+}
+
+core::Scenario timing(const char* name, int neighbours) {
+  core::Scenario s = core::load_scenario(name);
+  s.observation = core::Observation::kTiming;
+  s.neighbours = neighbours;
+  return s;
+}
+
 }  // namespace
 
 TEST_CASE("scalar == simd, bitwise, over whole case1 episodes for 64 seeds") { check_parity("case1", 64, 16, 600); }
 TEST_CASE("scalar == simd, bitwise, over whole case2 episodes for 64 seeds") { check_parity("case2", 64, 16, 600); }
+// crossings, merges and crossings on a shared leg (case3), and a full neighbour list (case1-dense)
+TEST_CASE("scalar == simd with the timing observation") {
+  check_parity(timing("case3", 8), 16, 16, 600);
+  check_parity(timing("case1-dense", 16), 16, 16, 600);
+}
 
 TEST_CASE("scalar == simd with on_conflict = remove, closest over neighbours and the delay term") {
   core::Scenario s = core::load_scenario("case1-dense");

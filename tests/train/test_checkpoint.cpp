@@ -231,8 +231,8 @@ TEST_CASE("--init starts from a checkpoint's policy; a network of another shape 
   } catch (const core::InputError& e) {
     msg = e.what();
   }
-  CHECK(msg.find("--init: its network is paper encoder, 6 + 24 inputs, encoder width 32, hidden 256; this run's "
-                 "(scenario case2) is paper encoder, 6 + 32 inputs") != std::string::npos);
+  CHECK(msg.find("--init: its network is paper encoder, 6 + 24 inputs (paper observation), encoder width 32, "
+                 "hidden 256; this run's (scenario case2) is paper encoder, 6 + 32 inputs") != std::string::npos);
   fs::remove_all(a);
   fs::remove_all(b);
 }
@@ -465,4 +465,41 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
   }
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+TEST_CASE("timing observation: the checkpoint and the export record it, evaluation observes with it, init refuses a mix") {
+  auto c = small_config(2);
+  c.observation = "timing";
+  std::string a = tmpdir("tim1");
+  REQUIRE(train::run_training(c, a, false, true).exit_code == 0);
+  auto ck = train::load_checkpoint(a + "/ckpt_last.bin");
+  CHECK(ck.meta.shape.observation == core::Observation::kTiming);
+  CHECK(ck.meta.scenario["observation"] == "timing");
+  CHECK(ck.meta.obs_scales.time_s == core::Sector::kTimeScaleS);
+  CHECK(ck.meta.obs_scales.gap_s == core::Sector::kGapScaleS);
+  // what eval, sim and capacity build from a built-in sector for this policy
+  core::Scenario seen = train::observed_by(core::load_scenario("case1"), ck.meta.shape);
+  CHECK(seen.observation == core::Observation::kTiming);
+  CHECK(train::observed_by(seen, train::NetShape{}).observation == core::Observation::kPaper);
+
+  train::export_safetensors(a + "/ckpt_last.bin", a + "/p.safetensors");
+  CHECK(read_export(a + "/p.safetensors").header["__metadata__"]["observation"] == "timing");
+  CHECK(train::load_policy(a + "/p.safetensors", 1).policy->shape().observation == core::Observation::kTiming);
+
+  auto paper = small_config(1);
+  paper.init = a + "/ckpt_last.bin";
+  std::string msg;
+  try {
+    train::run_training(paper, tmpdir("tim2"), false, true);
+  } catch (const core::InputError& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("(timing observation)") != std::string::npos);
+  CHECK(msg.find("(paper observation)") != std::string::npos);
+
+  // a bad value names the field
+  train::TrainConfig bad = train::preset_config("default");
+  CHECK_THROWS_WITH_AS(train::apply_config(bad, nlohmann::json{{"observation", "eta"}}, "cfg.json"),
+                       doctest::Contains("cfg.json: observation: expected paper or timing, got \"eta\""), core::InputError);
+  fs::remove_all(a);
 }

@@ -29,7 +29,8 @@ void add_train(CLI::App& app) {
   c->add_option("--scenario-family", o->family, "generated: train across sectors drawn from the family")
       ->check(CLI::IsMember({"generated"}));
   c->add_option("--family", o->family_file, "family file for --scenario-family (default: the documented family)");
-  c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper")->capture_default_str();
+  c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper | timing (attention over 8 neighbours, the timing observation, "
+                "the delay term 0.001, bf16)")->capture_default_str();
   c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
   c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
   c->add_option("--threads", o->threads, "threads (0 = all; under mpirun: per rank, default the cores of its host / its ranks there)");

@@ -5,6 +5,7 @@
 # Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,curve.svg,summary.txt}.
 # Usage: tools/reproduce.sh [BUILD_DIR]      (about an hour on the 2-core machine)
 #        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
+#        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
@@ -24,6 +25,29 @@ run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished r
 }
 
 mkdir -p runs docs/results
+if [ "$set_name" = timing ]; then
+  tim=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001 --observation timing)
+  for seed in 1 2 3; do run "tim-case1-dense-seed$seed" 15 -- --scenario case1-dense --seed "$seed" "${tim[@]}"; done
+  run tim-case1-rates-seed1 10 -- --scenario case1 --arrival-scales 1,0.8,0.6,0.5 --seed 1 "${tim[@]}"
+  run tim-case2-rates-seed1 8 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed 1 "${tim[@]}"
+  for c in case1 case2; do
+    "$bin" capacity --scenario "$c" --policy "runs/tim-$c-rates-seed1/ckpt_best.bin" --baseline rule --baseline hold \
+      --episodes 200 --seed 2024 --json -o "docs/results/capacity-$c-timing.svg" > "docs/results/capacity-$c-timing.json"
+  done
+  # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5
+  for seed in 1 2 3; do
+    run "tim-case1-2.5min-seed$seed" 2.5 -- --scenario case1 --seed "$seed" "${tim[@]}"
+    run "tim-case2-1.5min-seed$seed" 1.5 -- --scenario case2 --seed "$seed" "${tim[@]}"
+  done
+  # the generalist: generated sectors only, then zero-shot on the built-in ones and 20 held-out generated ones
+  run tim-generalist 20 -- --scenario-family generated --seed 1 "${tim[@]}"
+  for s in case1 case2 scenarios/case1-rotated.json case1-dense case3; do
+    "$bin" eval --policy runs/tim-generalist/ckpt_best.bin --scenario "$s" --episodes 200 --seed 2024 --json
+  done > docs/results/tim-generalist/zero-shot.jsonl
+  "$bin" eval --policy runs/tim-generalist/ckpt_best.bin --generated 20 --episodes 200 --seed 2024 \
+    > docs/results/tim-generalist/generated20.txt
+  exit 0
+fi
 if [ "$set_name" = attention ]; then
   att=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001)
   run att-case3-seed1 15 -- --scenario case3 --seed 1 "${att[@]}"

@@ -33,7 +33,17 @@ TrainConfig preset_config(const std::string& name) {
     c.update.ppo.vf_coef = 0.5f;
     return c;
   }
-  throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default or paper)");
+  if (name == "timing") {
+    // the configuration of the README's issue-11 results: attention over 8 neighbours, the timing
+    // observation, the delay term, bf16 products (fp32 where the CPU lacks bf16)
+    c.encoder = "attention";
+    c.neighbours = 8;
+    c.observation = "timing";
+    c.reward_delay_per_s = 0.001;
+    c.precision = "bf16";
+    return c;
+  }
+  throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, paper or timing)");
 }
 
 json config_to_json(const TrainConfig& c) {

@@ -543,14 +543,14 @@ void Trainer::evaluate(MetricsRow& row) {
 void Trainer::progress(const MetricsRow& r, double secs) const {
   if (quiet_) return;
   double remaining = cfg_.iterations > 0 ? double(cfg_.iterations - iteration_) * secs : cfg_.max_minutes * 60 - elapsed();
-  remaining = std::max(0.0, remaining);
+  // whole seconds first, so that 239.6 s reads 4:00, not 3:60
+  const long eta_s = std::lround(std::max(0.0, remaining));
   std::string line = fmt::format(
-      "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | ETA {:>4.0f}:{:02.0f}",
+      "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | ETA {:>4}:{:02}",
       iteration_, log_.episodes.size(), r.agent_steps_per_s / 1e6,
       std::isnan(r.mean_goals) ? std::string("-") : fmt::format("{:.2f}", r.mean_goals),
       r.episodes > 0 ? fmt::format("{:.2f}%", 100 * r.los_rate) : std::string("-"),
-      std::isnan(r.eval_goals) ? std::string("-") : fmt::format("{:.2f}", r.eval_goals), std::floor(remaining / 60),
-      std::fmod(remaining, 60.0));
+      std::isnan(r.eval_goals) ? std::string("-") : fmt::format("{:.2f}", r.eval_goals), eta_s / 60, eta_s % 60);
   if (::isatty(STDOUT_FILENO)) fmt::print("\r{}", line);
   else fmt::print("{}\n", line);
   std::fflush(stdout);

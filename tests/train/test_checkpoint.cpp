@@ -503,3 +503,17 @@ TEST_CASE("timing observation: the checkpoint and the export record it, evaluati
                        doctest::Contains("cfg.json: observation: expected paper or timing, got \"eta\""), core::InputError);
   fs::remove_all(a);
 }
+
+TEST_CASE("the timing preset is the default one plus the issue-11 configuration") {
+  train::TrainConfig d = train::preset_config("default"), t = train::preset_config("timing");
+  CHECK(t.preset == "timing");
+  CHECK(t.encoder == "attention");
+  CHECK(t.neighbours == 8);
+  CHECK(t.observation == "timing");
+  CHECK(t.reward_delay_per_s == 0.001);
+  CHECK(t.precision == "bf16");
+  CHECK(t.lr == d.lr);
+  CHECK(t.envs == d.envs);
+  CHECK_THROWS_WITH_AS(train::preset_config("fastest"), "--preset: unknown preset \"fastest\" (expected default, paper or timing)",
+                       core::InputError);
+}

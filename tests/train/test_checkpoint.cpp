@@ -42,6 +42,16 @@ train::TrainConfig small_config(int64_t iterations) {
   return c;
 }
 
+// the InputError a training run stops with, "" when it runs
+std::string training_error(const train::TrainConfig& c, const std::string& dir) {
+  try {
+    train::run_training(c, dir, false, true);
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 std::string error_loading(const std::string& path) {
   try {
     train::load_checkpoint(path);
@@ -225,12 +235,7 @@ TEST_CASE("--init starts from a checkpoint's policy; a network of another shape 
   std::string f = b + "/wide.json";
   core::write_file_atomic(f, core::scenario_to_json(wide));
   c.scenario = f;
-  std::string msg;
-  try {
-    train::run_training(c, tmpdir("ic"), false, true);
-  } catch (const core::InputError& e) {
-    msg = e.what();
-  }
+  std::string msg = training_error(c, tmpdir("ic"));
   CHECK(msg.find("--init: its network is paper encoder, 6 + 24 inputs (paper observation), encoder width 32, "
                  "hidden 256; this run's (scenario case2) is paper encoder, 6 + 32 inputs") != std::string::npos);
   fs::remove_all(a);
@@ -395,12 +400,7 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
   // a paper-encoder run cannot resume or warm-start from it
   auto paper = small_config(3);
   paper.init = a + "/ckpt_last.bin";
-  std::string msg;
-  try {
-    train::run_training(paper, tmpdir("att3"), false, true);
-  } catch (const core::InputError& e) {
-    msg = e.what();
-  }
+  std::string msg = training_error(paper, tmpdir("att3"));
   CHECK(msg.find("--init: its network is attention encoder (2 x 8 heads), 6 + 48 inputs") != std::string::npos);
 
   // the exported tensors, as the README's PyTorch module uses them, give airlane's outputs
@@ -488,12 +488,7 @@ TEST_CASE("timing observation: the checkpoint and the export record it, evaluati
 
   auto paper = small_config(1);
   paper.init = a + "/ckpt_last.bin";
-  std::string msg;
-  try {
-    train::run_training(paper, tmpdir("tim2"), false, true);
-  } catch (const core::InputError& e) {
-    msg = e.what();
-  }
+  std::string msg = training_error(paper, tmpdir("tim2"));
   CHECK(msg.find("(timing observation)") != std::string::npos);
   CHECK(msg.find("(paper observation)") != std::string::npos);
 

@@ -13,7 +13,7 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales, observation;
+    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales, observation, select;
     std::vector<std::string> scenarios;
     int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
@@ -59,6 +59,10 @@ void add_train(CLI::App& app) {
   c->add_option("--arrival-scales", o->arrival_scales,
                 "train each sector at each of these inter-arrival multipliers too, e.g. 1,0.8,0.6,0.5 (< 1: denser; "
                 "the config key arrival_scales)");
+  c->add_option("--select", o->select,
+                "mean (default) | worst: the best checkpoint by the mean over the sectors evaluated (arrival "
+                "scales, several sectors, held-out generated ones) or by the worst of them")
+      ->check(CLI::IsMember({"mean", "worst"}));
   c->add_option("--init", o->init, "warm start from this checkpoint's policy (e.g. fine-tune a generalist)");
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
@@ -85,6 +89,7 @@ void add_train(CLI::App& app) {
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
     if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;
     if (!o->init.empty()) cfg.init = o->init;
+    if (!o->select.empty()) cfg.select = o->select;
     if (!o->arrival_scales.empty()) {
       core::parse_arrival_scales(o->arrival_scales, "--arrival-scales");
       cfg.arrival_scales = o->arrival_scales;

@@ -111,6 +111,9 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   if (c.precision != "fp32" && c.precision != "bf16" && c.precision != "eigen") {
     throw core::InputError(fmt::format("{}: precision: expected fp32, bf16 or eigen, got \"{}\"", source, c.precision));
   }
+  if (c.select != "mean" && c.select != "worst") {
+    throw core::InputError(fmt::format("{}: select: expected mean or worst, got \"{}\"", source, c.select));
+  }
   if (!c.family.empty() && c.family != "generated") {
     throw core::InputError(fmt::format("{}: family: expected \"generated\" or \"\", got \"{}\"", source, c.family));
   }

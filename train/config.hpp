@@ -52,6 +52,9 @@ struct TrainConfig {
   // "1,0.8,0.6": every sector is trained on at each of these inter-arrival multipliers (one
   // sector each, core::scale_arrivals; < 1 is denser traffic); "" = at its own rate only
   std::string arrival_scales;
+  // how a policy's scores on several sectors (arrival scales, sectors, held-out generated ones) make
+  // its selection score: "mean" over them, or the "worst" one (what a capacity figure depends on)
+  std::string select = "mean";
 };
 
 // every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
@@ -68,7 +71,8 @@ struct TrainConfig {
   X(reward_delay_per_s, reward_delay_per_s) X(init, init) \
   X(family, family) X(family_file, family_file) X(family_sectors, family_sectors) X(family_redraw, family_redraw) \
   X(family_eval_sectors, family_eval_sectors) X(encoder, encoder) X(enc_dim, enc_dim) X(heads, heads) \
-  X(head_dim, head_dim) X(neighbours, neighbours) X(observation, observation) X(arrival_scales, arrival_scales)
+  X(head_dim, head_dim) X(neighbours, neighbours) X(observation, observation) X(arrival_scales, arrival_scales) \
+  X(select, select)
 
 // "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
 TrainConfig preset_config(const std::string& name);

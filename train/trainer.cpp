@@ -37,7 +37,7 @@ SelectionScore selection_score(const core::Sector& sec, Policy& pol, const Train
 
 SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, Policy& pol, const TrainConfig& cfg,
                                double best_so_far) {
-  // per sector, then the mean over sectors (each sector's episodes split evenly)
+  // per sector, then the mean over sectors or the worst sector (each sector's episodes split evenly)
   const int n_sec = int(sectors.size());
   const int screen = std::max(16, cfg.eval_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
   auto score_of = [](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
@@ -55,11 +55,19 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
     s.confirmed = confirmed;
     return s;
   };
-  auto mean_of = [&](const std::vector<SelectionScore>& v, bool confirmed) {
+  const bool worst = cfg.select == "worst";
+  auto combine = [&](const std::vector<SelectionScore>& v, bool confirmed) {
     SelectionScore m;
-    for (const auto& s : v) {
-      m.goals += s.goals / n_sec, m.los_pairs += s.los_pairs / n_sec, m.delay_s += s.delay_s / n_sec;
-      m.score += s.score / n_sec, m.episodes += s.episodes;
+    if (worst) {
+      // the lowest-scoring sector's figures (the first of equals), over all sectors' episodes
+      m = *std::min_element(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.score < b.score; });
+      m.episodes = 0;
+      for (const auto& s : v) m.episodes += s.episodes;
+    } else {
+      for (const auto& s : v) {
+        m.goals += s.goals / n_sec, m.los_pairs += s.los_pairs / n_sec, m.delay_s += s.delay_s / n_sec;
+        m.score += s.score / n_sec, m.episodes += s.episodes;
+      }
     }
     m.confirmed = confirmed;
     return m;
@@ -71,7 +79,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
     eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.eval_episodes : screen, cfg.seed + kScreenSeed, true, cfg.threads);
     per[k] = score_of(eps[k], false);
   }
-  SelectionScore s = mean_of(per, false);
+  SelectionScore s = combine(per, false);
   if (s.score < best_so_far || cfg.confirm_episodes <= 0) return s;
   for (int k = 0; k < n_sec; ++k) {
     auto more = evaluate_policy(*sectors[k], pol, one ? cfg.confirm_episodes : confirm, cfg.seed + kConfirmSeed, true,
@@ -79,7 +87,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
     eps[k].insert(eps[k].end(), more.begin(), more.end());
     per[k] = score_of(eps[k], true);
   }
-  SelectionScore c = mean_of(per, true);
+  SelectionScore c = combine(per, true);
   // the logged evaluation stays the screening's, comparable across iterations
   c.goals = s.goals, c.los_pairs = s.los_pairs, c.delay_s = s.delay_s;
   return c;

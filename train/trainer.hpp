@@ -26,7 +26,7 @@ struct SelectionScore {
 inline constexpr uint64_t kScreenSeed = 1000003, kConfirmSeed = 2000003;
 SelectionScore selection_score(const core::Sector& sec, Policy& pol, const TrainConfig& cfg, double best_so_far);
 // the same over several sectors: each gets eval_episodes / n (confirm_episodes / n) episodes, at least
-// 16; the scores are the means over sectors
+// 16; the scores are the means over sectors, or (cfg.select "worst") the lowest-scoring sector's
 SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, Policy& pol, const TrainConfig& cfg,
                                double best_so_far);
 

@@ -294,6 +294,39 @@ TEST_CASE("the best checkpoint's score is over the screening and the confirmatio
   fs::remove_all(d);
 }
 
+TEST_CASE("select worst scores several sectors by the lowest-scoring one, select mean by their mean") {
+  std::string d = tmpdir("select");
+  auto cfg = small_config(1);
+  REQUIRE(train::run_training(cfg, d, false, true).exit_code == 0);
+  auto lp = train::load_policy(d + "/ckpt_best.bin", 2);
+  // case2 at two densities, as --arrival-scales 1,0.4 trains and selects on them
+  core::Scenario sc = core::load_scenario("case2");
+  core::Sector easy = core::build_sector(sc), dense = core::build_sector(core::scale_arrivals(sc, 0.4));
+  std::vector<const core::Sector*> both = {&easy, &dense};
+  // one sector on its own, with the episodes each of the two gets: max(16, n / 2)
+  auto alone = [&](const core::Sector& s) {
+    auto c = cfg;
+    c.eval_episodes = std::max(16, cfg.eval_episodes / 2), c.confirm_episodes = std::max(16, cfg.confirm_episodes / 2);
+    return train::selection_score(s, *lp.policy, c, -1e300);
+  };
+  train::SelectionScore a = alone(easy), b = alone(dense);
+  REQUIRE(a.score != b.score);  // the densities differ for this barely trained policy
+  const train::SelectionScore& low = a.score < b.score ? a : b;
+  cfg.select = "worst";
+  train::SelectionScore w = train::selection_score(both, *lp.policy, cfg, -1e300);
+  CHECK(w.confirmed);
+  CHECK(w.score == low.score);
+  CHECK(w.episodes == a.episodes + b.episodes);
+  cfg.select = "mean";
+  train::SelectionScore m = train::selection_score(both, *lp.policy, cfg, -1e300);
+  CHECK(m.score == doctest::Approx((a.score + b.score) / 2).epsilon(1e-12));
+  CHECK(m.score > w.score);
+  // a bad value names the field
+  CHECK_THROWS_WITH_AS(train::apply_config(cfg, nlohmann::json{{"select", "best"}}, "cfg.json"),
+                       doctest::Contains("cfg.json: select: expected mean or worst, got \"best\""), core::InputError);
+  fs::remove_all(d);
+}
+
 TEST_CASE("every corruption class gets its own clear error") {
   std::string d = tmpdir("corrupt");
   REQUIRE(train::run_training(small_config(1), d, false, true).exit_code == 0);

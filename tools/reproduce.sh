@@ -28,12 +28,22 @@ mkdir -p runs docs/results
 if [ "$set_name" = timing ]; then
   tim=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001 --observation timing)
   for seed in 1 2 3; do run "tim-case1-dense-seed$seed" 15 -- --scenario case1-dense --seed "$seed" "${tim[@]}"; done
-  run tim-case1-rates-seed1 10 -- --scenario case1 --arrival-scales 1,0.8,0.6,0.5 --seed 1 "${tim[@]}"
-  run tim-case2-rates-seed1 8 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed 1 "${tim[@]}"
-  for c in case1 case2; do
-    "$bin" capacity --scenario "$c" --policy "runs/tim-$c-rates-seed1/ckpt_best.bin" --baseline rule --baseline hold \
-      --episodes 200 --seed 2024 --json -o "docs/results/capacity-$c-timing.svg" > "docs/results/capacity-$c-timing.json"
+  # capacity: trained across densities, three seeds each; seed 1 beside both baselines
+  for seed in 1 2 3; do
+    run "tim-case1-rates-seed$seed" 10 -- --scenario case1 --arrival-scales 1,0.8,0.6,0.5 --seed "$seed" "${tim[@]}"
+    run "tim-case2-rates-seed$seed" 8 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed "$seed" "${tim[@]}"
+    suffix="-seed$seed" hold=()
+    if [ "$seed" = 1 ]; then suffix="" hold=(--baseline hold); fi
+    for c in case1 case2; do
+      "$bin" capacity --scenario "$c" --policy "runs/tim-$c-rates-seed$seed/ckpt_best.bin" --baseline rule "${hold[@]}" \
+        --episodes 200 --seed 2024 --json -o "docs/results/capacity-$c-timing$suffix.svg" \
+        > "docs/results/capacity-$c-timing$suffix.json"
+    done
   done
+  # case2 selected on its densest traffic instead of the mean over densities
+  run tim-case2-worst-seed1 15 -- --scenario case2 --arrival-scales 1,0.6,0.5,0.4 --select worst --seed 1 "${tim[@]}"
+  "$bin" capacity --scenario case2 --policy runs/tim-case2-worst-seed1/ckpt_best.bin --baseline rule --baseline hold \
+    --episodes 200 --seed 2024 --json -o docs/results/capacity-case2-worst.svg > docs/results/capacity-case2-worst.json
   # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5
   for seed in 1 2 3; do
     run "tim-case1-2.5min-seed$seed" 2.5 -- --scenario case1 --seed "$seed" "${tim[@]}"
@@ -46,6 +56,8 @@ if [ "$set_name" = timing ]; then
   done > docs/results/tim-generalist/zero-shot.jsonl
   "$bin" eval --policy runs/tim-generalist/ckpt_best.bin --generated 20 --episodes 200 --seed 2024 \
     > docs/results/tim-generalist/generated20.txt
+  # the generalist fine-tuned on case1-dense
+  run tim-gen-init-case1-dense 15 -- --scenario case1-dense --init runs/tim-generalist/ckpt_best.bin --seed 1 "${tim[@]}"
   exit 0
 fi
 if [ "$set_name" = attention ]; then

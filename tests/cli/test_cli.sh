@@ -130,6 +130,11 @@ grep -q "3 neighbours, timing observation" "$tmp/tim.log" || { echo "FAIL: the b
   || { echo "FAIL: sim with a timing policy"; fail=1; }
 awk -F, 'NR > 1 && $18 != 0 && $18 != 0.15 { n++ } END { exit !(n > 0) }' "$tmp/tim_pol.csv" \
   || { echo "FAIL: sim did not observe with the policy's timing observation"; fail=1; }
+# --select: a bad value is refused; the choice is kept in the run's config
+expect 2 "--select" -- "$bin" train --select best --out "$tmp/x"
+"$bin" train --scenario case2 --arrival-scales 1,0.5 --select worst --envs 16 --iterations 1 --out "$tmp/sel" > /dev/null \
+  || { echo "FAIL: training with --select worst"; fail=1; }
+grep -q '"select": "worst"' "$tmp/sel/config.json" || { echo "FAIL: config.json keeps select"; fail=1; }
 head -c 1000 "$tmp/run/ckpt_last.bin" > "$tmp/trunc.bin"
 expect 2 "truncated or padded" -- "$bin" eval --policy "$tmp/trunc.bin" --episodes 1
 

@@ -45,7 +45,7 @@ if [ "$set_name" = timing ]; then
   "$bin" capacity --scenario case2 --policy runs/tim-case2-worst-seed1/ckpt_best.bin --baseline rule --baseline hold \
     --episodes 200 --seed 2024 --json -o docs/results/capacity-case2-worst.svg > docs/results/capacity-case2-worst.json
   # case2 with a smaller delay weight (0.0003), its capacity on a held-out seed (7) and on 2024
-  for seed in 1 3; do
+  for seed in 1 2 3; do
     run "tim-case2-rates-d3-seed$seed" 8 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed "$seed" \
       --encoder attention --neighbours 8 --precision bf16 --reward-delay 0.0003 --observation timing
     for s in 7 2024; do

@@ -18,6 +18,9 @@ struct StepRate {
 StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
                       uint64_t seed);
 
+// FLOPs per sample of the paper's network (multiply-adds x 2): forward; forward + backward
+inline constexpr double kForwardFlop = 154e3, kUpdateFlop = 458e3;
+
 struct LearnerRates {
   double inference_samples_per_s = 0;
   double update_samples_per_s = 0;  // forward + backward + Adam, one epoch

@@ -15,9 +15,8 @@
 
 namespace airlane::tools {
 
-namespace {
-constexpr double kForwardFlop = 154e3, kUpdateFlop = 458e3;  // per sample, the paper's network
-}
+using bench::kForwardFlop;
+using bench::kUpdateFlop;
 
 void add_bench(CLI::App& app) {
   struct Opts {

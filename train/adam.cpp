@@ -10,17 +10,21 @@ double global_norm(const float* g, std::size_t n) {
   return std::sqrt(s);
 }
 
-double clip_global_norm(float* g, std::size_t n, double max_norm) {
-  double norm = global_norm(g, n);
+void clip_to_norm(float* g, std::size_t n, double norm, double max_norm) {
   double coef = max_norm / (norm + 1e-6);
   if (coef < 1.0) {
     float c = float(coef);
     for (std::size_t i = 0; i < n; ++i) g[i] *= c;
   }
+}
+
+double clip_global_norm(float* g, std::size_t n, double max_norm) {
+  double norm = global_norm(g, n);
+  clip_to_norm(g, n, norm, max_norm);
   return norm;
 }
 
-void adam_step(const AdamConfig& cfg, AdamState& st, float* p, const float* g, std::size_t n, float lr) {
+void adam_step(const AdamConfig& cfg, AdamState& st, float* p, const float* g, std::size_t n, float lr, int threads) {
   st.t++;
   const float b1 = cfg.beta1, b2 = cfg.beta2;
   const float bc1 = 1.0f - float(std::pow(double(b1), double(st.t)));
@@ -28,7 +32,9 @@ void adam_step(const AdamConfig& cfg, AdamState& st, float* p, const float* g, s
   const float step = lr / bc1, inv_sqrt_bc2 = 1.0f / std::sqrt(bc2);
   float* m = st.m.data();
   float* v = st.v.data();
-  for (std::size_t i = 0; i < n; ++i) {
+  const std::ptrdiff_t N = std::ptrdiff_t(n);
+#pragma omp parallel for simd schedule(static) num_threads(threads) if (threads > 1)
+  for (std::ptrdiff_t i = 0; i < N; ++i) {
     m[i] = b1 * m[i] + (1.0f - b1) * g[i];
     v[i] = b2 * v[i] + (1.0f - b2) * g[i] * g[i];
     p[i] -= step * m[i] / (std::sqrt(v[i]) * inv_sqrt_bc2 + cfg.eps);

@@ -25,7 +25,11 @@ double global_norm(const float* g, std::size_t n);
 // scales g so its global norm is at most max_norm (torch.nn.utils.clip_grad_norm_: factor
 // max_norm / (norm + 1e-6), never above 1); returns the norm before clipping
 double clip_global_norm(float* g, std::size_t n, double max_norm);
-// one Adam step with learning rate lr (overrides cfg.lr, for schedules)
-void adam_step(const AdamConfig& cfg, AdamState& st, float* params, const float* g, std::size_t n, float lr);
+// the same with the norm already computed (global_norm(g, n)): the learner checks it first
+void clip_to_norm(float* g, std::size_t n, double norm, double max_norm);
+// one Adam step with learning rate lr (overrides cfg.lr, for schedules), on `threads` threads
+// (elementwise: the same bits on any number)
+void adam_step(const AdamConfig& cfg, AdamState& st, float* params, const float* g, std::size_t n, float lr,
+               int threads = 1);
 
 }  // namespace airlane::train

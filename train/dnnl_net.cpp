@@ -41,7 +41,8 @@ void to_bf16(const float* src, uint16_t* dst, std::size_t n) {
 }
 
 // one matmul dst (M x N) = src (M x K) . wei (K x N) [+ bias] [relu] [+= dst]; operands are views
-// with strides, their data pointers set per call
+// with strides, their data pointers set per call; dst is fp32 unless `out` says bf16 (rounded to
+// nearest even, as to_bf16)
 struct Mm {
   dnnl::matmul prim;
   memory src, wei, bias, dst, scratch;
@@ -50,9 +51,9 @@ struct Mm {
 
   Mm() = default;
   Mm(memory::dim m, memory::dim k, memory::dim n, memory::dims src_strides, memory::dims wei_strides, dt in, bool with_bias,
-     bool relu, bool accumulate, std::vector<uint8_t>& scratchpad) {
+     bool relu, bool accumulate, std::vector<uint8_t>& scratchpad, dt out = dt::f32) {
     const auto& eng = cpu_engine();
-    memory::desc src_md({m, k}, in, src_strides), wei_md({k, n}, in, wei_strides), dst_md({m, n}, dt::f32, {n, 1}),
+    memory::desc src_md({m, k}, in, src_strides), wei_md({k, n}, in, wei_strides), dst_md({m, n}, out, {n, 1}),
         bias_md({1, n}, dt::f32, {n, 1});
     dnnl::post_ops po;
     if (accumulate) po.append_sum(1.0f);
@@ -78,7 +79,7 @@ struct Mm {
     scratch = memory(sp, eng, DNNL_MEMORY_NONE);
     args[DNNL_ARG_SCRATCHPAD] = scratch;
   }
-  void run(dnnl::stream& s, const void* x, const void* w, const float* b, float* y, void* sp) {
+  void run(dnnl::stream& s, const void* x, const void* w, const float* b, void* y, void* sp) {
     src.set_data_handle(const_cast<void*>(x));
     wei.set_data_handle(const_cast<void*>(w));
     if (b) bias.set_data_handle(const_cast<float*>(b));
@@ -92,8 +93,8 @@ struct Mm {
 struct Act {
   std::vector<float> f;
   std::vector<uint16_t> b;
-  void resize(std::size_t n, bool bf16) {
-    f.assign(n, 0.0f);
+  void resize(std::size_t n, bool bf16, bool with_f32 = true) {
+    if (with_f32) f.assign(n, 0.0f);
     if (bf16) b.assign(n, 0);
   }
   const void* mm(bool bf16) {  // the matmul operand, rounded to bf16 when asked
@@ -116,8 +117,10 @@ struct DnnlNet::Impl {
   // parameter offsets (train/mlp.hpp layout)
   std::size_t enc_w, enc_b, fc1_w, fc1_b, fc2_w, fc2_b, head_w, head_b;
   const float* p = nullptr;
-  std::vector<uint16_t> pb;  // bf16 copy of the parameters
-  Act x, z, h1, h2, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
+  std::vector<uint16_t> pb;        // bf16 copy of the parameters
+  const uint16_t* pbp = nullptr;   // the bf16 parameters in use: pb, or a shared copy
+  Act x, z, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
+  Act h1, h2;  // hidden activations: in bf16 mode the matmuls write only their bf16 copies
   std::vector<float> e, out, d_z;            // only ever matmul outputs: fp32
   MatX<float> xc;                            // attention: the chunk column-major, for Eigen
   Workspace<float> aws;                      // attention: its activations
@@ -142,8 +145,8 @@ struct DnnlNet::Impl {
     x.resize(std::size_t(m) * I, bf16);
     e.assign(std::size_t(m) * EN, 0.0f);
     z.resize(std::size_t(m) * Z, bf16);
-    h1.resize(std::size_t(m) * H, bf16);
-    h2.resize(std::size_t(m) * H, bf16);
+    h1.resize(std::size_t(m) * H, bf16, !bf16);
+    h2.resize(std::size_t(m) * H, bf16, !bf16);
     d_out.resize(std::size_t(m) * O, bf16);
     d_h2.resize(std::size_t(m) * H, bf16);
     d_h1.resize(std::size_t(m) * H, bf16);
@@ -155,8 +158,8 @@ struct DnnlNet::Impl {
     auto& sp = scratchpad;
     // forward: weights [out, in] row-major are (in x out) views with strides {1, in}
     if (!attention) f_enc = Mm(m, NB, EN, {I, 1}, {1, NB}, in, true, true, false, sp);
-    f_fc1 = Mm(m, Z, H, {Z, 1}, {1, Z}, in, true, true, false, sp);
-    f_fc2 = Mm(m, H, H, {H, 1}, {1, H}, in, true, true, false, sp);
+    f_fc1 = Mm(m, Z, H, {Z, 1}, {1, Z}, in, true, true, false, sp, in);
+    f_fc2 = Mm(m, H, H, {H, 1}, {1, H}, in, true, true, false, sp, in);
     f_head = Mm(m, H, O, {H, 1}, {1, H}, in, true, false, false, sp);
     // backward: parameter gradients accumulate (sum post-op); activation gradients overwrite
     g_head = Mm(O, m, H, {1, O}, {H, 1}, in, false, false, true, sp);
@@ -168,7 +171,8 @@ struct DnnlNet::Impl {
     if (!attention) g_enc = Mm(EN, m, NB, {1, EN}, {I, 1}, in, false, false, true, sp);
   }
 
-  const void* w(std::size_t off) const { return bf16 ? static_cast<const void*>(pb.data() + off) : p + off; }
+  void* hidden(Act& h) { return bf16 ? static_cast<void*>(h.b.data()) : h.f.data(); }
+  const void* w(std::size_t off) const { return bf16 ? static_cast<const void*>(pbp + off) : p + off; }
   // x + column offset, in the matmul's element type (the neighbour block starts at column own)
   const void* x_at(const void* base, std::size_t col) const {
     return bf16 ? static_cast<const void*>(static_cast<const uint16_t*>(base) + col)
@@ -194,9 +198,9 @@ struct DnnlNet::Impl {
       std::memcpy(z.f.data() + std::size_t(r) * Z, x.f.data() + std::size_t(r) * I, sizeof(float) * s.own);
       std::memcpy(z.f.data() + std::size_t(r) * Z + s.own, e.data() + std::size_t(r) * EN, sizeof(float) * EN);
     }
-    f_fc1.run(stream, z.mm(bf16), w(fc1_w), p + fc1_b, h1.f.data(), sp);
-    f_fc2.run(stream, h1.mm(bf16), w(fc2_w), p + fc2_b, h2.f.data(), sp);
-    f_head.run(stream, h2.mm(bf16), w(head_w), p + head_b, out.data(), sp);
+    f_fc1.run(stream, z.mm(bf16), w(fc1_w), p + fc1_b, hidden(h1), sp);
+    f_fc2.run(stream, h1.last(bf16), w(fc2_w), p + fc2_b, hidden(h2), sp);
+    f_head.run(stream, h2.last(bf16), w(head_w), p + head_b, out.data(), sp);
     std::memcpy(y, out.data(), sizeof(float) * std::size_t(n) * O);
   }
 
@@ -205,12 +209,22 @@ struct DnnlNet::Impl {
     std::memcpy(d_out.f.data(), dy, sizeof(float) * std::size_t(n) * O);
     std::fill(d_out.f.begin() + std::size_t(n) * O, d_out.f.end(), 0.0f);  // padding rows add nothing
     void* sp = scratchpad.data();
-    auto colsum = [&](const float* d, int cols, float* gb) {
+    auto colsum = [n](const float* __restrict d, int cols, float* __restrict gb) {
       for (int r = 0; r < n; ++r)
         for (int c = 0; c < cols; ++c) gb[c] += d[std::size_t(r) * cols + c];
     };
-    auto relu_gate = [&](std::vector<float>& d, const std::vector<float>& act) {
-      for (std::size_t i = 0; i < d.size(); ++i) d[i] = act[i] > 0.0f ? d[i] : 0.0f;
+    // the activation is > 0 exactly where the pre-activation was (a positive float rounds to a
+    // positive bf16); restrict: the buffers never alias, so the select vectorizes
+    auto relu_gate = [this](std::vector<float>& d, const Act& act) {
+      float* __restrict dp = d.data();
+      const std::size_t n_i = d.size();
+      if (bf16) {
+        const int16_t* __restrict ab = reinterpret_cast<const int16_t*>(act.b.data());
+        for (std::size_t i = 0; i < n_i; ++i) dp[i] = ab[i] > 0 ? dp[i] : 0.0f;
+      } else {
+        const float* __restrict af = act.f.data();
+        for (std::size_t i = 0; i < n_i; ++i) dp[i] = af[i] > 0.0f ? dp[i] : 0.0f;
+      }
     };
     // heads
     const void* dom = d_out.mm(bf16);
@@ -218,13 +232,13 @@ struct DnnlNet::Impl {
     colsum(d_out.f.data(), O, g + head_b);
     // fc2 (ReLU gate: the activation is > 0 exactly where the pre-activation was)
     b_h2.run(stream, dom, w(head_w), nullptr, d_h2.f.data(), sp);
-    relu_gate(d_h2.f, h2.f);
+    relu_gate(d_h2.f, h2);
     const void* dh2 = d_h2.mm(bf16);
     g_fc2.run(stream, dh2, h1.last(bf16), nullptr, g + fc2_w, sp);
     colsum(d_h2.f.data(), H, g + fc2_b);
     // fc1
     b_h1.run(stream, dh2, w(fc2_w), nullptr, d_h1.f.data(), sp);
-    relu_gate(d_h1.f, h1.f);
+    relu_gate(d_h1.f, h1);
     const void* dh1 = d_h1.mm(bf16);
     g_fc1.run(stream, dh1, z.last(bf16), nullptr, g + fc1_w, sp);
     colsum(d_h1.f.data(), H, g + fc1_b);
@@ -236,11 +250,16 @@ struct DnnlNet::Impl {
       attention_backward<float>(s, p, xc, aws, n, g);
       return;
     }
-    for (int r = 0; r < M; ++r)
-      for (int c = 0; c < EN; ++c) {
-        std::size_t k = std::size_t(r) * EN + c;
-        d_e.f[k] = e[k] > 0.0f ? d_z[std::size_t(r) * Z + s.own + c] : 0.0f;
-      }
+    {
+      float* __restrict de = d_e.f.data();
+      const float* __restrict ep = e.data();
+      const float* __restrict dz = d_z.data() + s.own;
+      for (int r = 0; r < M; ++r)
+        for (int c = 0; c < EN; ++c) {
+          std::size_t k = std::size_t(r) * EN + c;
+          de[k] = ep[k] > 0.0f ? dz[std::size_t(r) * Z + c] : 0.0f;
+        }
+    }
     g_enc.run(stream, d_e.mm(bf16), x_at(x.last(bf16), s.own), nullptr, g + enc_w, sp);
     colsum(d_e.f.data(), EN, g + enc_b);
   }
@@ -251,10 +270,14 @@ DnnlNet::~DnnlNet() = default;
 DnnlNet::DnnlNet(DnnlNet&&) noexcept = default;
 DnnlNet& DnnlNet::operator=(DnnlNet&&) noexcept = default;
 int DnnlNet::rows() const { return impl_->M; }
+const uint16_t* DnnlNet::rounded() const { return impl_->pbp; }
 
-void DnnlNet::set_params(const float* params) {
-  impl_->p = params;
-  if (impl_->bf16) to_bf16(params, impl_->pb.data(), impl_->pb.size());
+void DnnlNet::set_params(const float* params, const uint16_t* rounded) {
+  Impl& m = *impl_;
+  m.p = params;
+  if (!m.bf16) return;
+  if (!rounded) to_bf16(params, m.pb.data(), m.pb.size());
+  m.pbp = rounded ? rounded : m.pb.data();
 }
 
 void DnnlNet::forward(const float* x, int n, float* out) { impl_->forward(x, n, out); }

@@ -33,8 +33,11 @@ class DnnlNet {
   DnnlNet(DnnlNet&&) noexcept;
   DnnlNet& operator=(DnnlNet&&) noexcept;
   int rows() const;
-  // the parameters the next calls use (train/mlp.hpp layout); bf16 rounds a copy of the weights
-  void set_params(const float* params);
+  // the parameters the next calls use (train/mlp.hpp layout); bf16 rounds a copy of the weights,
+  // or uses `rounded` (another net's rounded() of the same parameters, on the same thread: the
+  // copy stays in that core's cache) when given
+  void set_params(const float* params, const uint16_t* rounded = nullptr);
+  const uint16_t* rounded() const;  // bf16: the rounded parameters in use (nullptr in fp32)
   // out (rows x 4, row-major) = network(x), x (n x inputs, row-major, n <= rows; rows beyond n
   // are computed on zeros and not written)
   void forward(const float* x, int n, float* out);

@@ -268,9 +268,11 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
       {
         if (DnnlNet* net = pol_.net(omp_get_thread_num())) {
           net->set_params(pol_.params.data());
-          tail_[std::size_t(omp_get_thread_num())].set_params(pol_.params.data());
+          tail_[std::size_t(omp_get_thread_num())].set_params(pol_.params.data(), net->rounded());
         }
-#pragma omp for schedule(static)
+        // dynamic: shards differ in samples and the cores in speed; a shard's result does not depend on
+        // the thread that computes it
+#pragma omp for schedule(dynamic, 1)
         for (int j = 0; j < local_; ++j) shard_gradient(ro, j, mb, n_mb, cfg, ppo);
       }
       reduce_gradient();
@@ -284,8 +286,9 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
         us.nonfinite = "gradient";
         return us;
       }
-      us.grad_norm += clip_global_norm(grad_.data(), P, cfg.max_grad_norm);
-      adam_step(cfg.adam, adam, pol_.params.data(), grad_.data(), P, lr);
+      clip_to_norm(grad_.data(), P, norm, cfg.max_grad_norm);
+      us.grad_norm += norm;
+      adam_step(cfg.adam, adam, pol_.params.data(), grad_.data(), P, lr, T);
       us.minibatches++;
     }
   }

@@ -270,6 +270,28 @@ TEST_CASE("global-norm clipping") {
   float h[2] = {0.3f, 0.4f};
   clip_global_norm(h, 2, 1.0);
   CHECK(h[0] == 0.3f);  // below the limit: untouched
+  float k[2] = {3, 4};
+  clip_to_norm(k, 2, 5.0, 1.0);  // the norm given: the same scaling
+  CHECK(k[0] == g[0]);
+  CHECK(k[1] == g[1]);
+}
+
+TEST_CASE("Adam on two threads gives the bits of one") {
+  const std::size_t n = 10007;  // not a multiple of any vector width or block
+  std::vector<float> p1(n), g(n);
+  for (std::size_t i = 0; i < n; ++i) p1[i] = float(std::sin(double(i))), g[i] = float(std::cos(0.3 * double(i)));
+  std::vector<float> p2 = p1;
+  AdamConfig cfg;
+  AdamState a, b;
+  a.resize(n), b.resize(n);
+  for (int k = 0; k < 3; ++k) {
+    adam_step(cfg, a, p1.data(), g.data(), n, 1e-3f, 1);
+    adam_step(cfg, b, p2.data(), g.data(), n, 1e-3f, 2);
+  }
+  CHECK(p1 == p2);
+  CHECK(a.m == b.m);
+  CHECK(a.v == b.v);
+  CHECK(p1[1] != doctest::Approx(std::sin(1.0)));  // it moved
 }
 
 TEST_CASE("GAE and Monte-Carlo returns against a plain per-trajectory loop") {

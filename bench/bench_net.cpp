@@ -1,0 +1,70 @@
+// Google Benchmark: one DnnlNet (the paper's network) on one thread, as each learner or policy
+// thread runs it, per chunk size and precision; items = samples. It is how the chunk size
+// (kDnnlRows) was chosen: too few rows and the per-call costs dominate, too many and a chunk's
+// activations leave L2.
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <cmath>
+#include <vector>
+
+#include "bench/rates.hpp"
+#include "train/dnnl_net.hpp"
+
+using namespace airlane;
+using namespace airlane::train;
+
+namespace {
+
+using bench::kForwardFlop;
+using bench::kUpdateFlop;
+
+struct Net {
+  NetShape s;
+  std::vector<float> params, x, d, out, grad;
+  DnnlNet net;
+  Net(Precision p, int rows) : net(s, p, rows) {
+    params.resize(ParamLayout(s).total);
+    init_params(s, params.data(), 3);
+    x.resize(std::size_t(rows) * s.inputs());
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(std::sin(double(i)));
+    d.assign(std::size_t(rows) * s.outputs(), 1e-3f);
+    out.resize(d.size());
+    grad.assign(params.size(), 0.0f);
+    net.set_params(params.data());
+  }
+};
+
+void BM_Forward(benchmark::State& st, Precision p) {
+  omp_set_num_threads(1);
+  const int rows = int(st.range(0));
+  Net n(p, rows);
+  for (auto _ : st) {
+    n.net.forward(n.x.data(), rows, n.out.data());
+    benchmark::DoNotOptimize(n.out.data());
+  }
+  st.SetItemsProcessed(int64_t(rows) * st.iterations());
+  st.counters["GFLOP/s"] = benchmark::Counter(double(rows) * kForwardFlop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_ForwardBackward(benchmark::State& st, Precision p) {
+  omp_set_num_threads(1);
+  const int rows = int(st.range(0));
+  Net n(p, rows);
+  for (auto _ : st) {
+    n.net.forward(n.x.data(), rows, n.out.data());
+    n.net.backward(n.d.data(), rows, n.grad.data());
+    benchmark::DoNotOptimize(n.grad.data());
+  }
+  st.SetItemsProcessed(int64_t(rows) * st.iterations());
+  st.counters["GFLOP/s"] = benchmark::Counter(double(rows) * kUpdateFlop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_Forward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Forward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ForwardBackward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();

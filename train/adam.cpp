@@ -1,12 +1,30 @@
 #include "train/adam.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace airlane::train {
 
-double global_norm(const float* g, std::size_t n) {
+double global_norm(const float* g, std::size_t n, int threads) {
+  // fixed parts, each summed over 8 interleaved accumulators, then the parts in order: the same
+  // sum on any number of threads, and no single chain of dependent adds
+  constexpr int kParts = 64, kLanes = 8;
+  const std::size_t part = (n + kParts - 1) / kParts;
+  double partial[kParts];
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+  for (int k = 0; k < kParts; ++k) {
+    const std::size_t lo = std::min(n, std::size_t(k) * part), hi = std::min(n, lo + part);
+    double acc[kLanes] = {};
+    std::size_t i = lo;
+    for (; i + kLanes <= hi; i += kLanes)
+      for (int l = 0; l < kLanes; ++l) acc[l] += double(g[i + l]) * double(g[i + l]);
+    for (; i < hi; ++i) acc[0] += double(g[i]) * double(g[i]);
+    double s = 0;
+    for (double a : acc) s += a;
+    partial[k] = s;
+  }
   double s = 0;
-  for (std::size_t i = 0; i < n; ++i) s += double(g[i]) * double(g[i]);
+  for (double p : partial) s += p;
   return std::sqrt(s);
 }
 

@@ -20,8 +20,8 @@ struct AdamState {
   }
 };
 
-// sqrt(sum g^2), accumulated in double
-double global_norm(const float* g, std::size_t n);
+// sqrt(sum g^2), accumulated in double in a fixed order (the same bits on any number of threads)
+double global_norm(const float* g, std::size_t n, int threads = 1);
 // scales g so its global norm is at most max_norm (torch.nn.utils.clip_grad_norm_: factor
 // max_norm / (norm + 1e-6), never above 1); returns the norm before clipping
 double clip_global_norm(float* g, std::size_t n, double max_norm);

@@ -281,7 +281,7 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
         const double* o = stats_.data() + std::size_t(s) * kStepStats;
         us.ppo.add(PpoStats{o[0], o[1], o[2], o[3], o[4], o[5]});
       }
-      double norm = global_norm(grad_.data(), P);
+      double norm = global_norm(grad_.data(), P, T);
       if (!std::isfinite(norm)) {
         us.nonfinite = "gradient";
         return us;

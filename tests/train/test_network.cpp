@@ -276,6 +276,20 @@ TEST_CASE("global-norm clipping") {
   CHECK(k[1] == g[1]);
 }
 
+TEST_CASE("global norm: a long-double reference, the same bits on one and two threads") {
+  for (std::size_t n : {std::size_t(1), std::size_t(63), std::size_t(1000), std::size_t(78755)}) {
+    std::vector<float> g(n);
+    long double ref = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      g[i] = float(std::sin(0.7 * double(i) + 0.1));
+      ref += (long double)g[i] * g[i];
+    }
+    const double one = global_norm(g.data(), n, 1);
+    CHECK(one == doctest::Approx(double(std::sqrt(ref))).epsilon(1e-13));
+    CHECK(global_norm(g.data(), n, 2) == one);
+  }
+}
+
 TEST_CASE("Adam on two threads gives the bits of one") {
   const std::size_t n = 10007;  // not a multiple of any vector width or block
   std::vector<float> p1(n), g(n);

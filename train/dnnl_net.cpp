@@ -118,7 +118,7 @@ struct DnnlNet::Impl {
   std::size_t enc_w, enc_b, fc1_w, fc1_b, fc2_w, fc2_b, head_w, head_b;
   const float* p = nullptr;
   std::vector<uint16_t> pb;        // bf16 copy of the parameters
-  const uint16_t* pbp = nullptr;   // the bf16 parameters in use: pb, or a shared copy
+  const uint16_t* pbp = nullptr;   // the bf16 parameters in use: pb, or another net's (set_params)
   Act x, z, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
   Act h1, h2;  // hidden activations: in bf16 mode the matmuls write only their bf16 copies
   std::vector<float> e, out, d_z;            // only ever matmul outputs: fp32
@@ -213,8 +213,8 @@ struct DnnlNet::Impl {
       for (int r = 0; r < n; ++r)
         for (int c = 0; c < cols; ++c) gb[c] += d[std::size_t(r) * cols + c];
     };
-    // the activation is > 0 exactly where the pre-activation was (a positive float rounds to a
-    // positive bf16); restrict: the buffers never alias, so the select vectorizes
+    // the activation is > 0 exactly where the pre-activation was (rounding to bf16 keeps the sign;
+    // only a denormal could round to zero); restrict: the buffers never alias, so the select vectorizes
     auto relu_gate = [this](std::vector<float>& d, const Act& act) {
       float* __restrict dp = d.data();
       const std::size_t n_i = d.size();

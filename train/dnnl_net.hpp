@@ -5,7 +5,8 @@
 // shards (learner.hpp) give one exact result per seed, shard count and ISA). Primitives and buffers are made once; nothing allocates
 // per call. fp32: fp32 everywhere. bf16: the matmul inputs (activations, weights, gradients of
 // activations) are rounded to bf16, products accumulate in fp32, outputs, parameters and
-// parameter gradients stay fp32 (the standard mixed-precision recipe). The attention encoder
+// parameter gradients stay fp32 (the standard mixed-precision recipe); the two hidden layers'
+// activations exist only in bf16 (their matmuls round them as they write them). The attention encoder
 // (train/mlp.hpp) runs over Eigen in fp32 on the chunk, the trunk (fc1, fc2, heads) on oneDNN.
 #pragma once
 #include <cstdint>

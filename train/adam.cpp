@@ -51,7 +51,7 @@ void adam_step(const AdamConfig& cfg, AdamState& st, float* p, const float* g, s
   float* m = st.m.data();
   float* v = st.v.data();
   const std::ptrdiff_t N = std::ptrdiff_t(n);
-#pragma omp parallel for simd schedule(static) num_threads(threads) if (threads > 1)
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
   for (std::ptrdiff_t i = 0; i < N; ++i) {
     m[i] = b1 * m[i] + (1.0f - b1) * g[i];
     v[i] = b2 * v[i] + (1.0f - b2) * g[i] * g[i];

@@ -35,30 +35,24 @@ struct Net {
   }
 };
 
-void BM_Forward(benchmark::State& st, Precision p) {
+// forward only, or forward + backward (the update's per-sample work without Adam)
+void run(benchmark::State& st, Precision p, bool backward) {
   omp_set_num_threads(1);
   const int rows = int(st.range(0));
   Net n(p, rows);
   for (auto _ : st) {
     n.net.forward(n.x.data(), rows, n.out.data());
+    if (backward) n.net.backward(n.d.data(), rows, n.grad.data());
     benchmark::DoNotOptimize(n.out.data());
-  }
-  st.SetItemsProcessed(int64_t(rows) * st.iterations());
-  st.counters["GFLOP/s"] = benchmark::Counter(double(rows) * kForwardFlop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-}
-
-void BM_ForwardBackward(benchmark::State& st, Precision p) {
-  omp_set_num_threads(1);
-  const int rows = int(st.range(0));
-  Net n(p, rows);
-  for (auto _ : st) {
-    n.net.forward(n.x.data(), rows, n.out.data());
-    n.net.backward(n.d.data(), rows, n.grad.data());
     benchmark::DoNotOptimize(n.grad.data());
   }
   st.SetItemsProcessed(int64_t(rows) * st.iterations());
-  st.counters["GFLOP/s"] = benchmark::Counter(double(rows) * kUpdateFlop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  const double flop = backward ? kUpdateFlop : kForwardFlop;
+  st.counters["GFLOP/s"] = benchmark::Counter(double(rows) * flop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
+
+void BM_Forward(benchmark::State& st, Precision p) { run(st, p, false); }
+void BM_ForwardBackward(benchmark::State& st, Precision p) { run(st, p, true); }
 
 }  // namespace
 

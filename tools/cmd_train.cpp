@@ -17,7 +17,7 @@ void add_train(CLI::App& app) {
     std::vector<std::string> scenarios;
     int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
-    double max_minutes = -1, reward_delay = -1;
+    double max_minutes = -1, reward_delay = -1, reward_los = -1;
     uint64_t seed = 1;
     bool resume = false;
   };
@@ -56,6 +56,10 @@ void add_train(CLI::App& app) {
   c->add_option("--reward-delay", o->reward_delay,
                 "reward per second of delay (the config key reward_delay_per_s; 0 = the scenario's, the paper's: none)")
       ->check(CLI::Range(0.0, 1.0));
+  c->add_option("--reward-los-nm", o->reward_los,
+                "closer than this [nm] is rewarded as a loss of separation (the config key reward_los_nm; 0 = the "
+                "scenario's, 3): above the separation it trains a safety buffer, goals and LOS still count at the separation")
+      ->check(CLI::Range(0.0, 1000.0));
   c->add_option("--arrival-scales", o->arrival_scales,
                 "train each sector at each of these inter-arrival multipliers too, e.g. 1,0.8,0.6,0.5 (< 1: denser; "
                 "the config key arrival_scales)");
@@ -88,6 +92,7 @@ void add_train(CLI::App& app) {
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
     if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;
+    if (o->reward_los >= 0) cfg.reward_los_nm = o->reward_los;
     if (!o->init.empty()) cfg.init = o->init;
     if (!o->select.empty()) cfg.select = o->select;
     if (!o->arrival_scales.empty()) {

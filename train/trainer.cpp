@@ -134,9 +134,16 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// the scenario as trained: the config's reward.delay_per_s when it sets one
+// the scenario as trained: the config's reward.delay_per_s and reward.los_nm when it sets them
 core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
+  if (cfg.reward_los_nm > 0) {
+    if (cfg.reward_los_nm > s.reward_outer_nm) {
+      throw core::InputError(fmt::format("reward_los_nm: expected at most {}'s reward.outer_nm ({} nm), got {}", s.name,
+                                         s.reward_outer_nm, cfg.reward_los_nm));
+    }
+    s.reward_los_nm = cfg.reward_los_nm;
+  }
   if (cfg.neighbours > 0) s.neighbours = cfg.neighbours;
   if (!cfg.observation.empty()) s.observation = core::parse_observation(cfg.observation, "observation");
   return s;
@@ -624,13 +631,20 @@ TrainResult Trainer::run() {
 
 TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool resume, bool quiet) {
   std::error_code ec;
+  const bool fresh = !std::filesystem::exists(out, ec);
   std::filesystem::create_directories(out, ec);
   if (ec) throw core::io_error(out, "cannot create the run directory", ec.value());
   // a run killed mid-write (kill -9) left its temporary behind; the real files are whole
   core::remove_stale_temporaries(out);
-  Trainer t(cfg, out, quiet);
-  if (resume) t.resume();
-  return t.run();
+  try {
+    Trainer t(cfg, out, quiet);
+    if (resume) t.resume();
+    return t.run();
+  } catch (const core::InputError&) {
+    // a bad setting or scenario leaves no empty run directory behind
+    if (fresh && std::filesystem::is_empty(out, ec)) std::filesystem::remove(out, ec);
+    throw;
+  }
 }
 
 }  // namespace airlane::train

@@ -132,6 +132,10 @@ awk -F, 'NR > 1 && $18 != 0 && $18 != 0.15 { n++ } END { exit !(n > 0) }' "$tmp/
   || { echo "FAIL: sim did not observe with the policy's timing observation"; fail=1; }
 # --select: a bad value is refused; the choice is kept in the run's config
 expect 2 "--select" -- "$bin" train --select best --out "$tmp/x"
+expect 2 "reward_los_nm: expected at most case2's reward.outer_nm (10 nm), got 11" -- "$bin" train --scenario case2 --reward-los-nm 11 --out "$tmp/los"
+[ -e "$tmp/los" ] && { echo "FAIL: a refused training left its run directory behind"; fail=1; }
+printf '{"reward_los_nm": 2000}' > "$tmp/los.json"
+expect 2 "$tmp/los.json: reward_los_nm: expected 0 (the scenario's) to 1000, got 2000" -- "$bin" train --config "$tmp/los.json" --out "$tmp/x"
 "$bin" train --scenario case2 --arrival-scales 1,0.5 --select worst --envs 16 --iterations 1 --out "$tmp/sel" > /dev/null \
   || { echo "FAIL: training with --select worst"; fail=1; }
 grep -q '"select": "worst"' "$tmp/sel/config.json" || { echo "FAIL: config.json keeps select"; fail=1; }

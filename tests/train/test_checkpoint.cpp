@@ -211,6 +211,17 @@ TEST_CASE("arrival scales: every sector at every traffic density, named after it
   CHECK(core::arrivals_per_hour(s[1]) == doctest::Approx(72.0));                  // 3 routes x 3600 / 150 s
   CHECK(core::arrivals_per_hour(s[2]) == doctest::Approx(24.0));
   CHECK(s[3].reward_delay_per_s == 0.001);  // the config applies to the scaled copies too
+  CHECK(s[3].reward_los_nm == 3.0);
+  c.reward_los_nm = 4;  // a training buffer: the reward's LOS distance moves, the separation does not
+  s = train::training_scenarios(c, 0);
+  for (const core::Scenario& x : s) {
+    CHECK(x.reward_los_nm == 4.0);
+    CHECK(x.separation_nm == 3.0);
+  }
+  c.reward_los_nm = 11;
+  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), "reward_los_nm: expected at most case1's reward.outer_nm (10 nm), got 11",
+                       core::InputError);
+  c.reward_los_nm = 0;
   c.arrival_scales = "1,0";
   CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), "arrival_scales: expected comma-separated numbers in (0, 100], got \"0\"",
                        core::InputError);

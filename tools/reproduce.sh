@@ -53,6 +53,19 @@ if [ "$set_name" = timing ]; then
         --seed "$s" --json -o "docs/results/capacity-case2-d3-seed$seed-s$s.svg" > "docs/results/capacity-case2-d3-seed$seed-s$s.json"
     done
   done
+  # case1-dense with a 4 nm separation buffer in the reward, judged on held-out seed 7, then 2024,
+  # and counted over 2,000 more episodes (seed 11)
+  for seed in 1 2 3; do
+    run "buf4-case1-dense-seed$seed" 15 -- --scenario examples/scenarios/case1-dense-buffer4.json --seed "$seed" "${tim[@]}"
+    for s in 7 2024; do
+      "$bin" eval --policy "runs/buf4-case1-dense-seed$seed/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed "$s" \
+        --json > "docs/results/buf4-case1-dense-seed$seed/eval-case1-dense-s$s.json"
+    done
+    "$bin" sim --scenario case1-dense --policy "runs/buf4-case1-dense-seed$seed/ckpt_best.bin" --envs 1000 --episodes 2 \
+      --seed 11 --json > "docs/results/buf4-case1-dense-seed$seed/sim-2000-seed11.json"
+  done
+  "$bin" sim --scenario case1-dense --policy rule --envs 1000 --episodes 2 --seed 11 --json \
+    > docs/results/rule-case1-dense-sim-2000-seed11.json
   # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5
   for seed in 1 2 3; do
     run "tim-case1-2.5min-seed$seed" 2.5 -- --scenario case1 --seed "$seed" "${tim[@]}"

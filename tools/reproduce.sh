@@ -66,6 +66,14 @@ if [ "$set_name" = timing ]; then
   done
   "$bin" sim --scenario case1-dense --policy rule --envs 1000 --episodes 2 --seed 11 --json \
     > docs/results/rule-case1-dense-sim-2000-seed11.json
+  # case2's capacity with the 4 nm buffer at the preset's delay weight, on held-out seed 7 and on 2024
+  for seed in 1 2 3; do
+    run "buf4-case2-rates-seed$seed" 8 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed "$seed" "${tim[@]}" --reward-los-nm 4
+    for s in 7 2024; do
+      "$bin" capacity --scenario case2 --policy "runs/buf4-case2-rates-seed$seed/ckpt_best.bin" --episodes 200 --seed "$s" \
+        --json -o "docs/results/capacity-case2-buf4-seed$seed-s$s.svg" > "docs/results/capacity-case2-buf4-seed$seed-s$s.json"
+    done
+  done
   # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5
   for seed in 1 2 3; do
     run "tim-case1-2.5min-seed$seed" 2.5 -- --scenario case1 --seed "$seed" "${tim[@]}"

@@ -56,9 +56,9 @@ void BM_ForwardBackward(benchmark::State& st, Precision p) { run(st, p, true); }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Forward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Forward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ForwardBackward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(64, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Forward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Forward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ForwardBackward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 
 #include "core/rng.hpp"
@@ -15,8 +16,9 @@ namespace {
 constexpr int kRolloutStats = 6;
 // per shard and minibatch: the PPO terms and the sample count
 constexpr int kStepStats = 6;
-// rows of the tail network
-constexpr int kTailRows = 64;
+// rows of the tail networks, largest first: a shard's last rows run on the smallest that holds them
+constexpr int kTailRows[] = {64, 32, 16};
+constexpr int kTails = int(std::size(kTailRows));
 // the fixed tree over shards [lo, hi): halves split at lo + (hi - lo) / 2. leaf(lo, hi) gives the
 // buffer holding the sum of a range already summed (nullptr: not a leaf); elements [e0, e1) of the
 // result are added in place into the leftmost leaf's buffer, which is returned
@@ -85,8 +87,9 @@ Learner::Learner(Policy& pol, uint64_t seed, int shards, const Comm& comm)
   } else {
     xr_.assign(T, std::vector<float>(std::size_t(kChunk) * F));
     io_.assign(T, std::vector<float>(std::size_t(kChunk) * O));
+    const Precision p = pol.impl() == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32;
     for (int t = 0; t < T; ++t)
-      tail_.emplace_back(pol.shape(), pol.impl() == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32, kTailRows);
+      for (int rows : kTailRows) tail_.emplace_back(pol.shape(), p, rows);
   }
   act_.assign(T, std::vector<int32_t>(kChunk));
   for (auto* v : {&logp_, &adv_, &ret_}) v->assign(T, std::vector<float>(kChunk));
@@ -116,8 +119,13 @@ void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const U
   for (std::size_t c0 = lo; c0 < hi; c0 += std::size_t(m)) {
     // whole chunks, then the rest in tail-network pieces: a function of the shard's slice only
     const std::size_t left = hi - c0;
-    DnnlNet* net = left >= std::size_t(kChunk) || eigen ? pol_.net(t) : &tail_[t];
-    m = int(std::min<std::size_t>(left, left >= std::size_t(kChunk) || eigen ? kChunk : kTailRows));
+    DnnlNet* net = pol_.net(t);
+    if (left < std::size_t(kChunk) && !eigen) {
+      int k = 0;
+      while (k + 1 < kTails && left <= std::size_t(kTailRows[k + 1])) ++k;
+      net = &tail_[std::size_t(t) * kTails + std::size_t(k)];
+    }
+    m = int(std::min<std::size_t>(left, eigen ? kChunk : std::size_t(net->rows())));
     for (int r = 0; r < m; ++r) {
       const std::size_t q = std::size_t(rows[c0 + std::size_t(r)]);
       const float* src = ro.obs.data() + q * F;
@@ -268,7 +276,8 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
       {
         if (DnnlNet* net = pol_.net(omp_get_thread_num())) {
           net->set_params(pol_.params.data());
-          tail_[std::size_t(omp_get_thread_num())].set_params(pol_.params.data(), net->rounded());
+          for (int k = 0; k < kTails; ++k)
+            tail_[std::size_t(omp_get_thread_num()) * kTails + std::size_t(k)].set_params(pol_.params.data(), net->rounded());
         }
         // dynamic: shards differ in samples and the cores in speed; a shard's result does not depend on
         // the thread that computes it

@@ -89,8 +89,9 @@ class Learner {
   std::vector<Workspace<float>> ws_;
   std::vector<MatX<float>> x_;                // Eigen path: a chunk, samples as rows
   std::vector<std::vector<float>> xr_, io_;   // oneDNN path: a chunk as row-major samples; outputs
-  // oneDNN path: a smaller network for a shard's last rows (a 512-row primitive would compute a
-  // whole chunk of zeros for a few rows: each shard has a tail in every minibatch)
+  // oneDNN path: smaller networks for a shard's last rows, per thread 64, 32 and 16 rows (a
+  // 512-row primitive would compute a chunk of zeros for a few rows, and each shard has a tail
+  // in every minibatch)
   std::vector<DnnlNet> tail_;
   std::vector<std::vector<int32_t>> act_;
   std::vector<std::vector<float>> logp_, adv_, ret_;

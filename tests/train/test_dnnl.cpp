@@ -57,7 +57,7 @@ void check_close(const std::vector<float>& got, const std::vector<float>& want, 
   CHECK(r <= rel);
 }
 
-void compare(Precision prec, double rel_out, double rel_grad, int n, NetShape s = NetShape()) {
+void compare(Precision prec, double rel_out, double rel_grad, int n, NetShape s = NetShape(), int rows = kDnnlRows) {
   std::vector<float> params(ParamLayout(s).total);
   init_params(s, params.data(), 3);
   // non-zero biases, so that the bias terms are checked too
@@ -73,11 +73,11 @@ void compare(Precision prec, double rel_out, double rel_grad, int n, NetShape s 
   // cancels to near zero would make any summation order look wrong relative to it
   for (float& v : d_out) v = 0.5f + u(rng);
   Ref ref = eigen_ref(s, params, x, n, d_out);
-  DnnlNet net(s, prec, kDnnlRows);
+  DnnlNet net(s, prec, rows);
   net.set_params(params.data());
   std::vector<float> out(std::size_t(n) * 4), grad(params.size(), 0.0f);
-  for (int r0 = 0; r0 < n; r0 += kDnnlRows) {
-    int m = std::min(kDnnlRows, n - r0);
+  for (int r0 = 0; r0 < n; r0 += rows) {
+    int m = std::min(rows, n - r0);
     net.forward(x.data() + std::size_t(r0) * s.inputs(), m, out.data() + std::size_t(r0) * 4);
     net.backward(d_out.data() + std::size_t(r0) * 4, m, grad.data());
   }
@@ -98,6 +98,14 @@ TEST_CASE("oneDNN fp32 network == Eigen reference to float rounding (a partial l
 
 TEST_CASE("oneDNN bf16 network == Eigen reference within bf16 rounding") {
   compare(Precision::kBf16, 1e-2, 0.1, 2 * kDnnlRows + 5);
+}
+
+TEST_CASE("the learner's tail networks (64, 32, 16 rows) == Eigen reference, a partial chunk included") {
+  for (int rows : {64, 32, 16}) {
+    INFO("rows " << rows);
+    compare(Precision::kFp32, 1e-5, 1e-5, 2 * rows + 7, NetShape(), rows);
+    compare(Precision::kBf16, 1e-2, 0.1, rows + 5, NetShape(), rows);
+  }
 }
 
 TEST_CASE("attention encoder (Eigen, fp32) + oneDNN trunk == the Eigen network") {

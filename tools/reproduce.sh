@@ -3,7 +3,7 @@
 # the paper preset in the same time, the harder scenarios, and the generalisation check.
 # Each training is followed by a 200-episode greedy evaluation beside the baselines.
 # Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,curve.svg,summary.txt}.
-# Usage: tools/reproduce.sh [BUILD_DIR]      (about an hour on the 2-core machine)
+# Usage: tools/reproduce.sh [BUILD_DIR]      (about 80 minutes on the 2-core machine)
 #        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
 #        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)
 set -euo pipefail
@@ -74,10 +74,12 @@ if [ "$set_name" = timing ]; then
         --json -o "docs/results/capacity-case2-buf4-seed$seed-s$s.svg" > "docs/results/capacity-case2-buf4-seed$seed-s$s.json"
     done
   done
-  # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5
+  # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5, and the moonshots (2 and 1)
   for seed in 1 2 3; do
     run "tim-case1-2.5min-seed$seed" 2.5 -- --scenario case1 --seed "$seed" "${tim[@]}"
     run "tim-case2-1.5min-seed$seed" 1.5 -- --scenario case2 --seed "$seed" "${tim[@]}"
+    run "tim-case1-2min-seed$seed" 2 -- --scenario case1 --seed "$seed" "${tim[@]}"
+    run "tim-case2-1min-seed$seed" 1 -- --scenario case2 --seed "$seed" "${tim[@]}"
   done
   # the generalist: generated sectors only, then zero-shot on the built-in ones and 20 held-out generated ones
   run tim-generalist 20 -- --scenario-family generated --seed 1 "${tim[@]}"
@@ -113,6 +115,13 @@ fi
 for seed in 1 2 3; do
   run "case1-seed$seed" "$CASE1_MIN" -- --scenario case1 --seed "$seed"
   run "case2-seed$seed" "$CASE2_MIN" -- --scenario case2 --seed "$seed"
+done
+# time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5, fp32 and bf16
+for seed in 1 2 3; do
+  for prec in fp32 bf16; do
+    run "tts-case1-2.5min-$prec-seed$seed" 2.5 -- --scenario case1 --seed "$seed" --precision "$prec"
+    run "tts-case2-1.5min-$prec-seed$seed" 1.5 -- --scenario case2 --seed "$seed" --precision "$prec"
+  done
 done
 run case1-paper "$CASE1_MIN" -- --scenario case1 --preset paper --seed 1
 run case2-paper "$CASE2_MIN" -- --scenario case2 --preset paper --seed 1

@@ -2,7 +2,7 @@
 # Reproduces the README's results (issue 4): three seeds per case study with the default preset,
 # the paper preset in the same time, the harder scenarios, and the generalisation check.
 # Each training is followed by a 200-episode greedy evaluation beside the baselines.
-# Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,curve.svg,summary.txt}.
+# Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,summary.txt}.
 # Usage: tools/reproduce.sh [BUILD_DIR]      (about 80 minutes on the 2-core machine)
 #        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
 #        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)

@@ -74,7 +74,36 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
   X(float, next_spawn_sub, n_route, kInfF)      /* next arrival as a sub-step index (+inf = none left) */    \
   X(double, next_spawn_t, n_route, 0.0)         /* its exact time [s] */                                     \
   X(int32_t, route_spawned, n_route, 0)                                                                      \
-  X(uint8_t, pair_los, n_slot* n_slot, 0)       /* LOS pairs already counted this episode, i < j */
+  X(uint8_t, pair_los, n_slot* n_slot, 0)       /* LOS pairs already counted this episode, i < j */       \
+  AIRLANE_UNCERTAINTY_ARRAYS(X)
+
+// the uncertain world's arrays: empty (0 rows) unless the scenario switches that part on, so a
+// scenario without uncertainty keeps its state, hashes and checkpoints as they were.
+// n_surv = n_slot with surveillance error, n_pilot = n_slot with pilot uncertainty, n_wind = 1
+// with wind, n_unc = 1 with any part (else 0)
+#define AIRLANE_UNCERTAINTY_ARRAYS(X)                                                                      \
+  X(float, rep_x, n_surv, 0.0f)          /* reported position east [nm] (what observers see) */         \
+  X(float, rep_y, n_surv, 0.0f)          /* reported position north [nm] */                             \
+  X(float, rep_along, n_surv, 0.0f)      /* reported distance along the route [nm] */                   \
+  X(float, rep_tas, n_surv, 0.0f)        /* reported TAS [kt] */                                        \
+  X(float, rep_seen, n_surv, 0.0f)       /* 1 = the report reached this observation (no dropout) */     \
+  X(float, bias_along, n_surv, 0.0f)     /* held errors of the flight (uncertainty.bias) [nm] */        \
+  X(float, bias_cross, n_surv, 0.0f)     /* [nm] */                                                     \
+  X(float, bias_tas, n_surv, 0.0f)       /* [kt] */                                                     \
+  X(float, adv_tas, n_pilot, 0.0f)       /* the advisory not yet applied, as TAS [kt] */                \
+  X(float, adv_due, n_pilot, kInfF)      /* the sub-step index it takes effect at (+inf: none) */      \
+  X(float, uncoop, n_pilot, 0.0f)        /* 1 = this aircraft follows no advisory */                    \
+  X(float, wind_x, n_wind, 0.0f)         /* wind now, east component [kt] */                           \
+  X(float, wind_y, n_wind, 0.0f)         /* north component [kt] */                                     \
+  X(float, wind_next_x, n_wind, 0.0f)    /* the wind after the change [kt] */                           \
+  X(float, wind_next_y, n_wind, 0.0f)                                                                    \
+  X(float, wind_change_sub, n_wind, kInfF) /* sub-step index of the change (+inf: none) */              \
+  X(float, lvl_position_sigma_nm, n_unc, 0.0f) /* this episode's levels (drawn from the ranges) */     \
+  X(float, lvl_speed_sigma_kt, n_unc, 0.0f)                                                            \
+  X(float, lvl_dropout, n_unc, 0.0f)                                                                   \
+  X(float, lvl_ignore, n_unc, 0.0f)                                                                    \
+  X(float, lvl_uncooperative, n_unc, 0.0f)                                                             \
+  X(float, lvl_wind_max_kt, n_unc, 0.0f)
 
 inline constexpr float kInfF = std::numeric_limits<float>::infinity();
 
@@ -86,6 +115,7 @@ struct BatchState {
   int n_cp = 0;
   int n_obs = 0;  // observation width
   int n_nb = 0;   // neighbours observed
+  int n_surv = 0, n_pilot = 0, n_wind = 0, n_unc = 0;  // rows of the uncertainty arrays (above)
   static constexpr int kOwnFeat = Sector::kOwnFeatures;
   uint64_t seed = 0;
   // the global index of instance 0: random draws are keyed by first_env + e, so an instance does

@@ -35,6 +35,11 @@ enum class Stream : uint32_t {
   kShuffle = 6,       // (0, iteration, epoch << 40 | position)
   kBenchInputs = 7,   // (0, 0, sample * 64 + feature)
   kGenerate = 8,      // (0, attempt, draw index): scenario generate
+  // the uncertain world (every draw a pure function of instance, episode, step, slot, purpose)
+  kSurveillance = 9,  // (instance, episode, decision step * kMaxSlots + slot): report errors, dropout
+  kPilot = 10,        // (instance, episode, decision step * kMaxSlots + slot): response delay, ignore
+  kFlight = 11,       // (instance, episode, aircraft id): held errors, uncooperative
+  kWorld = 12,        // (instance, episode, word): the episode's levels and wind
 };
 
 struct RngKey {
@@ -54,5 +59,21 @@ inline double draw_uniform(RngKey k, uint32_t env, uint32_t episode, uint64_t in
   uint64_t bits = (uint64_t(r[0]) << 21) ^ (uint64_t(r[1]) >> 11);
   return double(bits & ((uint64_t(1) << 53) - 1)) * 0x1.0p-53;
 }
+
+// two independent standard normals from the 128 bits of one block (Box-Muller on two 53-bit
+// uniforms, in double through libm: the scalar and the SIMD step call this same code)
+inline void normals_from(const Philox4x32& r, double& n0, double& n1) {
+  uint64_t a = (uint64_t(r[0]) << 21) ^ (uint64_t(r[1]) >> 11);
+  uint64_t c = (uint64_t(r[2]) << 21) ^ (uint64_t(r[3]) >> 11);
+  double u0 = (double(a & ((uint64_t(1) << 53) - 1)) + 0.5) * 0x1.0p-53;  // (0, 1): log is finite
+  double u1 = double(c & ((uint64_t(1) << 53) - 1)) * 0x1.0p-53;
+  double rad = std::sqrt(-2.0 * std::log(u0));
+  constexpr double kTwoPi = 6.283185307179586476925286766559;
+  n0 = rad * std::cos(kTwoPi * u1);
+  n1 = rad * std::sin(kTwoPi * u1);
+}
+
+// a uniform in [0, 1) from 32 bits
+inline double uniform_from(uint32_t w) { return double(w) * 0x1.0p-32; }
 
 }  // namespace airlane::core

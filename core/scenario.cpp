@@ -1,5 +1,6 @@
 #include "core/scenario.hpp"
 
+#include "core/atmosphere.hpp"
 #include "core/io.hpp"
 #include "core/sector.hpp"
 
@@ -101,11 +102,76 @@ Arrival read_arrival(const Reader& r, const json& v, const std::string& field) {
   return a;
 }
 
+// a level: a number, or [lo, hi] drawn per episode
+Level read_level(const Reader& r, const json& v, const std::string& field, double lo, double hi) {
+  if (v.is_array()) {
+    if (v.size() != 2) r.fail(field, "expected a number or [lo, hi]");
+    Level l{r.number(v[0], field + "[0]", lo, hi), 0};
+    l.hi = r.number(v[1], field + "[1]", l.lo, hi);
+    return l;
+  }
+  double x = r.number(v, field, lo, hi);
+  return {x, x};
+}
+
+json level_json(const Level& l) { return l.lo == l.hi ? json(l.lo) : json::array({l.lo, l.hi}); }
+
+void read_uncertainty(const Reader& r, const json& u, Scenario& s) {
+  const std::string f = "uncertainty";
+  if (!u.is_object()) r.fail(f, "expected an object");
+  r.only_keys(u, f, {"position_sigma_nm", "speed_sigma_kt", "bias", "own", "dropout", "response_s", "ignore",
+                     "uncooperative", "wind_max_kt", "wind_change_s"});
+  Uncertainty& x = s.uncertainty;
+  auto boolean = [&](const char* key, bool& out) {
+    if (!u.contains(key)) return;
+    if (!u[key].is_boolean()) r.fail(f + "." + key, fmt::format("expected true or false, got {}", u[key].dump()));
+    out = u[key].get<bool>();
+  };
+  auto range = [&](const char* key, double hi, double& lo_out, double& hi_out) {
+    if (!u.contains(key)) return;
+    const json& v = u[key];
+    std::string k = f + "." + key;
+    if (v.is_number() && v.get<double>() >= 0) {  // a number x is [0, x]
+      lo_out = 0;
+      hi_out = r.number(v, k, 0, hi);
+      return;
+    }
+    if (!v.is_array() || v.size() != 2) r.fail(k, "expected [lo, hi] in seconds (or x for [0, x])");
+    lo_out = r.number(v[0], k + "[0]", 0, hi);
+    if (v[1].is_number() && v[1].get<double>() < lo_out) {
+      r.fail(k + "[1]", fmt::format("expected hi >= lo ({}), got {}", lo_out, v[1].get<double>()));
+    }
+    hi_out = r.number(v[1], k + "[1]", lo_out, hi);
+  };
+  if (u.contains("position_sigma_nm")) x.position_sigma_nm = read_level(r, u["position_sigma_nm"], f + ".position_sigma_nm", 0, 10);
+  if (u.contains("speed_sigma_kt")) x.speed_sigma_kt = read_level(r, u["speed_sigma_kt"], f + ".speed_sigma_kt", 0, 100);
+  boolean("bias", x.bias);
+  boolean("own", x.own);
+  if (u.contains("dropout")) x.dropout = read_level(r, u["dropout"], f + ".dropout", 0, 1);
+  range("response_s", kMaxResponseS, x.response_lo_s, x.response_hi_s);
+  if (u.contains("ignore")) x.ignore = read_level(r, u["ignore"], f + ".ignore", 0, 1);
+  if (u.contains("uncooperative")) x.uncooperative = read_level(r, u["uncooperative"], f + ".uncooperative", 0, 1);
+  if (u.contains("wind_max_kt")) {
+    // below the slowest TAS, so that every ground speed stays positive
+    double slowest = cas_to_tas_kt(s.cas_min_kt, s.flight_level);
+    std::string k = f + ".wind_max_kt";
+    const json& v = u["wind_max_kt"];
+    for (const json& w : v.is_array() ? v : json::array({v})) {
+      if (w.is_number() && w.get<double>() >= slowest) {
+        r.fail(k, fmt::format("expected a wind below the slowest TAS ({:.1f} kt at FL{:.0f}), got {}", slowest,
+                              s.flight_level, w.get<double>()));
+      }
+    }
+    x.wind_max_kt = read_level(r, v, k, 0, slowest);
+  }
+  range("wind_change_s", 1e6, x.wind_change_lo_s, x.wind_change_hi_s);
+}
+
 Scenario read_scenario(const Reader& r, const json& doc) {
   if (!doc.is_object()) r.fail("(top level)", "expected a JSON object");
   r.only_keys(doc, "", {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
                         "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s",
-                        "on_conflict", "neighbours", "observation", "reward", "routes"});
+                        "on_conflict", "neighbours", "observation", "reward", "uncertainty", "routes"});
   Scenario s;
   s.source = r.source();
   if (doc.contains("name")) s.name = r.string(doc["name"], "name");
@@ -182,6 +248,7 @@ Scenario read_scenario(const Reader& r, const json& doc) {
       else r.fail("reward.closest_over", "expected \"all\" or \"neighbours\", got \"" + v + "\"");
     }
   }
+  if (doc.contains("uncertainty")) read_uncertainty(r, doc["uncertainty"], s);
   if (!doc.contains("routes")) r.fail("routes", "missing: expected an array of routes");
   const json& routes = doc["routes"];
   if (!routes.is_array() || routes.empty()) r.fail("routes", "expected a non-empty array of routes");
@@ -260,6 +327,7 @@ std::string scenario_to_json(const Scenario& s) {
                    {"outer_nm", s.reward_outer_nm},
                    {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
   if (s.reward_delay_per_s != 0) doc["reward"]["delay_per_s"] = s.reward_delay_per_s;
+  if (s.uncertainty.any()) doc["uncertainty"] = json::parse(uncertainty_to_json(s.uncertainty));
   json routes = json::array();
   for (const auto& r : s.routes) {
     json wps = json::array();
@@ -270,6 +338,79 @@ std::string scenario_to_json(const Scenario& s) {
   }
   doc["routes"] = routes;
   return doc.dump(2);
+}
+
+std::string uncertainty_to_json(const Uncertainty& u) {
+  json j;
+  j["position_sigma_nm"] = level_json(u.position_sigma_nm);
+  j["speed_sigma_kt"] = level_json(u.speed_sigma_kt);
+  j["bias"] = u.bias;
+  j["own"] = u.own;
+  j["dropout"] = level_json(u.dropout);
+  j["response_s"] = {u.response_lo_s, u.response_hi_s};
+  j["ignore"] = level_json(u.ignore);
+  j["uncooperative"] = level_json(u.uncooperative);
+  j["wind_max_kt"] = level_json(u.wind_max_kt);
+  if (u.wind_change_hi_s >= 0) j["wind_change_s"] = {u.wind_change_lo_s, u.wind_change_hi_s};
+  return j.dump();
+}
+
+namespace {
+
+// the named levels (docs/model.md, "Uncertainty")
+const char* named_level(const std::string& name) {
+  if (name == "exact") return "{}";
+  if (name == "realistic") {
+    return R"({"position_sigma_nm": 0.25, "speed_sigma_kt": 5, "response_s": [6, 18], "ignore": 0.05,
+               "uncooperative": 0.05, "wind_max_kt": 50})";
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+Scenario patch_uncertainty(Scenario s, const std::string& json_or_name, const std::string& source) {
+  const char* named = named_level(json_or_name);
+  bool is_json = json_or_name.find('{') != std::string::npos;
+  if (!named && !is_json) {
+    throw InputError(fmt::format("{}: expected a JSON object or a named level (exact, realistic), got \"{}\"", source,
+                                 json_or_name));
+  }
+  json patch = parse_json(named ? std::string(named) : json_or_name, source);
+  if (!patch.is_object()) throw InputError(source + ": expected a JSON object");
+  json merged = named ? json::object() : json::parse(uncertainty_to_json(s.uncertainty));
+  for (auto it = patch.begin(); it != patch.end(); ++it) merged[it.key()] = it.value();
+  s.uncertainty = Uncertainty{};
+  Reader r(source);
+  read_uncertainty(r, merged, s);
+  return s;
+}
+
+Scenario set_uncertainty(Scenario s, const std::string& key, const std::string& value, const std::string& source) {
+  json v;
+  if (value == "true" || value == "false") {
+    v = value == "true";
+  } else {
+    // "lo:hi" is a range, anything else a number
+    std::size_t colon = value.find(':');
+    auto num = [&](const std::string& t) -> json {
+      std::size_t used = 0;
+      double x = 0;
+      try {
+        x = std::stod(t, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != t.size()) {
+        throw InputError(fmt::format("{}: uncertainty.{}: expected a number, lo:hi or true/false, got \"{}\"", source,
+                                     key, value));
+      }
+      return x;
+    };
+    v = colon == std::string::npos ? num(value) : json::array({num(value.substr(0, colon)), num(value.substr(colon + 1))});
+  }
+  json patch = {{key, v}};
+  return patch_uncertainty(std::move(s), patch.dump(), source);
 }
 
 Scenario scale_arrivals(Scenario s, double scale) {

@@ -38,6 +38,40 @@ enum class Observation { kPaper, kTiming };
 Observation parse_observation(const std::string& name, const std::string& field);
 const char* observation_name(Observation o);
 
+// a level of the uncertain world: fixed (lo == hi) or, for training, drawn per episode uniformly
+// from [lo, hi]
+struct Level {
+  double lo = 0, hi = 0;
+  bool on() const { return hi > 0; }
+};
+
+// the uncertain world (docs/model.md, "Uncertainty"). Observations, pilots and wind only: LOS,
+// goals and the reward are measured on the true state.
+struct Uncertainty {
+  // surveillance: every other aircraft is reported with Gaussian along-track and cross-track
+  // position error and speed error (sigma per axis), fresh every observation, or with `bias` one
+  // error drawn at spawn and held for the flight; `own`: the ownship's state is reported too
+  Level position_sigma_nm, speed_sigma_kt;
+  bool bias = false, own = false;
+  Level dropout;  // P(an aircraft's report is missing from an observation, for every observer)
+  // pilots: an advisory (a change of the commanded speed) takes effect after a delay uniform in
+  // [response_lo_s, response_hi_s]; a newer advisory replaces one not yet applied
+  double response_lo_s = 0, response_hi_s = 0;
+  Level ignore;         // P(an advisory is not followed)
+  Level uncooperative;  // P(an aircraft follows no advisory of its flight: it keeps its initial speed)
+  // wind: per episode uniform in speed [0, wind_max_kt], direction uniform; optionally one new
+  // draw at a time uniform in [wind_change_lo_s, wind_change_hi_s] (off: hi < 0)
+  Level wind_max_kt;
+  double wind_change_lo_s = -1, wind_change_hi_s = -1;
+
+  bool surveillance() const { return position_sigma_nm.on() || speed_sigma_kt.on() || dropout.on(); }
+  bool pilots() const { return response_hi_s > 0 || ignore.on() || uncooperative.on(); }
+  bool wind() const { return wind_max_kt.on(); }
+  bool any() const { return surveillance() || pilots() || wind(); }
+};
+// the upper bound of response_s [s]
+inline constexpr double kMaxResponseS = 600;
+
 struct Scenario {
   std::string name = "unnamed";
   std::string source;  // the file it came from (for error messages)
@@ -62,6 +96,7 @@ struct Scenario {
   // so an aircraft's rewards sum to -w x its delay [s]
   double reward_delay_per_s = 0;
   ClosestOver closest_over = ClosestOver::kAll;
+  Uncertainty uncertainty;
   std::vector<Route> routes;
 };
 
@@ -72,6 +107,13 @@ Scenario load_scenario_file(const std::string& path);
 Scenario load_scenario(const std::string& name_or_path);
 std::vector<std::string> builtin_scenario_names();
 std::string scenario_to_json(const Scenario& s);
+// the scenario with an `uncertainty` block (JSON text, or a named level: "exact", "realistic")
+// patched over its own: keys given replace the scenario's, the others stay; `source` names it in errors
+Scenario patch_uncertainty(Scenario s, const std::string& json_or_name, const std::string& source);
+// one key of the block set from text ("position_sigma_nm=0.25", "response_s=6:18", "bias=true"),
+// as the sweeps and `--set` write it
+Scenario set_uncertainty(Scenario s, const std::string& key, const std::string& value, const std::string& source);
+std::string uncertainty_to_json(const Uncertainty& u);
 // every route's inter-arrival gaps multiplied by `scale` (> 0): scale < 1 is denser traffic
 Scenario scale_arrivals(Scenario s, double scale);
 // "1,0.8,0.6": inter-arrival multipliers in (0, 100], distinct, lightest traffic first; a bad

@@ -1,5 +1,6 @@
 #include "kernels/control.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -129,16 +130,28 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
   for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = 1;
   if (which == Baseline::kHold) return;
   if (which == Baseline::kRandom) return random_actions(b, sec, actions);
-  std::vector<Ac> all;
-  all.reserve(b.n_slot);
+  // under surveillance error the rule sees the others as reported (and itself too with
+  // uncertainty.own), like the policy's observation
+  const bool surv = b.n_surv > 0, own_rep = surv && sec.scenario.uncertainty.own;
+  std::vector<Ac> own, seen;
+  own.reserve(b.n_slot);
+  seen.reserve(b.n_slot);
   for (int e = 0; e < b.n_env; ++e) {
-    all.clear();
+    own.clear();
+    seen.clear();
     for (int s = 0; s < b.n_slot; ++s) {
       std::size_t i = b.slot_index(s, e);
       if (b.active[i] == 0.0f) continue;
-      all.push_back({s, sec.slot_route[s], double(b.along[i]), double(b.tas[i]) / 3600.0, double(b.ac_id[i])});
+      Ac truth{s, sec.slot_route[s], double(b.along[i]), double(b.tas[i]) / 3600.0, double(b.ac_id[i])};
+      Ac rep = truth;
+      if (surv) {
+        rep.along = double(b.rep_along[i]);
+        rep.tas_nms = std::max(1.0, double(b.rep_tas[i])) / 3600.0;
+      }
+      own.push_back(own_rep ? rep : truth);
+      if (!surv || b.rep_seen[i] != 0.0f) seen.push_back(rep);
     }
-    for (const Ac& o : all) actions[b.slot_index(o.slot, e)] = rule_action(b, sec, e, o, all, rp);
+    for (const Ac& o : own) actions[b.slot_index(o.slot, e)] = rule_action(b, sec, e, o, seen, rp);
   }
 }
 

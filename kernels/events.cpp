@@ -37,7 +37,119 @@ float initial_tas(const BatchState& b, const Sector& sec, int e, int id) {
   return float(core::cas_to_tas_kt(cas, s.flight_level));
 }
 
+// the uncertain parts an aircraft keeps for its flight: held report errors, whether it cooperates
+// (kFlight blocks of the aircraft id: 0 position, 1 speed, 2 cooperation)
+void start_flight(BatchState& b, int s, int e, int id) {
+  std::size_t i = b.slot_index(s, e);
+  auto block = [&](uint64_t k) {
+    return core::draw_bits({b.seed, Stream::kFlight}, b.key(e), uint32_t(b.episode[e]), uint64_t(id) | (k << 32));
+  };
+  if (b.n_surv) {
+    double n0, n1, n2, n3;
+    core::normals_from(block(0), n0, n1);
+    core::normals_from(block(1), n2, n3);
+    b.bias_along[i] = b.lvl_position_sigma_nm[e] * float(n0);
+    b.bias_cross[i] = b.lvl_position_sigma_nm[e] * float(n1);
+    b.bias_tas[i] = b.lvl_speed_sigma_kt[e] * float(n2);
+    b.rep_seen[i] = 0.0f;  // reported from its first observation on
+  }
+  if (b.n_pilot) {
+    b.uncoop[i] = core::uniform_from(block(2)[0]) < double(b.lvl_uncooperative[e]) ? 1.0f : 0.0f;
+    b.adv_tas[i] = b.tas_init[i];
+    b.adv_due[i] = std::numeric_limits<float>::infinity();
+  }
+}
+
 }  // namespace
+
+void draw_world(BatchState& b, const Sector& sec, int e) {
+  if (b.n_unc == 0) return;
+  const core::Uncertainty& u = sec.scenario.uncertainty;
+  const core::RngKey key{b.seed, Stream::kWorld};
+  const uint32_t ep = uint32_t(b.episode[e]);
+  core::Philox4x32 w0 = core::draw_bits(key, b.key(e), ep, 0), w1 = core::draw_bits(key, b.key(e), ep, 1);
+  auto level = [](const core::Level& l, uint32_t bits) { return float(l.lo + (l.hi - l.lo) * core::uniform_from(bits)); };
+  b.lvl_position_sigma_nm[e] = level(u.position_sigma_nm, w0[0]);
+  b.lvl_speed_sigma_kt[e] = level(u.speed_sigma_kt, w0[1]);
+  b.lvl_dropout[e] = level(u.dropout, w0[2]);
+  b.lvl_ignore[e] = level(u.ignore, w0[3]);
+  b.lvl_uncooperative[e] = level(u.uncooperative, w1[0]);
+  b.lvl_wind_max_kt[e] = level(u.wind_max_kt, w1[1]);
+  if (b.n_wind == 0) return;
+  // speed uniform in [0, max], the direction it blows toward uniform
+  auto wind = [&](uint32_t speed_bits, uint32_t dir_bits, float& wx, float& wy) {
+    double v = double(b.lvl_wind_max_kt[e]) * core::uniform_from(speed_bits);
+    double th = 6.283185307179586476925286766559 * core::uniform_from(dir_bits);
+    wx = float(v * std::cos(th));
+    wy = float(v * std::sin(th));
+  };
+  wind(w1[2], w1[3], b.wind_x[e], b.wind_y[e]);
+  b.wind_next_x[e] = b.wind_x[e];
+  b.wind_next_y[e] = b.wind_y[e];
+  b.wind_change_sub[e] = std::numeric_limits<float>::infinity();
+  if (u.wind_change_hi_s >= 0) {
+    core::Philox4x32 w2 = core::draw_bits(key, b.key(e), ep, 2);
+    double t = u.wind_change_lo_s + (u.wind_change_hi_s - u.wind_change_lo_s) * core::uniform_from(w2[0]);
+    b.wind_change_sub[e] = float(std::ceil(t / sec.scenario.substep_s - 1e-9));
+    wind(w2[1], w2[2], b.wind_next_x[e], b.wind_next_y[e]);
+  }
+}
+
+void report_slot(BatchState& b, const Sector& sec, int s, int e) {
+  std::size_t i = b.slot_index(s, e);
+  if (b.active[i] == 0.0f) {
+    b.rep_seen[i] = 0.0f;
+    return;
+  }
+  const core::Uncertainty& u = sec.scenario.uncertainty;
+  const float sp = b.lvl_position_sigma_nm[e], sv = b.lvl_speed_sigma_kt[e];
+  // this observation's draws: (instance, episode, observation index, slot), blocks 0 position,
+  // 1 speed, 2 dropout
+  const uint64_t obs_index = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
+  const uint64_t idx = (obs_index * Sector::kMaxSlots + uint64_t(s)) * 4;
+  auto block = [&](uint64_t k) {
+    return core::draw_bits({b.seed, Stream::kSurveillance}, b.key(e), uint32_t(b.episode[e]), idx + k);
+  };
+  float ea = 0, ec = 0, ev = 0;
+  if (u.bias) {
+    ea = b.bias_along[i];
+    ec = b.bias_cross[i];
+    ev = b.bias_tas[i];
+  } else {
+    double n0, n1;
+    if (sp > 0.0f) {
+      core::normals_from(block(0), n0, n1);
+      ea = sp * float(n0);
+      ec = sp * float(n1);
+    }
+    if (sv > 0.0f) {
+      core::normals_from(block(1), n0, n1);
+      ev = sv * float(n0);
+    }
+  }
+  const float drop = b.lvl_dropout[e];
+  b.rep_seen[i] = drop > 0.0f && core::uniform_from(block(2)[0]) < double(drop) ? 0.0f : 1.0f;
+  // along-track and cross-track error on the leg flown now: an isotropic 2-D error of sigma per axis
+  const core::RouteGeom& g = sec.routes[sec.slot_route[s]];
+  int k = leg_index(legs_f(g), b.along[i]);
+  float ux = g.f_ux[k], uy = g.f_uy[k];
+  b.rep_along[i] = b.along[i] + ea;
+  b.rep_x[i] = b.x[i] + (ea * ux - ec * uy);
+  b.rep_y[i] = b.y[i] + (ea * uy + ec * ux);
+  b.rep_tas[i] = b.tas[i] + ev;
+}
+
+void issue_advisory(BatchState& b, const Sector& sec, int s, int e, float target_tas) {
+  std::size_t i = b.slot_index(s, e);
+  const core::Uncertainty& u = sec.scenario.uncertainty;
+  const uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
+  core::Philox4x32 r = core::draw_bits({b.seed, Stream::kPilot}, b.key(e), uint32_t(b.episode[e]),
+                                       step * Sector::kMaxSlots + uint64_t(s));
+  if (core::uniform_from(r[0]) < double(b.lvl_ignore[e])) return;  // not followed: nothing changes
+  double delay_s = u.response_lo_s + (u.response_hi_s - u.response_lo_s) * core::uniform_from(r[1]);
+  b.adv_tas[i] = target_tas;
+  b.adv_due[i] = b.sub_index[e] + float(std::ceil(delay_s / sec.scenario.substep_s - 1e-9));
+}
 
 float closest_d2(const BatchState& b, int s, int e) {
   float best = std::numeric_limits<float>::infinity();
@@ -79,6 +191,7 @@ void spawn_due(BatchState& b, const Sector& sec, int e, int r) {
     b.fresh[i] = 1.0f;
     b.along[i] = 0.0f;
     b.tas[i] = b.tas_cmd[i] = b.tas_init[i] = initial_tas(b, sec, e, id);
+    if (b.n_surv || b.n_pilot) start_flight(b, s, e, id);
     b.accel[i] = 0.0f;
     b.x[i] = float(g.x0[0]);
     b.y[i] = float(g.y0[0]);
@@ -131,6 +244,7 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     m.delay_n++;
   }
   b.active[i] = 0.0f;
+  if (b.n_surv) b.rep_seen[i] = 0.0f;  // no report of a free slot (whichever slots its block scans)
   b.n_active[e]--;
 }
 
@@ -173,6 +287,7 @@ void reset_env(BatchState& b, const Sector& sec, int e) {
     b.active[i] = b.conflicted[i] = b.pending_remove[i] = 0.0f;
   }
   for (std::size_t p = 0; p < std::size_t(b.n_slot) * b.n_slot; ++p) b.pair_los[p * P + e] = 0;
+  draw_world(b, sec, e);
   // every route spawns its first aircraft at t = 0; routes are served in index order when the
   // episode's total runs out
   for (int r = 0; r < b.n_route; ++r) {

@@ -21,4 +21,13 @@ void on_los(core::BatchState& b, const core::Sector& sec, int i, int j, int e);
 // pending removal still count
 float closest_d2(const core::BatchState& b, int s, int e);
 
+// the uncertain world (core::Uncertainty), per lane; both kernel variants call these
+// the episode's levels and wind for instance e (at reset)
+void draw_world(core::BatchState& b, const core::Sector& sec, int e);
+// the surveillance report of slot s of instance e at this observation (rep_* arrays)
+void report_slot(core::BatchState& b, const core::Sector& sec, int s, int e);
+// the pilot of slot s of instance e receives an advisory to fly `target_tas` [kt]: ignored with the
+// episode's probability, else due after a delay drawn from response_s
+void issue_advisory(core::BatchState& b, const core::Sector& sec, int s, int e, float target_tas);
+
 }  // namespace airlane::kernels

@@ -21,6 +21,7 @@ inline VF load_action(const int32_t* a, VF) { return xsimd::batch_cast<float>(VI
 template <class T>
 void begin_step_t(BatchState& b, const Sector& sec, const int32_t* actions, Block blk) {
   const T tmin(float(sec.tas_min_kt)), tmax(float(sec.tas_max_kt)), zero(0.0f), one(1.0f), two(2.0f);
+  const bool pilots = b.n_pilot > 0;
   for (int s = 0; s < b.n_slot; ++s) {
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(s, e);
@@ -35,7 +36,19 @@ void begin_step_t(BatchState& b, const Sector& sec, const int32_t* actions, Bloc
       T a = load_action(actions + i, T());
       T tas = ld<T>(b.tas, i);
       T cmd = select(a == zero, tmin, select(a == two, tmax, tas));
-      st<T>(b.tas_cmd, i, select(act == one, cmd, ld<T>(b.tas_cmd, i)));
+      if (!pilots) {
+        st<T>(b.tas_cmd, i, select(act == one, cmd, ld<T>(b.tas_cmd, i)));
+        continue;
+      }
+      // an advisory is a change of the command (against the one pending, else the one flown);
+      // an uncooperative pilot receives none that matter
+      T last = select(ld<T>(b.adv_due, i) < T(kInf), ld<T>(b.adv_tas, i), ld<T>(b.tas_cmd, i));
+      auto issued = mask_and(mask_and(act == one, ld<T>(b.uncoop, i) == zero), cmd != last);
+      if (any(issued)) {
+        alignas(64) float cmds[16];
+        Lanes<T>::store(cmds, cmd);
+        for_set_lanes(issued, e, [&](int lane) { issue_advisory(b, sec, s, lane, cmds[lane - e]); });
+      }
     }
   }
   for (int e = blk.e0; e < blk.e1; ++e) b.episode_done[e] = 0;
@@ -47,6 +60,15 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
   const float delay_w = float(sec.scenario.reward_delay_per_s);
   const T max_dv(float(sec.scenario.accel_kt_s) * dt), dt_h(dt / 3600.0f), inv_dt(1.0f / dt), half(0.5f), one(1.0f),
       zero(0.0f);
+  const bool pilots = b.n_pilot > 0, wind = b.n_wind > 0;
+  if (wind) {  // the episode's one change of wind, when it is due
+    for (int e = blk.e0; e < blk.e1; e += kW<T>) {
+      auto now = ld<T>(b.wind_change_sub, e) <= ld<T>(b.sub_index, e);
+      st<T>(b.wind_x, e, select(now, ld<T>(b.wind_next_x, e), ld<T>(b.wind_x, e)));
+      st<T>(b.wind_y, e, select(now, ld<T>(b.wind_next_y, e), ld<T>(b.wind_y, e)));
+      st<T>(b.wind_change_sub, e, select(now, T(kInf), ld<T>(b.wind_change_sub, e)));
+    }
+  }
   for (int s = 0; s < b.n_slot; ++s) {
     const LegTable<float> legs = legs_f(sec.routes[sec.slot_route[s]]);
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
@@ -54,10 +76,22 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       auto act = ld<T>(b.active, i) == one;
       if (!any(act)) continue;
       T tas = ld<T>(b.tas, i), along = ld<T>(b.along, i);
+      if (pilots) {  // an advisory whose delay has run out is flown from this sub-step on
+        T due = ld<T>(b.adv_due, i);
+        auto now = mask_and(act, due <= ld<T>(b.sub_index, e));
+        st<T>(b.tas_cmd, i, select(now, ld<T>(b.adv_tas, i), ld<T>(b.tas_cmd, i)));
+        st<T>(b.adv_due, i, select(now, T(kInf), due));
+      }
       // speed toward the command at no more than the acceleration limit; the trapezoid rule is
       // exact for constant acceleration within the sub-step
       T dv = vmin(vmax(ld<T>(b.tas_cmd, i) - tas, -max_dv), max_dv);
-      T along_n = along + (tas + half * dv) * dt_h;
+      T air = tas + half * dv;  // mean TAS over the sub-step
+      if (wind) {  // ground speed = TAS + the wind's component along the leg flown now
+        T ux, uy;
+        direction_lane(legs, along, ux, uy);
+        air = air + (ld<T>(b.wind_x, e) * ux + ld<T>(b.wind_y, e) * uy);
+      }
+      T along_n = along + air * dt_h;
       T tas_n = tas + dv;
       // position on the last leg that starts at or before along_n
       T x, y;

@@ -32,12 +32,30 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   const T s_per_h(3600.0f), min_tas(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
+  // surveillance: other aircraft are seen as reported (rep_*), the ownship as it is unless
+  // uncertainty.own; the closest distance for the reward stays true
+  const bool surv = b.n_surv > 0, own_rep = surv && sc.uncertainty.own;
+  if (surv) {
+    for (int s = 0; s < b.n_slot; ++s) {
+      if (!used[s]) continue;
+      for (int e = blk.e0; e < blk.e1; ++e) report_slot(b, sec, s, e);
+    }
+  }
   // raw pointers: stores into obs must not make the compiler reload the field pointers
   const float* __restrict px = b.x.data();
   const float* __restrict py = b.y.data();
   const float* __restrict pactive = b.active.data();
-  const float* __restrict palong = b.along.data();
-  const float* __restrict ptas = b.tas.data();
+  // what an observer sees of another aircraft
+  const float* __restrict qx = surv ? b.rep_x.data() : px;
+  const float* __restrict qy = surv ? b.rep_y.data() : py;
+  const float* __restrict qseen = surv ? b.rep_seen.data() : pactive;
+  const float* __restrict palong = surv ? b.rep_along.data() : b.along.data();
+  const float* __restrict ptas = surv ? b.rep_tas.data() : b.tas.data();
+  // what the ownship knows of itself
+  const core::AlignedVec<float>& own_along = own_rep ? b.rep_along : b.along;
+  const core::AlignedVec<float>& own_tas = own_rep ? b.rep_tas : b.tas;
+  const core::AlignedVec<float>& own_x = own_rep ? b.rep_x : b.x;
+  const core::AlignedVec<float>& own_y = own_rep ? b.rep_y : b.y;
 
   // own features I = (to exit, speed, acceleration, to next conflict point, route, half LOS)
   for (int s = 0; s < b.n_slot; ++s) {
@@ -45,21 +63,25 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(s, e);
       auto act = ld<T>(b.active, i) == one;
-      T along = ld<T>(b.along, i);
-      T next = inf;
-      for (int k = int(g.f_cp_along.size()) - 1; k >= 0; --k) {
-        next = select(along < T(g.f_cp_along[k]), T(g.f_cp_along[k]), next);
-      }
-      T f[Sector::kOwnFeatures] = {(T(g.f_length) - along) * inv_len,
-                                   (ld<T>(b.tas, i) - T(mid)) * T(inv_half),
-                                   ld<T>(b.accel, i) * inv_amax,
-                                   select(next == inf, one, (next - along) * inv_len),
-                                   T(g.f_code),
-                                   half_sep};
+      // the features of (along, tas): the ownship's own row, and the row others gather of it
+      auto features = [&](T along, T tas, T* f) {
+        T next = inf;
+        for (int k = int(g.f_cp_along.size()) - 1; k >= 0; --k) {
+          next = select(along < T(g.f_cp_along[k]), T(g.f_cp_along[k]), next);
+        }
+        f[0] = (T(g.f_length) - along) * inv_len;
+        f[1] = (tas - T(mid)) * T(inv_half);
+        f[2] = ld<T>(b.accel, i) * inv_amax;
+        f[3] = select(next == inf, one, (next - along) * inv_len);
+        f[4] = T(g.f_code);
+        f[5] = half_sep;
+      };
+      T f[Sector::kOwnFeatures], q[Sector::kOwnFeatures];
+      features(ld<T>(own_along, i), ld<T>(own_tas, i), f);
+      if (surv) features(Lanes<T>::load(palong + i), Lanes<T>::load(ptas + i), q);
       for (int k = 0; k < Sector::kOwnFeatures; ++k) {
-        T v = select(act, f[k], zero);
-        st<T>(b.feat, k * SP + i, v);
-        st<T>(b.obs, k * SP + i, v);
+        st<T>(b.obs, k * SP + i, select(act, f[k], zero));
+        st<T>(b.feat, k * SP + i, select(act, surv ? q[k] : f[k], zero));
       }
     }
   }
@@ -78,17 +100,19 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
       }
       T c2 = inf;
       if (used[o]) {
-        T xo = ld<T>(b.x, io), yo = ld<T>(b.y, io), ao = ld<T>(b.along, io);
-        T vo = vmax(ld<T>(b.tas, io), min_tas);  // free lanes hold 0 kt
+        T xt = ld<T>(b.x, io), yt = ld<T>(b.y, io);  // true, for the closest distance
+        T xo = ld<T>(own_x, io), yo = ld<T>(own_y, io), ao = ld<T>(own_along, io);
+        T vo = vmax(ld<T>(own_tas, io), min_tas);  // free lanes hold 0 kt
         for (int j = 0; j < b.n_slot; ++j) {
           if (j == o || !used[j]) continue;
           std::size_t ij = b.slot_index(j, e);
           auto aj = Lanes<T>::load(pactive + ij) == one;
-          T d2 = dist2_lane(xo, yo, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
-          c2 = select(mask_and(aj, d2 < c2), d2, c2);
+          T d2t = dist2_lane(xt, yt, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
+          c2 = select(mask_and(aj, d2t < c2), d2t, c2);
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
           if (!rule.always && rule.cross_along_own_nm.empty()) continue;
-          auto allow = aj;
+          T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
+          auto allow = Lanes<T>::load(qseen + ij) == one;
           if (!rule.always) {
             T other = Lanes<T>::load(palong + ij);
             auto ahead = ao < T(rule.cross_along_own_nm[0]);

@@ -50,6 +50,18 @@ inline void position_lane(const LegTable<S>& L, T along, T& x, T& y) {
   }
 }
 
+// unit direction of the last leg that starts at or before `along` (the first leg before it)
+template <class T, class S>
+inline void direction_lane(const LegTable<S>& L, T along, T& ux, T& uy) {
+  ux = T(L.ux[0]);
+  uy = T(L.uy[0]);
+  for (int k = 1; k < L.n; ++k) {
+    auto on = along >= T(L.s0[k]);
+    ux = select(on, T(L.ux[k]), ux);
+    uy = select(on, T(L.uy[k]), uy);
+  }
+}
+
 // index of the last leg that starts at or before `along` (one lane)
 template <class S>
 inline int leg_index(const LegTable<S>& L, S along) {

@@ -34,13 +34,18 @@ kernels::Impl parse_impl(const std::string& s) {
   value_error("impl: expected \"simd\" or \"scalar\", got \"" + s + "\"");
 }
 
-core::Scenario scenario_of(const std::string& name_or_path) { return core::load_scenario(name_or_path); }
+// a built-in name or file, in the world `uncertainty` names ("" = the scenario's; tools::in_world)
+core::Scenario scenario_of(const std::string& name_or_path, const std::string& uncertainty = "") {
+  core::Scenario sc = core::load_scenario(name_or_path);
+  return uncertainty.empty() ? sc : core::patch_uncertainty(std::move(sc), uncertainty, "uncertainty");
+}
 
 // the batch simulator; arrays handed out are views of its buffers (valid until the next step or reset)
 class VecEnv {
  public:
-  VecEnv(const std::string& scenario, int num_envs, uint64_t seed, int threads, const std::string& impl)
-      : sec_(core::build_sector(scenario_of(scenario))), seed_(seed), threads_(threads), impl_(parse_impl(impl)) {
+  VecEnv(const std::string& scenario, int num_envs, uint64_t seed, int threads, const std::string& impl,
+         const std::string& uncertainty)
+      : sec_(core::build_sector(scenario_of(scenario, uncertainty))), seed_(seed), threads_(threads), impl_(parse_impl(impl)) {
     if (num_envs < 1 || num_envs > (1 << 20)) value_error("num_envs: expected 1 to 1048576, got " + std::to_string(num_envs));
     if (threads < 0) value_error("threads: expected >= 0 (0 = all cores)");
     num_envs_ = num_envs;
@@ -306,9 +311,9 @@ class CallableController : public kernels::Controller {
 
 // the same metrics as `airlane eval --json` (its controllers' entries)
 py::object evaluate(py::object policy, const std::string& scenario, int episodes, uint64_t seed, int threads,
-                    bool baselines) {
+                    bool baselines, const std::string& uncertainty) {
   if (episodes < 1) value_error("episodes: expected at least 1");
-  core::Scenario sc = scenario_of(scenario);
+  core::Scenario sc = scenario_of(scenario, uncertainty);
   if (py::isinstance<PyPolicy>(policy)) sc = train::observed_by(sc, policy.cast<PyPolicy&>().policy().shape());
   core::Sector sec = core::build_sector(sc);
   std::vector<tools::ControllerResult> res;
@@ -368,8 +373,9 @@ PYBIND11_MODULE(_airlane, m) {
   m.doc() = "airlane's C++ core: the batch sector simulator, policies and evaluation";
   py::register_exception_translator(&translate);
   py::class_<VecEnv>(m, "VecEnv")
-      .def(py::init<const std::string&, int, uint64_t, int, const std::string&>(), py::arg("scenario"),
-           py::arg("num_envs") = 64, py::arg("seed") = 0, py::arg("threads") = 0, py::arg("impl") = "simd")
+      .def(py::init<const std::string&, int, uint64_t, int, const std::string&, const std::string&>(), py::arg("scenario"),
+           py::arg("num_envs") = 64, py::arg("seed") = 0, py::arg("threads") = 0, py::arg("impl") = "simd",
+           py::arg("uncertainty") = "")
       .def("reset", [](py::object self, std::optional<uint64_t> seed) { return self.cast<VecEnv&>().reset(self, seed); },
            py::arg("seed") = py::none())
       .def("step", [](py::object self, py::handle a) { return self.cast<VecEnv&>().step(self, a); }, py::arg("actions"))
@@ -394,7 +400,7 @@ PYBIND11_MODULE(_airlane, m) {
       .def_property_readonly("precision", &PyPolicy::precision)
       .def_property_readonly("scenario_json", &PyPolicy::scenario_json);
   m.def("evaluate", &evaluate, py::arg("policy"), py::arg("scenario"), py::arg("episodes") = 200, py::arg("seed") = 2024,
-        py::arg("threads") = 0, py::arg("baselines") = false);
+        py::arg("threads") = 0, py::arg("baselines") = false, py::arg("uncertainty") = "");
   m.def("native_steps_per_s", &native_steps_per_s, py::arg("scenario"), py::arg("envs") = 4096, py::arg("steps") = 200,
         py::arg("threads") = 0, py::arg("seed") = 1);
   m.def("generate_scenario", [](uint64_t seed) { return core::scenario_to_json(core::generate_scenario(core::Family{}, seed)); },

@@ -13,7 +13,7 @@ endfunction()
 airlane_test(test_core unit core/test_atmosphere.cpp core/test_rng.cpp core/test_scenario.cpp core/test_sector.cpp
   core/test_generate.cpp)
 airlane_test(test_kernels unit kernels/test_kinematics.cpp kernels/test_separation.cpp kernels/test_neighbours.cpp
-  kernels/test_reward.cpp kernels/test_episode.cpp)
+  kernels/test_reward.cpp kernels/test_episode.cpp kernels/test_uncertainty.cpp)
 airlane_test(test_parity parity kernels/test_parity.cpp)
 airlane_test(test_golden parity kernels/test_golden.cpp)
 airlane_test(test_extremes unit kernels/test_extremes.cpp)

@@ -18,7 +18,7 @@ namespace airlane::tools {
 namespace {
 
 struct CapacityOptions {
-  std::string scenario, scales = "1,0.9,0.8,0.7,0.6,0.5,0.4", precision = "fp32", svg;
+  std::string scenario, scales = "1,0.9,0.8,0.7,0.6,0.5,0.4", precision = "fp32", svg, uncertainty;
   std::vector<std::string> policies, baselines;
   int episodes = 200, threads = 0;
   uint64_t seed = 2024;
@@ -46,22 +46,9 @@ double capacity_of(const std::vector<Point>& pts) {
 }
 
 Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
-  auto [sec, ctl] = make_flight(controller, core::scale_arrivals(base, scale), true, o.seed, train::parse_net_impl(o.precision));
-  kernels::RunOptions ro;
-  ro.envs = o.episodes;
-  ro.episodes = 1;
-  ro.seed = o.seed;
-  ro.threads = o.threads;
-  auto eps = train::run_episodes_spread(sec, *ctl, ro);  // over the ranks of an MPI run
-  double goals = 0, spawned = 0, los = 0, delay = 0;
-  for (const auto& e : eps) {
-    goals += e.m.goals;
-    spawned += e.m.spawned;
-    los += e.m.los_pairs;
-    delay += e.m.mean_delay_s();
-  }
-  double n = double(eps.size());
-  return {scale, core::arrivals_per_hour(sec.scenario), goals / n, spawned > 0 ? goals / spawned : 0.0, los / n, delay / n};
+  core::Scenario sc = core::scale_arrivals(base, scale);
+  PointStats p = measure_point(controller, sc, o.episodes, o.seed, o.threads, train::parse_net_impl(o.precision));
+  return {scale, core::arrivals_per_hour(sc), p.mean_goals, p.resolution_rate, p.los_pairs, p.mean_delay_s};
 }
 
 nlohmann::json to_json(const Curve& c) {
@@ -91,6 +78,7 @@ void add_capacity(CLI::App& app) {
   c->add_option("--precision", o->precision, "the network's products: fp32 | bf16 | eigen")
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
       ->capture_default_str();
+  add_uncertainty_option(c, o->uncertainty);
   c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
   c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");
   c->callback([o] {
@@ -98,7 +86,7 @@ void add_capacity(CLI::App& app) {
     controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
     if (controllers.empty()) throw core::InputError("capacity: expected --policy CKPT or --baseline rule|hold");
     std::vector<double> scales = core::parse_arrival_scales(o->scales, "--scales");
-    core::Scenario base = core::load_scenario(o->scenario);
+    core::Scenario base = in_world(core::load_scenario(o->scenario), o->uncertainty);
     std::vector<Curve> curves;
     for (const auto& name : controllers) {
       Curve cv{name, {}, 0};
@@ -134,7 +122,7 @@ void add_capacity(CLI::App& app) {
       fmt::print("{}\n", doc.dump(2));
       return;
     }
-    fmt::print("{}: {} greedy episodes per point, seed {}\n", base.name, o->episodes, o->seed);
+    fmt::print("{}: {} greedy episodes per point, seed {}, world: {}\n", base.name, o->episodes, o->seed, world_name(base));
     for (const auto& cv : curves) {
       fmt::print("\n{}: capacity {:.1f} arrivals/h (resolution >= 99.9 %)\n", cv.controller, cv.capacity_per_hour);
       fmt::print("{:>6} {:>10} {:>8} {:>11} {:>9} {:>9}\n", "scale", "arrivals/h", "goals", "resolution", "LOS pairs",

@@ -79,7 +79,7 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
 
 void add_eval(CLI::App& app) {
   struct Opts {
-    std::string policy, scenario, precision = "fp32";
+    std::string policy, scenario, precision = "fp32", uncertainty;
     int episodes = 200, threads = 0, generated = 0;
     uint64_t seed = 2024;
     bool json = false, sample = false, no_baselines = false;
@@ -97,6 +97,7 @@ void add_eval(CLI::App& app) {
   c->add_flag("--sample", o->sample, "sample actions from the policy (default: greedy arg-max)");
   c->add_flag("--no-baselines", o->no_baselines, "only the policy");
   c->add_flag("--json", o->json, "print JSON");
+  add_uncertainty_option(c, o->uncertainty);
   c->add_option("--generated", o->generated,
                 "instead of one scenario: this many held-out sectors of the generated family (seeds 2e9 + k, never "
                 "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
@@ -112,6 +113,7 @@ void add_eval(CLI::App& app) {
     }
     core::Scenario sc = o->scenario.empty() ? core::parse_scenario(lp.scenario_json, o->policy + " (scenario)")
                                             : core::load_scenario(o->scenario);
+    sc = in_world(std::move(sc), o->uncertainty);
     core::Sector sec = core::build_sector(train::observed_by(sc, lp.policy->shape()));
     std::string mode = o->sample ? "sampled" : "greedy";
     std::vector<ControllerResult> res = {
@@ -124,8 +126,8 @@ void add_eval(CLI::App& app) {
       fmt::print("{}\n", episode_json(sec, res));
       return;
     }
-    fmt::print("{} (trained on {}, iteration {}) on {}: {} episodes, seed {}, {} actions\n", o->policy, lp.scenario_name,
-               lp.iteration, sc.name, o->episodes, o->seed, mode);
+    fmt::print("{} (trained on {}, iteration {}) on {}: {} episodes, seed {}, {} actions, world: {}\n", o->policy,
+               lp.scenario_name, lp.iteration, sc.name, o->episodes, o->seed, mode, world_name(sc));
     fmt::print("{}", episode_table(sec, res));
   });
 }

@@ -10,7 +10,7 @@ namespace airlane::tools {
 
 void add_render(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", policy, baseline, out;
+    std::string scenario = "case1", policy, baseline, out, uncertainty;
     uint64_t seed = 0;
     bool sample = false;
   };
@@ -21,10 +21,11 @@ void add_render(CLI::App& app) {
   c->add_option("--baseline", o->baseline, "hold | random | rule")->excludes(pol);
   c->add_option("--seed", o->seed, "the episode: instance 0 of this seed, as in airlane sim --envs 1")->capture_default_str();
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy)");
+  add_uncertainty_option(c, o->uncertainty);
   c->add_option("-o,--out", o->out, "output .html")->required();
   c->callback([o] {
     std::string name = !o->policy.empty() ? o->policy : (o->baseline.empty() ? "rule" : o->baseline);
-    auto [sec, ctl] = make_flight(name, core::load_scenario(o->scenario), !o->sample, o->seed);
+    auto [sec, ctl] = make_flight(name, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed);
     ReplayRecorder rec(sec);
     kernels::RunOptions ro;
     ro.envs = 1;

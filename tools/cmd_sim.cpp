@@ -8,7 +8,7 @@ namespace airlane::tools {
 
 void add_sim(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32";
+    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32", uncertainty;
     int envs = 64, episodes = 4, threads = 0;
     uint64_t seed = 0;
     bool json = false, sample = false;
@@ -29,9 +29,10 @@ void add_sim(CLI::App& app) {
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
       ->capture_default_str();
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy arg-max)");
+  add_uncertainty_option(c, o->uncertainty);
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
-    auto [sec, ctl] = make_flight(o->policy, core::load_scenario(o->scenario), !o->sample, o->seed,
+    auto [sec, ctl] = make_flight(o->policy, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed,
                                   train::parse_net_impl(o->precision));
     kernels::RunOptions ro;
     ro.envs = o->envs;

@@ -13,7 +13,7 @@ namespace airlane::tools {
 
 void add_train(CLI::App& app) {
   struct Opts {
-    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales, observation, select;
+    std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales, observation, select, uncertainty;
     std::vector<std::string> scenarios;
     int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
@@ -67,6 +67,9 @@ void add_train(CLI::App& app) {
                 "mean (default) | worst: the best checkpoint by the mean over the sectors evaluated (arrival "
                 "scales, several sectors, held-out generated ones) or by the worst of them")
       ->check(CLI::IsMember({"mean", "worst"}));
+  c->add_option("--uncertainty", o->uncertainty,
+                "the world trained in (config key uncertainty): exact | realistic | a JSON object of the scenario's "
+                "uncertainty block; [lo, hi] levels are drawn per episode (docs/model.md, \"Uncertainty\")");
   c->add_option("--init", o->init, "warm start from this checkpoint's policy (e.g. fine-tune a generalist)");
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
@@ -95,6 +98,7 @@ void add_train(CLI::App& app) {
     if (o->reward_los >= 0) cfg.reward_los_nm = o->reward_los;
     if (!o->init.empty()) cfg.init = o->init;
     if (!o->select.empty()) cfg.select = o->select;
+    if (!o->uncertainty.empty()) cfg.uncertainty = o->uncertainty;
     if (!o->arrival_scales.empty()) {
       core::parse_arrival_scales(o->arrival_scales, "--arrival-scales");
       cfg.arrival_scales = o->arrival_scales;
@@ -115,13 +119,16 @@ void add_train(CLI::App& app) {
     }
     nlohmann::json all = nlohmann::json::object();
     for (const auto& name : names) {
-      core::Sector sec = core::build_sector(train::observed_by(core::load_scenario(name), lp.policy->shape()));
+      core::Scenario sc = core::load_scenario(name);
+      if (!cfg.uncertainty.empty()) sc = core::patch_uncertainty(std::move(sc), cfg.uncertainty, "uncertainty");
+      core::Sector sec = core::build_sector(train::observed_by(sc, lp.policy->shape()));
       std::vector<ControllerResult> res = {
           {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, o->eval_episodes, eval_seed, true, cfg.threads)},
           {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->eval_episodes, eval_seed, cfg.threads)},
           {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->eval_episodes, eval_seed, cfg.threads)}};
-      fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training) on {}, {} episodes, seed {}\n",
-                 r.best_checkpoint, lp.iteration, r.seconds_to_best, sec.scenario.name, o->eval_episodes, eval_seed);
+      fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training) on {}, {} episodes, seed {}, world: {}\n",
+                 r.best_checkpoint, lp.iteration, r.seconds_to_best, sec.scenario.name, o->eval_episodes, eval_seed,
+                 world_name(sec.scenario));
       fmt::print("{}", episode_table(sec, res));
       all[sec.scenario.name] = nlohmann::json::parse(episode_json(sec, res));
     }

@@ -27,6 +27,23 @@ void add_export(CLI::App& app);
 void add_render(CLI::App& app);
 void add_plot(CLI::App& app);
 void add_capacity(CLI::App& app);
+void add_robustness(CLI::App& app);
+
+// the world a command flies in: the scenario with `--uncertainty` (a named level or a JSON
+// object) patched over its own block ("" = as the scenario says)
+core::Scenario in_world(core::Scenario sc, const std::string& uncertainty);
+// "exact" or the uncertainty block as JSON: what every table says it was scored in
+std::string world_name(const core::Scenario& sc);
+// the --uncertainty option, the same on every command that flies a controller
+CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into);
+
+// what capacity and robustness report per point: greedy episodes, one per instance, spread
+// over the ranks of an MPI run
+struct PointStats {
+  double mean_goals = 0, resolution_rate = 0, los_pairs = 0, conflicted = 0, mean_delay_s = 0;
+};
+PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
+                         int threads, train::NetImpl impl);
 
 // a controller and the sector it flies: a learned policy decides how many neighbours it observes,
 // so its count replaces the scenario's

@@ -36,6 +36,48 @@ Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, ui
   return {std::move(sec), std::make_unique<CheckpointController>(std::move(lp), greedy, seed)};
 }
 
+core::Scenario in_world(core::Scenario sc, const std::string& uncertainty) {
+  if (uncertainty.empty()) return sc;
+  return core::patch_uncertainty(std::move(sc), uncertainty, "--uncertainty");
+}
+
+std::string world_name(const core::Scenario& sc) {
+  return sc.uncertainty.any() ? "uncertainty " + core::uncertainty_to_json(sc.uncertainty) : std::string("exact");
+}
+
+CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into) {
+  return c->add_option("--uncertainty", into,
+                       "the world flown in: exact | realistic | a JSON object of the scenario's uncertainty block, "
+                       "patched over the scenario's own (docs/model.md, \"Uncertainty\")");
+}
+
+PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
+                         int threads, train::NetImpl impl) {
+  auto [sec, ctl] = make_flight(controller, sc, true, seed, impl);
+  kernels::RunOptions ro;
+  ro.envs = episodes;
+  ro.episodes = 1;
+  ro.seed = seed;
+  ro.threads = threads;
+  auto eps = train::run_episodes_spread(sec, *ctl, ro);
+  PointStats p;
+  double spawned = 0, goals = 0;
+  for (const auto& e : eps) {
+    goals += e.m.goals;
+    spawned += e.m.spawned;
+    p.los_pairs += e.m.los_pairs;
+    p.conflicted += e.m.conflicted;
+    p.mean_delay_s += e.m.mean_delay_s();
+  }
+  double n = double(eps.size());
+  p.mean_goals = goals / n;
+  p.resolution_rate = spawned > 0 ? goals / spawned : 0.0;
+  p.los_pairs /= n;
+  p.conflicted /= n;
+  p.mean_delay_s /= n;
+  return p;
+}
+
 train::PolicyController* policy_controller(kernels::Controller* c) {
   auto* cc = dynamic_cast<CheckpointController*>(c);
   return cc ? &cc->inner() : nullptr;

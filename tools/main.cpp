@@ -10,6 +10,7 @@
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
+#include "core/threads.hpp"
 #include "tools/commands.hpp"
 #include "train/comm.hpp"
 
@@ -52,6 +53,7 @@ int fail(int code, const char* what) {
 
 int main(int argc, char** argv) {
   using namespace airlane;
+  core::ensure_passive_waiting(argv);  // before anything else: it may exec this program again
   start_ranks(&argc, &argv);
   CLI::App app{"airlane: vectorized batch sector simulator and DD-MARL trainer"};
   app.require_subcommand(1);
@@ -64,6 +66,7 @@ int main(int argc, char** argv) {
   tools::add_render(app);
   tools::add_plot(app);
   tools::add_capacity(app);
+  tools::add_robustness(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

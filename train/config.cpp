@@ -137,6 +137,7 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   }
   if (!c.observation.empty()) core::parse_observation(c.observation, source + ": observation");
   if (!c.arrival_scales.empty()) core::parse_arrival_scales(c.arrival_scales, source + ": arrival_scales");
+  if (!c.uncertainty.empty()) core::patch_uncertainty(core::Scenario{}, c.uncertainty, source + ": uncertainty");
   if (c.reward_los_nm < 0 || c.reward_los_nm > 1000) {
     throw core::InputError(fmt::format("{}: reward_los_nm: expected 0 (the scenario's) to 1000, got {}", source, c.reward_los_nm));
   }

@@ -58,6 +58,10 @@ struct TrainConfig {
   // how a policy's scores on several sectors (arrival scales, sectors, held-out generated ones) make
   // its selection score: "mean" over them, or the "worst" one (what a capacity figure depends on)
   std::string select = "mean";
+  // the world trained in: a named level (exact, realistic) or a JSON object of the scenario's
+  // uncertainty block patched over each sector's own; a level given as [lo, hi] is drawn per
+  // episode, so every instance meets a range of worlds ("" = the scenario's)
+  std::string uncertainty;
 };
 
 // every setting: its JSON key and the member it maps to (to_json, from_json and validation use this)
@@ -75,7 +79,7 @@ struct TrainConfig {
   X(family, family) X(family_file, family_file) X(family_sectors, family_sectors) X(family_redraw, family_redraw) \
   X(family_eval_sectors, family_eval_sectors) X(encoder, encoder) X(enc_dim, enc_dim) X(heads, heads) \
   X(head_dim, head_dim) X(neighbours, neighbours) X(observation, observation) X(arrival_scales, arrival_scales) \
-  X(select, select)
+  X(select, select) X(uncertainty, uncertainty)
 
 // "default" (tuned for wall clock) or "paper" (the paper's hyperparameters); throws core::InputError
 TrainConfig preset_config(const std::string& name);

@@ -146,6 +146,7 @@ core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   }
   if (cfg.neighbours > 0) s.neighbours = cfg.neighbours;
   if (!cfg.observation.empty()) s.observation = core::parse_observation(cfg.observation, "observation");
+  if (!cfg.uncertainty.empty()) s = core::patch_uncertainty(std::move(s), cfg.uncertainty, "uncertainty");
   return s;
 }
 

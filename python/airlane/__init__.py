@@ -21,6 +21,13 @@ always 0: an episode ends when all its aircraft have spawned and left. On the st
 ``info["episode_done"][e] = 1``, ``env.finished()`` holds its metrics, and the instance has already
 reset in place: its first aircraft are ``fresh`` (auto-reset). Masks are float32 0/1.
 """
+import os
+
+# OpenMP threads that sleep at barriers instead of spinning, as the airlane command runs them
+# (core/threads.hpp); libgomp reads this when the extension loads it, so it is set first
+if "GOMP_SPINCOUNT" not in os.environ:
+    os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
 import numpy as np
 
 from . import _airlane
@@ -75,9 +82,11 @@ except ImportError:
 
 
 class VecEnv(_airlane.VecEnv):
-    """The batch of sector instances. ``VecEnv(scenario, num_envs, seed, threads, impl="simd")``:
-    scenario is a built-in name ("case1", "case2", "case1-dense", "case3", "case1-rotated") or a
-    scenario JSON file. See the module docstring for layout and semantics."""
+    """The batch of sector instances. ``VecEnv(scenario, num_envs, seed, threads, impl="simd",
+    uncertainty="")``: scenario is a built-in name ("case1", "case2", "case1-dense", "case3",
+    "case1-rotated") or a scenario JSON file; uncertainty a named level ("exact", "realistic") or a
+    JSON object patched over the scenario's uncertainty block (docs/model.md). See the module
+    docstring for layout and semantics."""
 
     @property
     def single_action_space(self):
@@ -121,12 +130,12 @@ class Policy(_airlane.Policy):
         return out.reshape(lead)
 
 
-def evaluate(policy, scenario, episodes=200, seed=2024, threads=0, baselines=False):
+def evaluate(policy, scenario, episodes=200, seed=2024, threads=0, baselines=False, uncertainty=""):
     """Greedy episodes (one per instance, seed ``seed``) of an ``airlane.Policy`` or of a callable
     ``f(obs (E, S, K), mask (E, S)) -> actions (E, S)``; returns the dict ``airlane eval --json``
     prints (controllers "learned (greedy)" for a Policy, "policy" for a callable, plus "rule" and
-    "hold" with ``baselines=True``)."""
-    return _airlane.evaluate(policy, scenario, episodes, seed, threads, baselines)
+    "hold" with ``baselines=True``), in the world ``uncertainty`` names (as ``VecEnv``)."""
+    return _airlane.evaluate(policy, scenario, episodes, seed, threads, baselines, uncertainty)
 
 
 def bench(scenario="case1", num_envs=4096, steps=200, threads=0, seed=1):

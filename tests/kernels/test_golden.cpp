@@ -18,16 +18,23 @@ struct Golden {
   uint64_t seed;
   int envs, steps;
   uint64_t hash;
+  const char* uncertainty = "";  // patched over the scenario's block ("" = none)
 };
 
 // 420 (case1) and 520 (case2) decision steps: every instance finishes its first episode and starts the next (auto-reset)
 constexpr Golden kGolden[] = {
     {"case1", 2024, 37, 420, 0x4f2ac14c348b0282ull},
     {"case2", 7, 21, 520, 0x632c98b638be6f57ull},
+    // the uncertain world, every part on (its draws: Philox blocks through Box-Muller in libm)
+    {"case1", 11, 19, 420, 0xef20feaae94dda1aull,
+     R"({"position_sigma_nm": 0.3, "speed_sigma_kt": 6, "dropout": 0.05, "response_s": [6, 18], "ignore": 0.05,
+         "uncooperative": 0.05, "wind_max_kt": [0, 60], "wind_change_s": [300, 1500]})"},
 };
 
 uint64_t rollout_hash(const Golden& g, int threads, kernels::Impl impl) {
-  core::Sector sec = core::build_sector(core::load_scenario(g.scenario));
+  core::Scenario sc = core::load_scenario(g.scenario);
+  if (*g.uncertainty) sc = core::patch_uncertainty(sc, g.uncertainty, "golden");
+  core::Sector sec = core::build_sector(sc);
   core::BatchState b;
   kernels::init_batch(b, sec, g.envs, g.seed);
   kernels::observe_all(b, sec, impl);

@@ -115,3 +115,36 @@ TEST_CASE("pair pruning by distance bound changes nothing") {
     }
   }
 }
+
+// every part of the uncertain world on at once: fresh and held report errors, dropout, the
+// ownship's own report, pilot delays, ignored advisories, uncooperative aircraft, wind with a change
+TEST_CASE("scalar == simd, bitwise, with every part of the uncertainty on") {
+  for (const char* u : {R"({"position_sigma_nm": 0.5, "speed_sigma_kt": 8, "dropout": 0.1, "response_s": [3, 20],
+                          "ignore": 0.1, "uncooperative": 0.1, "wind_max_kt": 80, "wind_change_s": [600, 1800]})",
+                        R"({"position_sigma_nm": [0, 1], "speed_sigma_kt": 5, "bias": true, "own": true,
+                          "response_s": [0, 12], "ignore": [0, 0.3], "wind_max_kt": [0, 100]})"}) {
+    for (const char* name : {"case1", "case3"}) {
+      core::Scenario s = core::patch_uncertainty(core::load_scenario(name), u, "test");
+      check_parity(s, 8, 16, 600);
+      check_parity(core::patch_uncertainty(timing(name, 8), u, "test"), 4, 16, 600);  // and the timing observation
+    }
+  }
+}
+
+TEST_CASE("with uncertainty, results do not depend on thread count or batch size") {
+  core::Sector sec = core::build_sector(core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test"));
+  auto run = [&](int envs, int threads, core::BatchState& b) {
+    kernels::init_batch(b, sec, envs, 9);
+    core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+    for (int t = 0; t < 300; ++t) {
+      kernels::random_actions(b, sec, a.data());
+      kernels::step(b, sec, a.data(), kernels::Impl::kSimd, threads);
+    }
+  };
+  core::BatchState one, two, big;
+  run(40, 1, one);
+  run(40, 2, two);
+  run(75, 2, big);
+  CHECK(core::first_difference(one, two) == "");
+  CHECK(core::first_difference(one, big, 40, 0) == "");
+}

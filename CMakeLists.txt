@@ -84,7 +84,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(tools/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_template.cpp @ONLY)
 
 add_library(airlane_core STATIC
-  core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp
+  core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
 
@@ -118,7 +118,7 @@ target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 
 add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
   tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp
-  tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp tools/cmd_robustness.cpp)
+  tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp tools/cmd_robustness.cpp tools/cmd_safety.cpp)
 target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
 
 include(CTest)

@@ -24,15 +24,18 @@ void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, 
   b.n_pilot = u.pilots() ? b.n_slot : 0;
   b.n_wind = u.wind() ? 1 : 0;
   b.n_unc = u.any() ? 1 : 0;
+  b.n_watch = sec.watch_nm > 0 ? 1 : 0;
+  b.n_watch_pairs = b.n_watch * b.n_slot * b.n_slot;
   const int n_slot = b.n_slot, n_route = b.n_route, n_cp = b.n_cp, n_obs = b.n_obs, n_nb = b.n_nb;
   const int n_surv = b.n_surv, n_pilot = b.n_pilot, n_wind = b.n_wind, n_unc = b.n_unc;
+  const int n_watch = b.n_watch, n_watch_pairs = b.n_watch_pairs;
   constexpr int kOwnFeat = BatchState::kOwnFeat;
   const std::size_t P = b.n_env_pad;
 #define AIRLANE_ALLOC(type, name, rows, init) b.name.assign(std::size_t(rows) * P, init);
   AIRLANE_BATCH_ARRAYS(AIRLANE_ALLOC)
 #undef AIRLANE_ALLOC
   (void)n_slot, (void)n_route, (void)n_cp, (void)n_obs, (void)n_nb, (void)kOwnFeat;
-  (void)n_surv, (void)n_pilot, (void)n_wind, (void)n_unc;
+  (void)n_surv, (void)n_pilot, (void)n_wind, (void)n_unc, (void)n_watch, (void)n_watch_pairs;
   b.current.assign(P, EpisodeMetrics{});
   b.finished.assign(P, EpisodeMetrics{});
 }
@@ -128,7 +131,7 @@ uint64_t hash_state(const BatchState& b) {
 
 void copy_instances(const BatchState& src, int src_off, BatchState& dst, int dst_off, int n) {
   if (src.n_slot != dst.n_slot || src.n_surv != dst.n_surv || src.n_pilot != dst.n_pilot || src.n_wind != dst.n_wind ||
-      src.n_unc != dst.n_unc || src.n_obs != dst.n_obs || src.n_route != dst.n_route || src.n_cp != dst.n_cp ||
+      src.n_unc != dst.n_unc || src.n_watch != dst.n_watch || src.n_obs != dst.n_obs || src.n_route != dst.n_route || src.n_cp != dst.n_cp ||
       src_off + n > src.n_env || dst_off + n > dst.n_env || src_off < 0 || dst_off < 0) {
     throw InputError("environment state: instance blocks of different shapes");
   }

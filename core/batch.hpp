@@ -103,9 +103,32 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
   X(float, lvl_dropout, n_unc, 0.0f)                                                                   \
   X(float, lvl_ignore, n_unc, 0.0f)                                                                    \
   X(float, lvl_uncooperative, n_unc, 0.0f)                                                             \
-  X(float, lvl_wind_max_kt, n_unc, 0.0f)
+  X(float, lvl_wind_max_kt, n_unc, 0.0f)                                                               \
+  AIRLANE_WATCH_ARRAYS(X)
+
+// the safety watch (Sector::watch_nm > 0, airlane safety): every pair's closest approach within
+// watch_nm, folded into per-episode tallies when either aircraft leaves. n_watch = 1 when on (else
+// 0), n_watch_pairs = n_slot * n_slot; "cur" is the episode running, "fin" the one that just ended
+#define AIRLANE_WATCH_ARRAYS(X)                                                                            \
+  X(float, pair_min_d2, n_watch_pairs, kInfF)  /* closest squared distance of pair i < j so far [nm^2] */ \
+  X(float, pair_min_t, n_watch_pairs, 0.0f)    /* when it was [s] */                                     \
+  X(int32_t, watch_hist_cur, kWatchBins * n_watch, 0) /* pairs by closest approach, bins of watch_nm / kWatchBins */ \
+  X(int32_t, watch_hist_fin, kWatchBins * n_watch, 0)                                                    \
+  X(int32_t, nmac_cur, n_watch, 0)             /* pairs closer than Sector::nmac_nm */                   \
+  X(int32_t, nmac_fin, n_watch, 0)                                                                       \
+  X(double, flight_s_cur, n_watch, 0.0)        /* flight time of the aircraft that left [s] */           \
+  X(double, flight_s_fin, n_watch, 0.0)                                                                  \
+  X(float, worst_cur_d2, n_watch, kInfF)       /* the episode's closest pair [nm^2], when, its ids */    \
+  X(float, worst_cur_t, n_watch, 0.0f)                                                                   \
+  X(int32_t, worst_cur_a, n_watch, -1)                                                                   \
+  X(int32_t, worst_cur_b, n_watch, -1)                                                                   \
+  X(float, worst_fin_d2, n_watch, kInfF)                                                                 \
+  X(float, worst_fin_t, n_watch, 0.0f)                                                                   \
+  X(int32_t, worst_fin_a, n_watch, -1)                                                                   \
+  X(int32_t, worst_fin_b, n_watch, -1)
 
 inline constexpr float kInfF = std::numeric_limits<float>::infinity();
+inline constexpr int kWatchBins = 50;  // the closest-approach histogram of the safety watch
 
 struct BatchState {
   int n_env = 0;      // sector instances in use
@@ -116,6 +139,7 @@ struct BatchState {
   int n_obs = 0;  // observation width
   int n_nb = 0;   // neighbours observed
   int n_surv = 0, n_pilot = 0, n_wind = 0, n_unc = 0;  // rows of the uncertainty arrays (above)
+  int n_watch = 0, n_watch_pairs = 0;                   // rows of the safety watch's arrays
   static constexpr int kOwnFeat = Sector::kOwnFeatures;
   uint64_t seed = 0;
   // the global index of instance 0: random draws are keyed by first_env + e, so an instance does

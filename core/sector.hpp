@@ -51,6 +51,9 @@ struct Sector {
   // skip, for a whole decision step, pairs too far apart to lose separation within it (exact: a
   // distance bound); tests turn it off to prove it changes nothing
   bool prune_pairs = true;
+  // the safety watch (airlane safety; 0 = off): every pair's closest approach within watch_nm is
+  // tracked at every sub-step, pairs closer than nmac_nm counted
+  double watch_nm = 0, nmac_nm = 0;
   int n_slot = 0;
   static constexpr int kMaxSlots = 1024;
   int n_sub = 12;                        // physics sub-steps per decision interval

@@ -58,8 +58,7 @@ void direction_before(const Sector& sec, int r, double along, double& ux, double
 
 // first-come-first-served at every conflict point by estimated time of arrival: the later
 // aircraft slows while the predicted spacing is below the minimum plus a margin, then resumes
-int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, const std::vector<Ac>& all,
-                const RuleParams& rp) {
+bool must_yield(const Sector& sec, const Ac& o, const std::vector<Ac>& all, const RuleParams& rp) {
   const double need = sec.scenario.separation_nm + rp.margin_nm;
   bool slow = false;
   for (const Ac& j : all) {
@@ -115,21 +114,23 @@ int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, cons
       if (std::hypot(rx + wx * t, ry + wy * t) < need) slow = true;
     }
   }
-  if (slow) return 0;
-  double nominal_kt = double(b.tas_init[b.slot_index(o.slot, e)]);
-  double tas_kt = o.tas_nms * 3600.0;
-  if (tas_kt < nominal_kt - rp.deadband_kt) return 2;
-  if (tas_kt > nominal_kt + rp.deadband_kt) return 0;
-  return 1;
+  return slow;
 }
 
-}  // namespace
+// yield: slow to minimum cruise; otherwise back to the initial speed
+int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, const std::vector<Ac>& all,
+                const RuleParams& rp) {
+  if (must_yield(sec, o, all, rp)) return int(Action::kSlow);
+  double nominal_kt = double(b.tas_init[b.slot_index(o.slot, e)]);
+  double tas_kt = o.tas_nms * 3600.0;
+  if (tas_kt < nominal_kt - rp.deadband_kt) return int(Action::kFast);
+  if (tas_kt > nominal_kt + rp.deadband_kt) return int(Action::kSlow);
+  return int(Action::kHold);
+}
 
-void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
-                      const RuleParams& rp) {
-  for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = 1;
-  if (which == Baseline::kHold) return;
-  if (which == Baseline::kRandom) return random_actions(b, sec, actions);
+// calls f(e, own, seen) per instance: the aircraft as they know themselves and as the others see them
+template <class F>
+void for_instances(const BatchState& b, const Sector& sec, F&& f) {
   // under surveillance error the rule sees the others as reported (and itself too with
   // uncertainty.own), like the policy's observation
   const bool surv = b.n_surv > 0, own_rep = surv && sec.scenario.uncertainty.own;
@@ -151,8 +152,34 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
       own.push_back(own_rep ? rep : truth);
       if (!surv || b.rep_seen[i] != 0.0f) seen.push_back(rep);
     }
-    for (const Ac& o : own) actions[b.slot_index(o.slot, e)] = rule_action(b, sec, e, o, seen, rp);
+    f(e, own, seen);
   }
+}
+
+}  // namespace
+
+void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
+                      const RuleParams& rp) {
+  for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = int32_t(Action::kHold);
+  if (which == Baseline::kHold) return;
+  if (which == Baseline::kRandom) return random_actions(b, sec, actions);
+  for_instances(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen) {
+    for (const Ac& o : own) actions[b.slot_index(o.slot, e)] = rule_action(b, sec, e, o, seen, rp);
+  });
+}
+
+int shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, const RuleParams& rp) {
+  int replaced = 0;
+  for_instances(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen) {
+    for (const Ac& o : own) {
+      int32_t& a = actions[b.slot_index(o.slot, e)];
+      if (a != int32_t(Action::kSlow) && must_yield(sec, o, seen, rp)) {
+        a = int32_t(Action::kSlow);
+        ++replaced;
+      }
+    }
+  });
+  return replaced;
 }
 
 }  // namespace airlane::kernels

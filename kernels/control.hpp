@@ -11,6 +11,10 @@ namespace airlane::kernels {
 using core::BatchState;
 using core::Sector;
 
+// the actions of every agent (paper 3.1): the commanded speed becomes minimum cruise, stays the
+// speed flown now, or becomes maximum cruise
+enum class Action : int32_t { kSlow = 0, kHold = 1, kFast = 2 };
+
 enum class Baseline { kHold, kRandom, kRule };
 Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"; throws core::InputError
 const char* baseline_name(Baseline b);
@@ -24,6 +28,12 @@ struct RuleParams {
 // actions (n_slot x n_env_pad) for every slot of every instance; free slots get 1 (hold)
 void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
                       const RuleParams& rp = {});
+
+// the shield (runtime assurance): where the rule's conflict test says an aircraft must yield at a
+// conflict point (first come, first served by ETA; the predicted spacing below the separation plus
+// the margin), an action that does not slow it is replaced by the rule's slow-down. Returns how
+// many actions it replaced.
+int shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, const RuleParams& rp = {});
 
 // random actions keyed by (seed, instance, episode, decision step): 20 base-3 digits per
 // 32-bit Philox word

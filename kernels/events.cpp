@@ -60,7 +60,41 @@ void start_flight(BatchState& b, int s, int e, int id) {
   }
 }
 
+// the safety watch: the pairs of slot s are final when it leaves; fold them into the episode's tally
+void close_pairs_of(BatchState& b, const Sector& sec, int s, int e) {
+  const std::size_t P = b.n_env_pad;
+  const float nmac2 = float(sec.nmac_nm * sec.nmac_nm);
+  const double bin_nm = sec.watch_nm / core::kWatchBins;
+  for (int k = 0; k < b.n_slot; ++k) {
+    if (k == s) continue;
+    int lo = std::min(s, k), hi = std::max(s, k);
+    std::size_t p = (std::size_t(lo) * b.n_slot + hi) * P + e;
+    float d2 = b.pair_min_d2[p];
+    if (!(d2 < std::numeric_limits<float>::infinity())) continue;
+    int bin = std::min(core::kWatchBins - 1, int(std::sqrt(double(d2)) / bin_nm));
+    b.watch_hist_cur[std::size_t(bin) * P + e]++;
+    if (d2 < nmac2) b.nmac_cur[e]++;
+    if (d2 < b.worst_cur_d2[e]) {
+      b.worst_cur_d2[e] = d2;
+      b.worst_cur_t[e] = b.pair_min_t[p];
+      b.worst_cur_a[e] = b.ac_id[b.slot_index(lo, e)];
+      b.worst_cur_b[e] = b.ac_id[b.slot_index(hi, e)];
+    }
+    b.pair_min_d2[p] = std::numeric_limits<float>::infinity();
+  }
+}
+
 }  // namespace
+
+void on_close(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
+  std::size_t a = b.slot_index(i_slot, e), c = b.slot_index(j_slot, e);
+  float d2 = dist2_lane(b.x[a], b.y[a], b.x[c], b.y[c]);
+  std::size_t p = (std::size_t(i_slot) * b.n_slot + j_slot) * b.n_env_pad + e;
+  if (d2 < b.pair_min_d2[p]) {
+    b.pair_min_d2[p] = d2;
+    b.pair_min_t[p] = float(b.time_s(sec, e));
+  }
+}
 
 void draw_world(BatchState& b, const Sector& sec, int e) {
   if (b.n_unc == 0) return;
@@ -233,6 +267,10 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     b.dep_conflicted[i] = b.conflicted[i];
     b.dep_ac_id[i] = b.ac_id[i];
   }
+  if (b.n_watch) {
+    close_pairs_of(b, sec, s, e);
+    b.flight_s_cur[e] += b.time_s(sec, e) - double(b.t_spawn[i]);
+  }
   if (removed) {
     m.removed++;
   } else {
@@ -288,6 +326,14 @@ void reset_env(BatchState& b, const Sector& sec, int e) {
   }
   for (std::size_t p = 0; p < std::size_t(b.n_slot) * b.n_slot; ++p) b.pair_los[p * P + e] = 0;
   draw_world(b, sec, e);
+  if (b.n_watch) {
+    for (int k = 0; k < core::kWatchBins; ++k) b.watch_hist_cur[k * P + e] = 0;
+    b.nmac_cur[e] = 0;
+    b.flight_s_cur[e] = 0;
+    b.worst_cur_d2[e] = std::numeric_limits<float>::infinity();
+    b.worst_cur_t[e] = 0;
+    b.worst_cur_a[e] = b.worst_cur_b[e] = -1;
+  }
   // every route spawns its first aircraft at t = 0; routes are served in index order when the
   // episode's total runs out
   for (int r = 0; r < b.n_route; ++r) {

@@ -17,6 +17,8 @@ void spawn_due(core::BatchState& b, const core::Sector& sec, int e, int r);
 void depart(core::BatchState& b, const core::Sector& sec, int s, int e, bool removed);
 // slots i < j of instance e are closer than the separation minimum at this sub-step
 void on_los(core::BatchState& b, const core::Sector& sec, int i, int j, int e);
+// the safety watch: slots i < j of instance e are within watch_nm at this sub-step
+void on_close(core::BatchState& b, const core::Sector& sec, int i, int j, int e);
 // squared distance from slot s to the closest other aircraft of instance e (inf if none); aircraft
 // pending removal still count
 float closest_d2(const core::BatchState& b, int s, int e);

@@ -1,6 +1,8 @@
 // Runs whole episodes of a batch with a controller: what `airlane sim`, `eval` and `render` share.
 #pragma once
+#include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "kernels/control.hpp"
@@ -24,6 +26,26 @@ class BaselineController : public Controller {
 
  private:
   kernels::Baseline which_;
+};
+
+// another controller behind the rule's shield (kernels::shield_actions), counting what it does
+class ShieldedController : public Controller {
+ public:
+  explicit ShieldedController(std::unique_ptr<Controller> inner) : inner_(std::move(inner)) {}
+  void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) override {
+    inner_->act(b, sec, actions);
+    interventions_ += kernels::shield_actions(b, sec, actions);
+    for (int s = 0; s < b.n_slot; ++s)
+      for (int e = 0; e < b.n_env; ++e) decisions_ += b.active[b.slot_index(s, e)] != 0.0f;
+  }
+  Controller& inner() { return *inner_; }
+  int64_t decisions() const { return decisions_; }          // aircraft-decisions seen
+  int64_t interventions() const { return interventions_; }  // actions replaced
+  double rate() const { return decisions_ > 0 ? double(interventions_) / double(decisions_) : 0.0; }
+
+ private:
+  std::unique_ptr<Controller> inner_;
+  int64_t decisions_ = 0, interventions_ = 0;
 };
 
 struct EpisodeRecord {

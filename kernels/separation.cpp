@@ -1,5 +1,6 @@
 // Separation: the pairs that can lose separation within a step (an exact distance bound), the
 // loss-of-separation check at every sub-step, and removals.
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/block.hpp"
@@ -17,7 +18,10 @@ template <class T>
 int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
   // each aircraft flies at most tas_max for one decision interval
   const core::Scenario& sc = sec.scenario;
-  const double reach = sc.separation_nm + 2.0 * sec.tas_max_kt * sc.decision_interval_s / 3600.0 + 0.01;
+  // (the safety watch looks further: its pairs must be checked too; wind adds to the ground speed)
+  const double wind = sc.uncertainty.wind_max_kt.hi;
+  const double reach = std::max(sc.separation_nm, sec.watch_nm) +
+                       2.0 * (sec.tas_max_kt + wind) * sc.decision_interval_s / 3600.0 + 0.01;
   const T reach2(float(reach * reach)), one(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
@@ -39,6 +43,8 @@ int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pai
 template <class T>
 void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
   const T sep2(float(sec.scenario.separation_nm * sec.scenario.separation_nm)), one(1.0f);
+  const bool watch = b.n_watch > 0;
+  const T watch2(float(sec.watch_nm * sec.watch_nm));
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
   if (list) {
@@ -58,8 +64,13 @@ void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
       std::size_t i = b.slot_index(p, e), k = b.slot_index(q, e);
       T d2 = dist2_lane(ld<T>(b.x, i), ld<T>(b.y, i), ld<T>(b.x, k), ld<T>(b.y, k));
       // strict < (DAIDALUS): 3.000 nmi is not LOS
-      auto m = mask_and(mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one), d2 < sep2);
+      auto both = mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one);
+      auto m = mask_and(both, d2 < sep2);
       if (any(m)) for_set_lanes(m, e, [&](int lane) { on_los(b, sec, p, q, lane); });
+      if (watch) {
+        auto w = mask_and(both, d2 < watch2);
+        if (any(w)) for_set_lanes(w, e, [&](int lane) { on_close(b, sec, p, q, lane); });
+      }
     }
   };
   if (list) {

@@ -50,6 +50,15 @@ void finish_episodes(BatchState& b, const Sector& sec, Block blk) {
     // all aircraft spawned and gone: report, then reset in place
     b.finished[e] = b.current[e];
     for (int k = 0; k <= b.n_cp; ++k) b.los_cp_finished[k * P + e] = b.los_cp_current[k * P + e];
+    if (b.n_watch) {
+      for (int k = 0; k < core::kWatchBins; ++k) b.watch_hist_fin[k * P + e] = b.watch_hist_cur[k * P + e];
+      b.nmac_fin[e] = b.nmac_cur[e];
+      b.flight_s_fin[e] = b.flight_s_cur[e];
+      b.worst_fin_d2[e] = b.worst_cur_d2[e];
+      b.worst_fin_t[e] = b.worst_cur_t[e];
+      b.worst_fin_a[e] = b.worst_cur_a[e];
+      b.worst_fin_b[e] = b.worst_cur_b[e];
+    }
     b.episode_done[e] = 1;
     b.episode[e]++;
     reset_env(b, sec, e);

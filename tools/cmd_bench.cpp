@@ -1,12 +1,16 @@
 // `airlane bench`: agent-steps per second of the scalar and the vectorized step on the same work
 #include <fmt/format.h>
 
+#include <sched.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/scenario.hpp"
+#include "core/threads.hpp"
 #include "tools/commands.hpp"
 #include "bench/rates.hpp"
 #include "train/dnnl_net.hpp"
@@ -14,6 +18,37 @@
 #include "train/trainer.hpp"
 
 namespace airlane::tools {
+
+namespace {
+
+// a process that keeps one core busy (pinned to the last core) until the object goes: what a
+// browser or a second job does to a shared machine
+class BusyCore {
+ public:
+  BusyCore() {
+    pid_ = fork();
+    if (pid_ < 0) throw core::IoError("--contend: fork failed");
+    if (pid_ == 0) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(sysconf(_SC_NPROCESSORS_ONLN) - 1, &set);
+      sched_setaffinity(0, sizeof set, &set);
+      for (volatile unsigned long k = 0;; k = k + 1) {
+      }
+    }
+  }
+  ~BusyCore() {
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+  }
+  BusyCore(const BusyCore&) = delete;
+  BusyCore& operator=(const BusyCore&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+}  // namespace
 
 using bench::kForwardFlop;
 using bench::kUpdateFlop;
@@ -23,7 +58,7 @@ void add_bench(CLI::App& app) {
     std::string scenario = "case1";
     int envs = 4096, threads = 2, steps = 400, reps = 3, batch = 4096;
     uint64_t seed = 1;
-    bool json = false, no_learner = false;
+    bool json = false, no_learner = false, contend = false;
     int train_iterations = 40;
   };
   auto o = std::make_shared<Opts>();
@@ -39,9 +74,27 @@ void add_bench(CLI::App& app) {
   c->add_option("--train-iterations", o->train_iterations,
                 "iterations of the short default-preset training timed end to end (0: skip)")
       ->capture_default_str();
+  c->add_flag("--contend", o->contend,
+              "measure again with another process busy on one core: the step and the training on --threads "
+              "and on 1 thread (needs at least 2 cores)");
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
+    if (o->contend && sysconf(_SC_NPROCESSORS_ONLN) < 2) {
+      throw core::InputError("--contend: needs at least 2 cores (this machine has 1): one is kept busy");
+    }
     core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
+    // a short default-preset training, evaluations (every 20 iterations) included, whole wall time
+    auto train_rate = [&](int threads) {
+      train::TrainConfig cfg = train::preset_config("default");
+      cfg.scenario = o->scenario;
+      cfg.threads = threads;
+      cfg.seed = o->seed;
+      cfg.iterations = o->train_iterations;
+      std::string dir = (std::filesystem::temp_directory_path() / fmt::format("airlane_bench_{}", ::getpid())).string();
+      train::TrainResult tr = train::run_training(cfg, dir, false, true);
+      std::filesystem::remove_all(dir);
+      return tr.agent_steps / tr.elapsed_s;
+    };
     auto simd = bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed);
     auto scalar = bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kScalar, o->steps, o->reps, o->seed);
     nlohmann::json j;
@@ -75,18 +128,24 @@ void add_bench(CLI::App& app) {
       j["update_fp32_over_eigen"] = double(j["update_samples_per_s_fp32"]) / double(j["update_samples_per_s_eigen"]);
       j["update_bf16_over_eigen"] = double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]);
       if (o->train_iterations > 0) {
-        // a short default-preset training, evaluations (every 20 iterations) included, whole wall time
-        train::TrainConfig cfg = train::preset_config("default");
-        cfg.scenario = o->scenario;
-        cfg.threads = o->threads;
-        cfg.seed = o->seed;
-        cfg.iterations = o->train_iterations;
-        std::string dir = (std::filesystem::temp_directory_path() / fmt::format("airlane_bench_{}", ::getpid())).string();
-        train::TrainResult tr = train::run_training(cfg, dir, false, true);
-        std::filesystem::remove_all(dir);
         j["train_iterations"] = o->train_iterations;
-        j["train_agent_steps_per_s"] = tr.agent_steps / tr.elapsed_s;
+        j["train_agent_steps_per_s"] = train_rate(o->threads);
       }
+    }
+    j["omp_wait_policy"] = core::omp_wait_policy();
+    if (o->contend) {
+      // the same measurements with one core taken: never slower than one thread (issue 31)
+      BusyCore busy;
+      nlohmann::json k;
+      k["step_simd_agent_steps_per_s"] =
+          bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed).agent_steps_per_s;
+      k["step_simd_1_thread_agent_steps_per_s"] =
+          bench::measure_step(sec, o->envs, 1, kernels::Impl::kSimd, o->steps, o->reps, o->seed).agent_steps_per_s;
+      if (!o->no_learner && o->train_iterations > 0) {
+        k["train_agent_steps_per_s"] = train_rate(o->threads);
+        k["train_1_thread_agent_steps_per_s"] = train_rate(1);
+      }
+      j["contended"] = k;
     }
     if (o->json) {
       fmt::print("{}\n", j.dump(2));
@@ -110,6 +169,16 @@ void add_bench(CLI::App& app) {
       if (j.contains("train_agent_steps_per_s"))
         fmt::print("  training     : {:>12.0f} agent-steps/s end to end ({} default-preset iterations, evaluations included)\n",
                    double(j["train_agent_steps_per_s"]), o->train_iterations);
+    }
+    fmt::print("  OpenMP waiting: {}\n", std::string(j["omp_wait_policy"]));
+    if (o->contend) {
+      const auto& k = j["contended"];
+      fmt::print("with one core busy:\n");
+      fmt::print("  step simd   : {:>14.0f} agent-steps/s on {} threads, {:.0f} on 1\n",
+                 double(k["step_simd_agent_steps_per_s"]), o->threads, double(k["step_simd_1_thread_agent_steps_per_s"]));
+      if (k.contains("train_agent_steps_per_s"))
+        fmt::print("  training    : {:>14.0f} agent-steps/s on {} threads, {:.0f} on 1\n",
+                   double(k["train_agent_steps_per_s"]), o->threads, double(k["train_1_thread_agent_steps_per_s"]));
     }
   });
 }

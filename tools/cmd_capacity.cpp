@@ -18,7 +18,7 @@ namespace airlane::tools {
 namespace {
 
 struct CapacityOptions {
-  std::string scenario, scales = "1,0.9,0.8,0.7,0.6,0.5,0.4", precision = "fp32", svg, uncertainty;
+  std::string scenario, scales = "1,0.9,0.8,0.7,0.6,0.5,0.4", precision = "fp32", svg, uncertainty, shield;
   std::vector<std::string> policies, baselines;
   int episodes = 200, threads = 0;
   uint64_t seed = 2024;
@@ -78,11 +78,16 @@ void add_capacity(CLI::App& app) {
   c->add_option("--precision", o->precision, "the network's products: fp32 | bf16 | eigen")
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
       ->capture_default_str();
+  add_shield_option(c, o->shield)->description("rule: every --policy also behind the rule's shield, as a controller of its own");
   add_uncertainty_option(c, o->uncertainty);
   c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
   c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");
   c->callback([o] {
-    std::vector<std::string> controllers = o->policies;
+    std::vector<std::string> controllers;
+    for (const auto& p : o->policies) {
+      controllers.push_back(p);
+      if (!o->shield.empty()) controllers.push_back(p + " + shield " + o->shield);
+    }
     controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
     if (controllers.empty()) throw core::InputError("capacity: expected --policy CKPT or --baseline rule|hold");
     std::vector<double> scales = core::parse_arrival_scales(o->scales, "--scales");

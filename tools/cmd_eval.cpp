@@ -79,7 +79,7 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
 
 void add_eval(CLI::App& app) {
   struct Opts {
-    std::string policy, scenario, precision = "fp32", uncertainty;
+    std::string policy, scenario, precision = "fp32", uncertainty, shield;
     int episodes = 200, threads = 0, generated = 0;
     uint64_t seed = 2024;
     bool json = false, sample = false, no_baselines = false;
@@ -98,6 +98,7 @@ void add_eval(CLI::App& app) {
   c->add_flag("--no-baselines", o->no_baselines, "only the policy");
   c->add_flag("--json", o->json, "print JSON");
   add_uncertainty_option(c, o->uncertainty);
+  add_shield_option(c, o->shield)->description("rule: also the policy behind the rule's shield, as a row of its own");
   c->add_option("--generated", o->generated,
                 "instead of one scenario: this many held-out sectors of the generated family (seeds 2e9 + k, never "
                 "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
@@ -118,6 +119,15 @@ void add_eval(CLI::App& app) {
     std::string mode = o->sample ? "sampled" : "greedy";
     std::vector<ControllerResult> res = {
         {"learned (" + mode + ")", train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};
+    if (!o->shield.empty()) {
+      auto [ssec, sctl] = make_flight(o->policy, sc, !o->sample, o->seed, train::parse_net_impl(o->precision), o->shield);
+      kernels::RunOptions ro;
+      ro.envs = o->episodes;
+      ro.episodes = 1;
+      ro.seed = o->seed;
+      ro.threads = o->threads;
+      res.push_back({"learned + shield " + o->shield, train::run_episodes_spread(ssec, *sctl, ro), shield_of(sctl.get())->rate()});
+    }
     if (!o->no_baselines) {
       res.push_back({"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->episodes, o->seed, o->threads)});
       res.push_back({"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->episodes, o->seed, o->threads)});

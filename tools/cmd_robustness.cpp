@@ -58,7 +58,7 @@ double as_number(const std::string& v) {
 
 void add_robustness(CLI::App& app) {
   struct Opts {
-    std::string scenario, precision = "fp32", svg, uncertainty;
+    std::string scenario, precision = "fp32", svg, uncertainty, shield;
     std::vector<std::string> policies, baselines, sweeps;
     int episodes = 200, threads = 0;
     uint64_t seed = 2024;
@@ -75,6 +75,7 @@ void add_robustness(CLI::App& app) {
                 "KEY=v1,v2,... over one key of the uncertainty block (repeatable; a value is a number, lo:hi or "
                 "true/false; response_s=x means [0, x]). Default: position_sigma_nm, response_s, ignore, "
                 "uncooperative, wind_max_kt");
+  add_shield_option(c, o->shield)->description("rule: every --policy also behind the rule's shield, as a controller of its own");
   add_uncertainty_option(c, o->uncertainty)->description(
       "the level of every factor not swept: exact | realistic | a JSON object (default: the scenario's)");
   c->add_option("--episodes", o->episodes, "greedy episodes per point")->check(CLI::Range(1, 1 << 20))->capture_default_str();
@@ -88,7 +89,11 @@ void add_robustness(CLI::App& app) {
               "conflicted, mean_delay_s}]}]");
   c->add_option("-o,--out", o->svg, "write one SVG panel per factor, controllers overlaid");
   c->callback([o] {
-    std::vector<std::string> controllers = o->policies;
+    std::vector<std::string> controllers;
+    for (const auto& p : o->policies) {
+      controllers.push_back(p);
+      if (!o->shield.empty()) controllers.push_back(p + " + shield " + o->shield);
+    }
     controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
     if (controllers.empty()) throw core::InputError("robustness: expected --policy CKPT or --baseline rule|hold");
     std::vector<Sweep> sweeps;

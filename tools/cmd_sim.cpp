@@ -8,7 +8,7 @@ namespace airlane::tools {
 
 void add_sim(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32", uncertainty;
+    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32", uncertainty, shield;
     int envs = 64, episodes = 4, threads = 0;
     uint64_t seed = 0;
     bool json = false, sample = false;
@@ -30,10 +30,11 @@ void add_sim(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--sample", o->sample, "a learned policy samples its actions (default: greedy arg-max)");
   add_uncertainty_option(c, o->uncertainty);
+  add_shield_option(c, o->shield);
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
     auto [sec, ctl] = make_flight(o->policy, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed,
-                                  train::parse_net_impl(o->precision));
+                                  train::parse_net_impl(o->precision), o->shield);
     kernels::RunOptions ro;
     ro.envs = o->envs;
     ro.episodes = o->episodes;
@@ -55,7 +56,8 @@ void add_sim(CLI::App& app) {
     auto eps = kernels::run_episodes(sec, *ctl, ro, hook);
     if (dump) dump->commit();
     if (pdump) pdump->commit();
-    std::vector<ControllerResult> res = {{o->policy, eps}};
+    std::vector<ControllerResult> res = {{o->policy + (o->shield.empty() ? "" : " + shield " + o->shield), eps}};
+    if (auto* sh = shield_of(ctl.get())) res[0].shield_rate = sh->rate();
     if (o->json) {
       fmt::print("{}\n", episode_json(sec, res));
     } else {

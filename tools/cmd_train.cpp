@@ -49,7 +49,7 @@ void add_train(CLI::App& app) {
                 "paper (default: the scenario's) | timing (each neighbour block also tells when the pair reaches the "
                 "point they share, README \"Observation\")")
       ->check(CLI::IsMember({"paper", "timing"}));
-  c->add_option("--seed", o->seed)->capture_default_str();
+  auto* seed_opt = c->add_option("--seed", o->seed, "random seed (default: the config's, else 1)");
   c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
   c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
   c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg)")->required();
@@ -74,7 +74,7 @@ void add_train(CLI::App& app) {
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
                 "after training: evaluate the best checkpoint over this many episodes, with the baselines");
-  c->callback([o] {
+  c->callback([o, seed_opt] {
     train::TrainConfig cfg = train::preset_config(o->preset);
     if (!o->config.empty()) train::apply_config_json(cfg, core::read_file(o->config), o->config);
     if (!o->scenarios.empty()) {
@@ -91,7 +91,7 @@ void add_train(CLI::App& app) {
     if (!o->encoder.empty()) cfg.encoder = o->encoder;
     if (o->neighbours > 0) cfg.neighbours = o->neighbours;
     if (!o->observation.empty()) cfg.observation = o->observation;
-    cfg.seed = o->seed;
+    if (seed_opt->count() > 0) cfg.seed = o->seed;  // a flag given overrides the config file
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
     if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;

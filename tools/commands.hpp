@@ -28,6 +28,7 @@ void add_render(CLI::App& app);
 void add_plot(CLI::App& app);
 void add_capacity(CLI::App& app);
 void add_robustness(CLI::App& app);
+void add_safety(CLI::App& app);
 
 // the world a command flies in: the scenario with `--uncertainty` (a named level or a JSON
 // object) patched over its own block ("" = as the scenario says)
@@ -41,7 +42,9 @@ CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into);
 // over the ranks of an MPI run
 struct PointStats {
   double mean_goals = 0, resolution_rate = 0, los_pairs = 0, conflicted = 0, mean_delay_s = 0;
+  double shield_rate = 0;  // actions the shield replaced per aircraft-decision (0 without one)
 };
+// controller: as make_flight's policy, or "P + shield rule" for P behind the shield
 PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
                          int threads, train::NetImpl impl);
 
@@ -52,8 +55,13 @@ struct Flight {
   std::unique_ptr<kernels::Controller> ctl;
 };
 // policy: "hold" | "random" | "rule" | a checkpoint or exported .safetensors file (read once)
+// shield: "" (none) or "rule": the controller flies behind kernels::shield_actions
 Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, uint64_t seed,
-                   train::NetImpl impl = train::NetImpl::kFp32);
+                   train::NetImpl impl = train::NetImpl::kFp32, const std::string& shield = "");
+// the --shield option, the same on every command that flies a controller
+CLI::Option* add_shield_option(CLI::App* c, std::string& into);
+// the shield around c, or nullptr
+kernels::ShieldedController* shield_of(kernels::Controller* c);
 
 // the learned-policy controller inside c, or nullptr for a baseline
 airlane::train::PolicyController* policy_controller(kernels::Controller* c);

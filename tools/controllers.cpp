@@ -24,7 +24,9 @@ class CheckpointController : public kernels::Controller {
 
 }  // namespace
 
-Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, uint64_t seed, train::NetImpl impl) {
+namespace {
+
+Flight unshielded(const std::string& policy, core::Scenario sc, bool greedy, uint64_t seed, train::NetImpl impl) {
   if (policy == "hold" || policy == "random" || policy == "rule") {
     return {core::build_sector(sc), std::make_unique<kernels::BaselineController>(kernels::parse_baseline(policy))};
   }
@@ -35,6 +37,26 @@ Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, ui
   core::Sector sec = core::build_sector(train::observed_by(std::move(sc), lp.policy->shape()));
   return {std::move(sec), std::make_unique<CheckpointController>(std::move(lp), greedy, seed)};
 }
+
+}  // namespace
+
+Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, uint64_t seed, train::NetImpl impl,
+                   const std::string& shield) {
+  if (!shield.empty() && shield != "rule") {
+    throw core::InputError("--shield: unknown shield \"" + shield + "\" (expected rule)");
+  }
+  Flight f = unshielded(policy, std::move(sc), greedy, seed, impl);
+  if (!shield.empty()) f.ctl = std::make_unique<kernels::ShieldedController>(std::move(f.ctl));
+  return f;
+}
+
+CLI::Option* add_shield_option(CLI::App* c, std::string& into) {
+  return c->add_option("--shield", into,
+                       "rule: where the rule's conflict test says an aircraft must yield, an advisory that does not "
+                       "slow it is replaced by the rule's (runtime assurance; docs/model.md, \"Shield\")");
+}
+
+kernels::ShieldedController* shield_of(kernels::Controller* c) { return dynamic_cast<kernels::ShieldedController*>(c); }
 
 core::Scenario in_world(core::Scenario sc, const std::string& uncertainty) {
   if (uncertainty.empty()) return sc;
@@ -53,7 +75,14 @@ CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into) {
 
 PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
                          int threads, train::NetImpl impl) {
-  auto [sec, ctl] = make_flight(controller, sc, true, seed, impl);
+  // "P + shield rule" names P behind the shield (how capacity and robustness list both)
+  std::string policy = controller, shield;
+  const std::string tag = " + shield ";
+  if (std::size_t at = controller.rfind(tag); at != std::string::npos) {
+    policy = controller.substr(0, at);
+    shield = controller.substr(at + tag.size());
+  }
+  auto [sec, ctl] = make_flight(policy, sc, true, seed, impl, shield);
   kernels::RunOptions ro;
   ro.envs = episodes;
   ro.episodes = 1;
@@ -75,10 +104,12 @@ PointStats measure_point(const std::string& controller, const core::Scenario& sc
   p.los_pairs /= n;
   p.conflicted /= n;
   p.mean_delay_s /= n;
+  if (auto* sh = shield_of(ctl.get())) p.shield_rate = sh->rate();
   return p;
 }
 
 train::PolicyController* policy_controller(kernels::Controller* c) {
+  if (auto* sh = shield_of(c)) c = &sh->inner();
   auto* cc = dynamic_cast<CheckpointController*>(c);
   return cc ? &cc->inner() : nullptr;
 }

@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   tools::add_plot(app);
   tools::add_capacity(app);
   tools::add_robustness(app);
+  tools::add_safety(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

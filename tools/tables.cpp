@@ -55,6 +55,15 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
     }
     out += "\n";
   }
+  bool shielded = false;
+  for (const auto& r : results) shielded = shielded || r.shield_rate >= 0;
+  if (shielded) {
+    out += fmt::format("{:<22}", "shield interventions");
+    for (const auto& r : results) {
+      out += r.shield_rate >= 0 ? fmt::format(" | {:>9.5f} of decisions{:>7}", r.shield_rate, "") : fmt::format(" | {:>30}", "-");
+    }
+    out += "\n";
+  }
   return out;
 }
 
@@ -78,6 +87,7 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
     c["los_pairs"] = get("LOS pairs")["mean"];
     c["conflicted"] = get("conflicted aircraft")["mean"];
     c["resolution_rate"] = get("resolution rate")["mean"];
+    if (r.shield_rate >= 0) c["shield_intervention_rate"] = r.shield_rate;
     doc["controllers"][r.name] = c;
   }
   return doc.dump(2);

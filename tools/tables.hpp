@@ -11,6 +11,7 @@ namespace airlane::tools {
 struct ControllerResult {
   std::string name;
   std::vector<kernels::EpisodeRecord> episodes;
+  double shield_rate = -1;  // behind a shield: actions it replaced per aircraft-decision (-1: no shield)
 };
 // mean ± std, median of every metric (goals, conflicted, LOS pairs, spawned, resolution, delay, LOS
 // pairs per conflict point) per controller

@@ -17,6 +17,7 @@
 #include "core/generate.hpp"
 #include "core/io.hpp"
 #include "core/scenario.hpp"
+#include "core/signals.hpp"
 #include "train/checkpoint.hpp"
 #include "train/comm.hpp"
 #include "train/evaluate.hpp"
@@ -94,35 +95,6 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
 }
 
 namespace {
-
-std::atomic<int> g_signal{0};
-extern "C" void on_stop_signal(int sig) { g_signal = sig; }
-
-// SIGINT and SIGTERM (what batch schedulers send) ask the run to save and stop; the previous
-// handlers come back when the guard goes, also when an exception leaves the run
-class StopSignals {
- public:
-  StopSignals() {
-    g_signal = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-    sigaction(SIGUSR1, &sa, &old_usr1_);  // what mpirun forwards to every rank
-  }
-  ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-    sigaction(SIGUSR1, &old_usr1_, nullptr);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-  static int caught() { return g_signal.load(); }
-
- private:
-  struct sigaction old_int_ {}, old_term_ {}, old_usr1_ {};
-};
 
 // schedules run on the iteration count, never on the clock, so a resumed run equals an uninterrupted one
 float anneal(float from, float to, int64_t it, int64_t n) {
@@ -295,7 +267,7 @@ class Trainer {
     std::string flags = std::string(1, char(spent));
     comm_.broadcast(flags);
     budget_spent_ = flags[0] != 0;
-    signal_ = int(comm_.max(StopSignals::caught()));
+    signal_ = int(comm_.max(core::StopSignals::caught()));
   }
   // the family draw the iteration about to run trains on
   int64_t draw_for(int64_t iteration) const { return cfg_.family.empty() ? 0 : iteration / cfg_.family_redraw; }
@@ -585,7 +557,7 @@ TrainResult Trainer::run() {
                core::observation_name(shape_.observation), cfg_.seed,
                iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
-  StopSignals signals;
+  core::StopSignals signals;
   start_ = std::chrono::steady_clock::now();
   agree_to_stop();
   while (!out_of_budget() && !signal_) {

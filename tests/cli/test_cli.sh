@@ -210,5 +210,47 @@ grep -q "<svg" "$tmp/cap.svg" || { echo "FAIL: capacity SVG"; fail=1; }
 expect 2 "--scales: expected comma-separated numbers in (0, 100], got \"x\"" -- "$bin" capacity --scenario case2 --baseline rule --scales 1,x
 expect 2 "expected --policy CKPT or --baseline" -- "$bin" capacity --scenario case2
 
+# the uncertain world: bad blocks and options exit 2 naming the field; robustness sweeps one factor
+# at a time, its JSON as documented, its first point of a sweep from 0 equal to the exact world
+printf '{"routes": [{"waypoints": [[0, 0], [50, 0]]}], "uncertainty": {"ignore": 1.5}}' > "$tmp/unc.json"
+expect 2 "$tmp/unc.json: uncertainty.ignore: expected a number in [0, 1], got 1.5" -- "$bin" scenario check "$tmp/unc.json"
+expect 2 "--uncertainty: uncertainty.wind_max_kt: expected a wind below the slowest TAS" -- "$bin" sim --envs 1 --episodes 1 --uncertainty '{"wind_max_kt": 300}'
+expect 2 "--uncertainty: expected a JSON object or a named level (exact, realistic), got \"stormy\"" -- "$bin" sim --envs 1 --episodes 1 --uncertainty stormy
+expect 2 "--uncertainty: uncertainty.response_s[1]: expected hi >= lo (18), got 6" -- "$bin" sim --envs 1 --episodes 1 --uncertainty '{"response_s": [18, 6]}'
+expect 2 "--sweep ignore: uncertainty.ignore: expected a number, lo:hi or true/false, got \"x\"" -- "$bin" robustness --scenario case2 --baseline rule --sweep ignore=0,x
+expect 2 "--sweep: expected KEY=v1,v2,..." -- "$bin" robustness --scenario case2 --baseline rule --sweep ignore
+expect 2 "--sweep gusts: uncertainty.gusts: unknown field" -- "$bin" robustness --scenario case2 --baseline rule --sweep gusts=1
+"$bin" robustness --scenario case2 --baseline rule --baseline hold --episodes 24 --seed 3 --sweep position_sigma_nm=0,1 \
+  --sweep uncooperative=0,0.5 --json -o "$tmp/rob.svg" > "$tmp/rob.json" || { echo "FAIL: robustness"; fail=1; }
+"$bin" sim --scenario case2 --policy rule --envs 24 --episodes 1 --seed 3 --json > "$tmp/rob-exact.json" || fail=1
+python3 - "$tmp/rob.json" "$tmp/rob-exact.json" <<'PY' || { echo "FAIL: robustness JSON"; fail=1; }
+import json, sys
+rows = json.load(open(sys.argv[1]))
+exact = json.load(open(sys.argv[2]))["controllers"]["rule"]
+assert [(r["controller"], r["factor"]) for r in rows] == [("rule", "position_sigma_nm"), ("rule", "uncooperative"),
+                                                           ("hold", "position_sigma_nm"), ("hold", "uncooperative")], rows
+for r in rows:
+    assert r["world"] == "exact" and [p["value"] for p in r["points"]] in ([0, 1], [0, 0.5]), r
+    assert set(r["points"][0]) == {"value", "resolution_rate", "mean_goals", "los_pairs", "conflicted", "mean_delay_s"}
+rule_pos = rows[0]["points"]
+assert rule_pos[0]["mean_goals"] == exact["mean_goals"] and rule_pos[0]["los_pairs"] == exact["los_pairs"], (rule_pos, exact)
+# half the aircraft uncooperative costs the rule separations; hold is the same whatever pilots do
+assert rows[1]["points"][1]["los_pairs"] > rows[1]["points"][0]["los_pairs"], rows[1]
+assert rows[3]["points"][0] == rows[3]["points"][1], rows[3]
+PY
+grep -q "<svg" "$tmp/rob.svg" || { echo "FAIL: robustness SVG"; fail=1; }
+# the same seed gives the same uncertain episode on any thread count and either step
+"$bin" sim --scenario case1 --policy rule --envs 5 --episodes 1 --seed 8 --uncertainty realistic --dump "$tmp/u1.csv" > /dev/null || fail=1
+"$bin" sim --scenario case1 --policy rule --envs 5 --episodes 1 --seed 8 --uncertainty realistic --dump "$tmp/u2.csv" --threads 1 --impl scalar > /dev/null || fail=1
+cmp -s "$tmp/u1.csv" "$tmp/u2.csv" || { echo "FAIL: uncertain world: same seed, different dump"; fail=1; }
+expect 0 "world: uncertainty {" -- "$bin" capacity --scenario case2 --baseline hold --scales 1 --episodes 4 --uncertainty realistic
+
+# a training config's seed is the seed trained (a --seed flag given overrides it)
+printf '{"seed": 5, "envs": 16, "iterations": 1, "eval_every": 1, "eval_episodes": 4, "confirm_episodes": 0}' > "$tmp/seed5.json"
+"$bin" train --scenario case2 --config "$tmp/seed5.json" --out "$tmp/seed5" > /dev/null 2>&1 || { echo "FAIL: train seed 5"; fail=1; }
+grep -q '"seed": 5' "$tmp/seed5/config.json" || { echo "FAIL: a config with seed 5 did not train seed 5"; fail=1; }
+"$bin" train --scenario case2 --config "$tmp/seed5.json" --seed 6 --out "$tmp/seed6" > /dev/null 2>&1 || { echo "FAIL: train seed 6"; fail=1; }
+grep -q '"seed": 6' "$tmp/seed6/config.json" || { echo "FAIL: --seed 6 did not override the config's seed"; fail=1; }
+
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

@@ -236,7 +236,8 @@ rule_pos = rows[0]["points"]
 assert rule_pos[0]["mean_goals"] == exact["mean_goals"] and rule_pos[0]["los_pairs"] == exact["los_pairs"], (rule_pos, exact)
 # half the aircraft uncooperative costs the rule separations; hold is the same whatever pilots do
 assert rows[1]["points"][1]["los_pairs"] > rows[1]["points"][0]["los_pairs"], rows[1]
-assert rows[3]["points"][0] == rows[3]["points"][1], rows[3]
+strip = lambda p: {k: v for k, v in p.items() if k != "value"}
+assert strip(rows[3]["points"][0]) == strip(rows[3]["points"][1]), rows[3]
 PY
 grep -q "<svg" "$tmp/rob.svg" || { echo "FAIL: robustness SVG"; fail=1; }
 # the same seed gives the same uncertain episode on any thread count and either step
@@ -251,6 +252,46 @@ printf '{"seed": 5, "envs": 16, "iterations": 1, "eval_every": 1, "eval_episodes
 grep -q '"seed": 5' "$tmp/seed5/config.json" || { echo "FAIL: a config with seed 5 did not train seed 5"; fail=1; }
 "$bin" train --scenario case2 --config "$tmp/seed5.json" --seed 6 --out "$tmp/seed6" > /dev/null 2>&1 || { echo "FAIL: train seed 6"; fail=1; }
 grep -q '"seed": 6' "$tmp/seed6/config.json" || { echo "FAIL: --seed 6 did not override the config's seed"; fail=1; }
+
+# safety: bad options exit 2 naming the option; a run's tally, its page, its worst encounter replayable
+expect 2 "--episodes: expected 1 to 2^40, got 0" -- "$bin" safety --baseline rule --episodes 0
+expect 2 "--nmac-nm: expected 0 to the separation minimum (3 nm), got 4" -- "$bin" safety --baseline rule --episodes 5 --nmac-nm 4
+expect 2 "--nmac-nm: expected 0 to the separation minimum (3 nm), got -1" -- "$bin" safety --baseline rule --episodes 5 --nmac-nm -1
+expect 2 "--worst: expected 0 or more, got -2" -- "$bin" safety --baseline rule --episodes 5 --worst -2
+expect 2 "--shield: unknown shield \"magic\" (expected rule)" -- "$bin" safety --baseline rule --episodes 5 --shield magic
+expect 2 "--shield: unknown shield \"magic\"" -- "$bin" sim --envs 1 --episodes 1 --shield magic
+"$bin" safety --scenario case1-dense --baseline hold --episodes 40 --envs 16 --seed 5 --worst 3 --json -o "$tmp/safety.html" > "$tmp/safety.json" \
+  || { echo "FAIL: safety"; fail=1; }
+grep -q "<h1>hold on case1-dense</h1>" "$tmp/safety.html" || { echo "FAIL: safety page"; fail=1; }
+python3 - "$tmp/safety.json" <<'PY' || { echo "FAIL: safety JSON"; fail=1; }
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["episodes"] == 40 and j["complete"] and j["flights"] == 40 * 30, j
+assert j["los"]["count"] > 0 and j["los"]["per_flight_95"][0] > 0, j["los"]
+assert j["nmac"]["count"] <= j["los"]["count"]
+lo, hi = j["los"]["per_flight_hour_95"]
+assert lo < j["los"]["per_flight_hour"] < hi
+assert len(j["worst"]) == 3 and j["worst"][0]["closest_nm"] <= j["worst"][2]["closest_nm"]
+assert "--instance" in j["worst"][0]["render"] and "--baseline hold" in j["worst"][0]["render"]
+assert sum(j["closest_approach_histogram"]["pairs"]) >= j["los"]["count"]
+w = j["worst"][0]
+open(sys.argv[1] + ".render", "w").write(f'{w["instance"]} {w["episode"]}')
+PY
+read -r inst ep < "$tmp/safety.json.render"
+"$bin" render --scenario case1-dense --baseline hold --seed 5 --instance "$inst" --episode "$ep" -o "$tmp/worst.html" > /dev/null \
+  || { echo "FAIL: render the worst encounter"; fail=1; }
+grep -q "<html" "$tmp/worst.html" || { echo "FAIL: worst encounter page"; fail=1; }
+# Ctrl-C in the middle: the partial tally is printed and written, exit 130
+"$bin" safety --scenario case1 --baseline rule --episodes 100000000 --envs 64 -o "$tmp/partial.json" > "$tmp/partial.out" 2>&1 &
+pid=$!
+sleep 3
+kill -INT $pid
+wait $pid; rc=$?
+[ $rc -eq 130 ] || { echo "FAIL: safety after SIGINT exited $rc, want 130"; fail=1; }
+grep -q "stopped: partial tally" "$tmp/partial.out" || { echo "FAIL: safety partial tally not printed"; fail=1; }
+python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert not j['complete'] and j['episodes'] > 0" "$tmp/partial.json" \
+  || { echo "FAIL: partial safety file"; fail=1; }
+expect 0 "shield interventions" -- "$bin" sim --scenario case1 --policy rule --envs 4 --episodes 1 --shield rule
 
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

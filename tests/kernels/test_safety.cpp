@@ -1,0 +1,138 @@
+// The safety watch (airlane safety) and the shield: a scripted near miss is counted once as LOS
+// and once as NMAC with its closest approach; an instance replayed alone (its key, first_env)
+// reproduces the encounter a large batch recorded; the shield replaces an unsafe advisory and
+// leaves a safe one; the watch never changes the flight and scalar == SIMD with it on.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "kernels/control.hpp"
+#include "tests/helpers.hpp"
+
+using namespace airlane;
+
+namespace {
+
+// two routes crossing at right angles at (0, 0), 50 nm from each start: equal speeds meet there
+core::Sector crossing(double watch_nm, double nmac_nm) {
+  core::Sector sec = core::build_sector(test::make_scenario({{{-50, 0}, {50, 0}}, {{0, -50}, {0, 50}}}, 2));
+  sec.watch_nm = watch_nm;
+  sec.nmac_nm = nmac_nm;
+  return sec;
+}
+
+// hold actions until instance 0 ends its first episode
+void fly_episode(core::BatchState& b, const core::Sector& sec, kernels::Impl impl = kernels::Impl::kSimd) {
+  for (int t = 0; t < 1000 && b.episode[0] == 0; ++t) test::step_all(b, sec, int(kernels::Action::kHold), impl);
+  REQUIRE(b.episode[0] == 1);
+}
+
+}  // namespace
+
+TEST_CASE("safety watch: a scripted near miss is one LOS pair and one NMAC, its closest approach recorded") {
+  core::Sector sec = crossing(5, 1);
+  core::BatchState b;
+  kernels::init_batch(b, sec, 1, 1);
+  fly_episode(b, sec);
+  CHECK(b.finished[0].los_pairs == 1);
+  CHECK(b.nmac_fin[0] == 1);
+  // sampled every 1 s sub-step at 404.5 kt each: the two are at most 0.08 nm off the point together
+  const double d = std::sqrt(double(b.worst_fin_d2[0]));
+  CHECK(d < 0.16);
+  CHECK(b.worst_fin_t[0] == doctest::Approx(50.0 / 404.53 * 3600).epsilon(0.01));
+  CHECK(b.worst_fin_a[0] == 0);
+  CHECK(b.worst_fin_b[0] == 1);
+  int pairs = 0;
+  for (int k = 0; k < core::kWatchBins; ++k) pairs += b.watch_hist_fin[std::size_t(k) * b.n_env_pad];
+  CHECK(pairs == 1);
+  CHECK(b.watch_hist_fin[0] == 1);  // the first bin: 0 to 0.1 nm
+  CHECK(b.flight_s_fin[0] == doctest::Approx(2 * 100.0 / 404.53 * 3600).epsilon(0.01));
+  // an NMAC distance below that closest approach counts none; the LOS stays
+  core::Sector strict = crossing(5, d * 0.5);
+  core::BatchState c;
+  kernels::init_batch(c, strict, 1, 1);
+  fly_episode(c, strict);
+  CHECK(c.finished[0].los_pairs == 1);
+  CHECK(c.nmac_fin[0] == 0);
+}
+
+TEST_CASE("safety watch: the flight is the same with it on, and scalar == simd") {
+  core::Scenario s = core::load_scenario("case1-dense");
+  core::Sector plain = core::build_sector(s), watched = plain;
+  watched.watch_nm = 5;
+  watched.nmac_nm = 1;
+  core::BatchState a, b, c;
+  kernels::init_batch(a, plain, 24, 3);
+  kernels::init_batch(b, watched, 24, 3);
+  kernels::init_batch(c, watched, 24, 3);
+  core::AlignedVec<int32_t> act(a.n_lanes(), 1);
+  int nmac = 0;
+  for (int t = 0; t < 400; ++t) {
+    kernels::random_actions(a, plain, act.data());
+    kernels::step(a, plain, act.data(), kernels::Impl::kSimd, 1);
+    kernels::step(b, watched, act.data(), kernels::Impl::kSimd, 1);
+    kernels::step(c, watched, act.data(), kernels::Impl::kScalar, 1);
+    REQUIRE(core::first_difference(b, c) == "");
+    for (std::size_t i = 0; i < a.n_lanes(); ++i) {
+      REQUIRE(a.x[i] == b.x[i]);
+      REQUIRE(a.reward[i] == b.reward[i]);
+    }
+    for (int e = 0; e < 24; ++e) {
+      if (!b.episode_done[e]) continue;
+      nmac += b.nmac_fin[e];
+      CHECK(b.nmac_fin[e] <= b.finished[e].los_pairs);  // every NMAC pair was in LOS
+    }
+  }
+  CHECK(nmac > 0);  // random actions on the dense sector: the NMAC path ran
+}
+
+TEST_CASE("safety watch: an instance replayed alone reproduces the encounter the batch recorded") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1-dense"));
+  sec.watch_nm = 5;
+  sec.nmac_nm = 1;
+  core::BatchState big;
+  kernels::init_batch(big, sec, 40, 2024);
+  std::vector<float> worst(40, -1.0f);
+  std::vector<int> a_id(40, -1);
+  core::AlignedVec<int32_t> act(big.n_lanes(), int32_t(kernels::Action::kHold));
+  for (int t = 0; t < 1000; ++t) {
+    kernels::step(big, sec, act.data(), kernels::Impl::kSimd, 2);
+    for (int e = 0; e < 40; ++e) {
+      if (big.episode_done[e] && big.episode[e] == 2) {  // the instance's episode 1
+        worst[e] = big.worst_fin_d2[e];
+        a_id[e] = big.worst_fin_a[e];
+      }
+    }
+  }
+  for (int inst : {7, 31}) {
+    REQUIRE(worst[inst] >= 0);
+    core::BatchState one;  // what `airlane render --instance I --episode 1` flies
+    kernels::init_batch(one, sec, 1, 2024, inst);
+    core::AlignedVec<int32_t> a1(one.n_lanes(), int32_t(kernels::Action::kHold));
+    for (int t = 0; t < 1000 && one.episode[0] < 2; ++t) kernels::step(one, sec, a1.data(), kernels::Impl::kScalar, 1);
+    CHECK(one.worst_fin_d2[0] == worst[inst]);
+    CHECK(one.worst_fin_a[0] == a_id[inst]);
+  }
+}
+
+TEST_CASE("shield: an advisory into a predicted conflict is replaced by the rule's, a safe one is left") {
+  core::Sector sec = crossing(0, 0);
+  core::BatchState b;
+  kernels::init_batch(b, sec, 1, 1);
+  const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
+  // A 10 nm before the crossing, B 11 nm before it at the same speed: B is second there and the
+  // two would pass 0.7 nm apart, so B must yield; A goes first
+  test::place(b, sec, sa, 0, 40, 404.53);
+  test::place(b, sec, sb, 0, 39, 404.53);
+  core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::shield_actions(b, sec, act.data()) == 1);
+  CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
+  CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
+  // already slowing: nothing to replace
+  CHECK(kernels::shield_actions(b, sec, act.data()) == 0);
+  // B far behind (40 nm): no conflict predicted, every advisory stays
+  test::place(b, sec, sb, 0, 10, 404.53);
+  core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::shield_actions(b, sec, act2.data()) == 0);
+  CHECK(act2[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
+}

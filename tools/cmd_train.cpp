@@ -14,7 +14,7 @@ namespace airlane::tools {
 void add_train(CLI::App& app) {
   struct Opts {
     std::string preset = "default", config, out, precision, init, family, family_file, encoder, arrival_scales, observation, select, uncertainty;
-    std::vector<std::string> scenarios;
+    std::vector<std::string> scenarios, sets;
     int envs = 0, threads = 0, shards = 0, eval_episodes = 0, neighbours = 0;
     int64_t iterations = -1;
     double max_minutes = -1, reward_delay = -1, reward_los = -1;
@@ -29,9 +29,17 @@ void add_train(CLI::App& app) {
   c->add_option("--scenario-family", o->family, "generated: train across sectors drawn from the family")
       ->check(CLI::IsMember({"generated"}));
   c->add_option("--family", o->family_file, "family file for --scenario-family (default: the documented family)");
-  c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper | timing (attention over 8 neighbours, the timing observation, "
+  auto* preset_opt = c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper | timing (attention over 8 neighbours, the timing observation, "
                 "the delay term 0.001, bf16)")->capture_default_str();
-  c->add_option("--config", o->config, "JSON file of training settings (keys as in RUN/config.json)");
+  c->add_option("--experiment,--config", o->config,
+                "JSON file of training settings (keys as in RUN/config.json); its \"preset\" key, if any, is the preset it "
+                "starts from. Precedence: preset < this file < --set < the flags given");
+  std::string keys;
+#define AIRLANE_KEY(key, member) keys += std::string(keys.empty() ? "" : ", ") + #key;
+  AIRLANE_TRAIN_CONFIG_FIELDS(AIRLANE_KEY)
+#undef AIRLANE_KEY
+  c->add_option("--set", o->sets, "KEY=VALUE: one training setting over the file (repeatable; VALUE as JSON, or text "
+                                  "for a string key). Keys: " + keys);
   c->add_option("--envs", o->envs, "sector instances (default: the preset's)");
   c->add_option("--threads", o->threads, "threads (0 = all; under mpirun: per rank, default the cores of its host / its ranks there)");
   c->add_option("--shards", o->shards,
@@ -50,8 +58,10 @@ void add_train(CLI::App& app) {
                 "point they share, README \"Observation\")")
       ->check(CLI::IsMember({"paper", "timing"}));
   auto* seed_opt = c->add_option("--seed", o->seed, "random seed (default: the config's, else 1)");
-  c->add_option("--iterations", o->iterations, "iterations in total (default: until --max-minutes)");
-  c->add_option("--max-minutes", o->max_minutes, "wall-clock budget (default: the preset's, 15)");
+  c->add_option("--iterations", o->iterations, "iterations in total (0 = no limit; default: until --max-minutes)");
+  c->add_option("--max-minutes", o->max_minutes,
+                "wall-clock budget (0 = no limit; default: the preset's 15, none when --iterations is given alone); with "
+                "both, training stops at whichever comes first");
   c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg)")->required();
   c->add_option("--reward-delay", o->reward_delay,
                 "reward per second of delay (the config key reward_delay_per_s; 0 = the scenario's, the paper's: none)")
@@ -74,9 +84,37 @@ void add_train(CLI::App& app) {
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_option("--eval-episodes", o->eval_episodes,
                 "after training: evaluate the best checkpoint over this many episodes, with the baselines");
-  c->callback([o, seed_opt] {
-    train::TrainConfig cfg = train::preset_config(o->preset);
-    if (!o->config.empty()) train::apply_config_json(cfg, core::read_file(o->config), o->config);
+  c->callback([o, seed_opt, preset_opt] {
+    // preset < experiment file < --set < the flags given
+    nlohmann::json file;
+    if (!o->config.empty()) {
+      file = core::parse_json(core::read_file(o->config), o->config);
+      if (!file.is_object()) throw core::InputError(o->config + ": (top level): expected a JSON object");
+    }
+    std::string preset = o->preset;
+    if (preset_opt->count() == 0 && file.contains("preset") && file["preset"].is_string()) preset = file["preset"];
+    train::TrainConfig cfg = train::preset_config(preset);
+    bool minutes_set = file.contains("max_minutes");
+    if (!o->config.empty()) train::apply_config(cfg, file, o->config);
+    cfg.preset = preset;
+    for (const auto& kv : o->sets) {
+      std::size_t eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) throw core::InputError("--set: expected KEY=VALUE, got \"" + kv + "\"");
+      std::string key = kv.substr(0, eq), text = kv.substr(eq + 1);
+      nlohmann::json v = nlohmann::json::parse(text, nullptr, false);
+      if (v.is_discarded()) v = text;  // a bare word is a string
+      nlohmann::json one = {{key, v}};
+      // a string key given a number-looking value (e.g. scenario=3) stays a string
+      train::TrainConfig probe = cfg;
+      try {
+        train::apply_config(probe, one, "--set " + key);
+      } catch (const core::InputError&) {
+        if (!v.is_string()) one[key] = text;
+        train::apply_config(probe, one, "--set " + key);
+      }
+      cfg = probe;
+      minutes_set = minutes_set || key == "max_minutes";
+    }
     if (!o->scenarios.empty()) {
       cfg.scenario.clear();
       for (const auto& s : o->scenarios) cfg.scenario += (cfg.scenario.empty() ? "" : ",") + s;
@@ -92,8 +130,13 @@ void add_train(CLI::App& app) {
     if (o->neighbours > 0) cfg.neighbours = o->neighbours;
     if (!o->observation.empty()) cfg.observation = o->observation;
     if (seed_opt->count() > 0) cfg.seed = o->seed;  // a flag given overrides the config file
+    // both limits are honoured, whichever comes first; --iterations alone lifts the preset's clock
     if (o->iterations >= 0) cfg.iterations = o->iterations;
     if (o->max_minutes >= 0) cfg.max_minutes = o->max_minutes;
+    else if (o->iterations > 0 && !minutes_set) cfg.max_minutes = 0;
+    if (cfg.iterations == 0 && cfg.max_minutes <= 0) {
+      throw core::InputError("--iterations, --max-minutes: expected at least one limit (0 is none)");
+    }
     if (o->reward_delay >= 0) cfg.reward_delay_per_s = o->reward_delay;
     if (o->reward_los >= 0) cfg.reward_los_nm = o->reward_los;
     if (!o->init.empty()) cfg.init = o->init;

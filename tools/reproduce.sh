@@ -6,6 +6,8 @@
 # Usage: tools/reproduce.sh [BUILD_DIR]      (about 80 minutes on the 2-core machine)
 #        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
 #        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)
+#        tools/reproduce.sh BUILD_DIR uncertainty (issues 28 and 30: exact- and robust-trained policies, the
+#                                                 realistic level, the sweeps, the safety runs; ~35 minutes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
@@ -25,6 +27,35 @@ run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished r
 }
 
 mkdir -p runs docs/results
+if [ "$set_name" = uncertainty ]; then
+  R=docs/results/uncertainty
+  mkdir -p "$R"
+  # one exact-trained and one robust-trained policy per sector (the timing preset; robust: the
+  # levels of experiments/robust-CASE.json drawn per episode)
+  for c in case1 case2; do
+    minutes=2.5; [ "$c" = case2 ] && minutes=1.5
+    "$bin" train --scenario "$c" --preset timing --max-minutes "$minutes" --seed 1 --out "runs/u-exact-$c" | tail -1
+    "$bin" train --preset timing --experiment "experiments/robust-$c.json" --max-minutes 4 --seed 1 --out "runs/u-robust-$c" | tail -1
+    for p in exact robust; do
+      for w in exact realistic; do
+        "$bin" eval --policy "runs/u-$p-$c/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --uncertainty "$w" \
+          --shield rule --json > "$R/eval-$p-$c-$w.json"
+      done
+    done
+    "$bin" robustness --scenario "$c" --policy "runs/u-robust-$c/ckpt_best.bin" --policy "runs/u-exact-$c/ckpt_best.bin" \
+      --baseline rule --baseline hold --episodes 200 --seed 2024 --json -o "$R/robustness-$c.svg" > "$R/robustness-$c.json"
+  done
+  # safety: the rule over a million case1 episodes; the learned policy with and without the shield
+  "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null
+  for c in case1 case2; do
+    "$bin" safety --scenario "$c" --policy "runs/u-exact-$c/ckpt_best.bin" --episodes 20000 --seed 2024 -o "$R/safety-$c-learned-2e4.json" 2>/dev/null
+    "$bin" safety --scenario "$c" --policy "runs/u-exact-$c/ckpt_best.bin" --shield rule --episodes 20000 --seed 2024 \
+      -o "$R/safety-$c-shield-2e4.json" 2>/dev/null
+  done
+  "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
+  python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
+  exit 0
+fi
 if [ "$set_name" = timing ]; then
   tim=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001 --observation timing)
   for seed in 1 2 3; do run "tim-case1-dense-seed$seed" 15 -- --scenario case1-dense --seed "$seed" "${tim[@]}"; done

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <type_traits>
 #include <cmath>
+#include <limits>
 #include <csignal>
 #include <filesystem>
 #include <memory>
@@ -95,6 +96,11 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
 }
 
 namespace {
+
+#ifndef AIRLANE_VERSION
+#define AIRLANE_VERSION "unknown"
+#endif
+constexpr const char* kVersion = AIRLANE_VERSION;  // `git describe --always --dirty` at configure time
 
 // schedules run on the iteration count, never on the clock, so a resumed run equals an uninterrupted one
 float anneal(float from, float to, int64_t it, int64_t n) {
@@ -263,7 +269,9 @@ class Trainer {
   bool out_of_budget() const { return budget_spent_; }
   // after each iteration: whether the budget is spent and which stop signal any rank caught
   void agree_to_stop() {
-    bool spent = cfg_.iterations > 0 ? iteration_ >= cfg_.iterations : elapsed() >= cfg_.max_minutes * 60;
+    // both limits are honoured: whichever comes first (0 = none)
+    bool spent = (cfg_.iterations > 0 && iteration_ >= cfg_.iterations) ||
+                 (cfg_.max_minutes > 0 && elapsed() >= cfg_.max_minutes * 60);
     std::string flags = std::string(1, char(spent));
     comm_.broadcast(flags);
     budget_spent_ = flags[0] != 0;
@@ -530,7 +538,9 @@ void Trainer::evaluate(MetricsRow& row) {
 
 void Trainer::progress(const MetricsRow& r, double secs) const {
   if (quiet_) return;
-  double remaining = cfg_.iterations > 0 ? double(cfg_.iterations - iteration_) * secs : cfg_.max_minutes * 60 - elapsed();
+  double remaining = std::numeric_limits<double>::infinity();
+  if (cfg_.iterations > 0) remaining = double(cfg_.iterations - iteration_) * secs;
+  if (cfg_.max_minutes > 0) remaining = std::min(remaining, cfg_.max_minutes * 60 - elapsed());
   // whole seconds first, so that 239.6 s reads 4:00, not 3:60
   const long eta_s = std::lround(std::max(0.0, remaining));
   std::string line = fmt::format(
@@ -547,6 +557,7 @@ void Trainer::progress(const MetricsRow& r, double secs) const {
 TrainResult Trainer::run() {
   TrainResult result;
   core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
+  core::write_file_atomic(path("version.txt"), std::string(kVersion) + "\n");  // the binary that trained it
   core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   if (!quiet_) {
     fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "
@@ -603,6 +614,9 @@ TrainResult Trainer::run() {
 }  // namespace
 
 TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool resume, bool quiet) {
+  if (cfg.iterations == 0 && cfg.max_minutes <= 0) {
+    throw core::InputError("iterations, max_minutes: expected at least one limit (0 is none)");
+  }
   std::error_code ec;
   const bool fresh = !std::filesystem::exists(out, ec);
   std::filesystem::create_directories(out, ec);

@@ -293,5 +293,32 @@ python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert not j['compl
   || { echo "FAIL: partial safety file"; fail=1; }
 expect 0 "shield interventions" -- "$bin" sim --scenario case1 --policy rule --envs 4 --episodes 1 --shield rule
 
+# precedence: preset < experiment file < --set < flags; unknown keys refused naming them; both limits kept
+printf '{"preset": "timing", "envs": 16, "iterations": 1, "eval_every": 1, "eval_episodes": 4, "confirm_episodes": 0}' > "$tmp/exp.json"
+"$bin" train --scenario case2 --experiment "$tmp/exp.json" --set envs=32 --set encoder=paper --out "$tmp/exp1" > /dev/null 2>&1 \
+  || { echo "FAIL: train --experiment --set"; fail=1; }
+python3 - "$tmp/exp1/config.json" "$tmp/exp1/version.txt" <<'PY' || { echo "FAIL: experiment precedence"; fail=1; }
+import json, sys
+c = json.load(open(sys.argv[1]))
+# the file's preset (timing) set observation and precision; --set overrode envs and the encoder
+assert c["preset"] == "timing" and c["observation"] == "timing" and c["neighbours"] == 8, c
+assert c["envs"] == 32 and c["encoder"] == "paper", c
+assert c["iterations"] == 1 and c["max_minutes"] == 15, c  # the file gave iterations, the preset's clock stays
+assert open(sys.argv[2]).read().strip() != ""
+PY
+"$bin" train --scenario case2 --experiment "$tmp/exp.json" --set envs=32 --envs 48 --preset default --out "$tmp/exp2" > /dev/null 2>&1 \
+  || { echo "FAIL: train flags over --set"; fail=1; }
+python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['envs'] == 48 and c['preset'] == 'default' and c['observation'] == '', c" \
+  "$tmp/exp2/config.json" || { echo "FAIL: a flag given must override --set and the file's preset"; fail=1; }
+"$bin" train --scenario case2 --envs 16 --iterations 1 --set eval_every=1 --set eval_episodes=4 --set confirm_episodes=0 --out "$tmp/exp3" > /dev/null 2>&1 \
+  || { echo "FAIL: train --iterations alone"; fail=1; }
+python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['iterations'] == 1 and c['max_minutes'] == 0, c" \
+  "$tmp/exp3/config.json" || { echo "FAIL: --iterations alone must lift the preset's clock"; fail=1; }
+expect 2 "--set bogus: bogus: unknown field" -- "$bin" train --scenario case2 --set bogus=1 --out "$tmp/exp4"
+expect 2 "--set: expected KEY=VALUE, got \"envs\"" -- "$bin" train --scenario case2 --set envs --out "$tmp/exp4"
+expect 2 "--set envs: envs: expected a number" -- "$bin" train --scenario case2 --set envs=many --out "$tmp/exp4"
+expect 2 "expected at least one limit" -- "$bin" train --scenario case2 --iterations 0 --max-minutes 0 --out "$tmp/exp4"
+[ -e "$tmp/exp4" ] && { echo "FAIL: a refused training left a run directory"; fail=1; }
+
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

@@ -46,8 +46,25 @@ StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::I
   return {rates[rates.size() / 2], agents / (double(steps) * envs)};
 }
 
+kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps,
+                                     uint64_t seed) {
+  core::BatchState b;
+  kernels::init_batch(b, sec, envs, seed);
+  kernels::observe_all(b, sec, impl);
+  core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
+  kernels::StageSeconds out;
+  for (int t = 0; t < steps; ++t) {
+    kernels::random_actions(b, sec, actions.data());
+    kernels::step_timed(b, sec, actions.data(), impl, threads, out);
+  }
+  return out;
+}
+
 LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, NetImpl impl, int reps) {
-  NetShape shape = shape_for(sec);
+  return measure_learner(shape_for(sec), batch, threads, seed, impl, reps);
+}
+
+LearnerRates measure_learner(const NetShape& shape, int batch, int threads, uint64_t seed, NetImpl impl, int reps) {
   Policy pol(shape, threads, impl);
   init_params(shape, pol.params.data(), seed);
   // a synthetic rollout of `batch` transitions with observation-like inputs in [-1, 1]

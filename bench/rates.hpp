@@ -13,6 +13,11 @@ struct StepRate {
   double agent_steps_per_step = 0;
 };
 
+// where the vectorized step's time goes: one more run of measure_step's work with every stage
+// timed (seconds summed over threads, so they add up to about threads x the step's wall time)
+kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps,
+                                     uint64_t seed);
+
 // agent-steps/s over whole episodes: every run starts all instances from reset and steps them
 // `steps` decision steps; the median over `reps` runs. Random actions, outside the timed region.
 StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
@@ -27,6 +32,9 @@ struct LearnerRates {
 };
 
 LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, train::NetImpl impl,
+                             int reps = 5);
+// the same for any network (e.g. a preset's: train::shape_for(sector, config))
+LearnerRates measure_learner(const train::NetShape& shape, int batch, int threads, uint64_t seed, train::NetImpl impl,
                              int reps = 5);
 
 }  // namespace airlane::bench

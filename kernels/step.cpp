@@ -5,6 +5,8 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
+#include <mutex>
 #include <vector>
 
 #include "kernels/block.hpp"
@@ -16,8 +18,22 @@ namespace {
 using core::BatchState;
 using core::Sector;
 
-template <class T>
-void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block blk) {
+// what a block's stages cost: NoClock in the step itself, StageClock in step_timed
+struct NoClock {
+  void lap(double StageSeconds::*) {}
+};
+struct StageClock {
+  StageSeconds acc;
+  std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+  void lap(double StageSeconds::*stage) {
+    auto now = std::chrono::steady_clock::now();
+    acc.*stage += std::chrono::duration<double>(now - t).count();
+    t = now;
+  }
+};
+
+template <class T, class Clock>
+void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block blk, Clock& clk) {
   // per-thread scratch, sized once
   thread_local std::vector<int32_t> pairs;
   thread_local std::vector<uint8_t> slot_added;
@@ -25,19 +41,27 @@ void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block b
   if (pairs.size() < cap) pairs.resize(cap);
   if (slot_added.size() < std::size_t(sec.n_slot)) slot_added.resize(sec.n_slot);
   Stages<T>::begin_step(b, sec, actions, blk);
+  clk.lap(&StageSeconds::begin_step);
   PairList list{pairs.data(), slot_added.data(), 0, int(cap)};
   if (sec.prune_pairs) {
     list.n = Stages<T>::near_pairs(b, sec, blk, list.pairs);
     std::fill(slot_added.begin(), slot_added.end(), 0);
   }
+  clk.lap(&StageSeconds::near_pairs);
   for (int sub = 0; sub < sec.n_sub; ++sub) {
     Stages<T>::kinematics(b, sec, blk);
+    clk.lap(&StageSeconds::kinematics);
     Stages<T>::spawn_exit(b, sec, blk);
+    clk.lap(&StageSeconds::spawn_exit);
     Stages<T>::separation(b, sec, blk, sec.prune_pairs ? &list : nullptr);
+    clk.lap(&StageSeconds::separation);
   }
   finish_episodes(b, sec, blk);
+  clk.lap(&StageSeconds::finish);
   Stages<T>::observe(b, sec, blk);
+  clk.lap(&StageSeconds::observe);
   Stages<T>::reward(b, sec, blk);
+  clk.lap(&StageSeconds::reward);
 }
 
 template <class F>
@@ -54,8 +78,20 @@ void for_blocks(const BatchState& b, int threads, F&& f) {
 
 void step(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, int threads) {
   for_blocks(b, threads, [&](Block blk) {
-    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk);
-    else run_block<float>(b, sec, actions, blk);
+    NoClock clk;
+    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, clk);
+    else run_block<float>(b, sec, actions, blk, clk);
+  });
+}
+
+void step_timed(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, int threads, StageSeconds& out) {
+  std::mutex m;
+  for_blocks(b, threads, [&](Block blk) {
+    StageClock clk;
+    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, clk);
+    else run_block<float>(b, sec, actions, blk, clk);
+    std::lock_guard<std::mutex> lock(m);
+    out.add(clk.acc);
   });
 }
 

@@ -57,6 +57,19 @@ void finish_episodes(core::BatchState& b, const core::Sector& sec, Block blk);
 
 // the whole step for all instances; threads <= 0 uses OpenMP's default
 void step(core::BatchState& b, const core::Sector& sec, const int32_t* actions, Impl impl, int threads = 0);
+// seconds in each stage of the step, summed over blocks and threads (airlane bench's
+// step_stage_seconds; the clock calls cost a few per cent, so the step itself runs without them)
+struct StageSeconds {
+  double begin_step = 0, near_pairs = 0, kinematics = 0, spawn_exit = 0, separation = 0, finish = 0, observe = 0,
+         reward = 0;
+  void add(const StageSeconds& o) {
+    begin_step += o.begin_step, near_pairs += o.near_pairs, kinematics += o.kinematics, spawn_exit += o.spawn_exit;
+    separation += o.separation, finish += o.finish, observe += o.observe, reward += o.reward;
+  }
+};
+// step() with every block's stages timed, added into `out`
+void step_timed(core::BatchState& b, const core::Sector& sec, const int32_t* actions, Impl impl, int threads,
+                StageSeconds& out);
 // observations for the current state without stepping (after init_batch)
 void observe_all(core::BatchState& b, const core::Sector& sec, Impl impl);
 

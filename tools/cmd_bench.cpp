@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -15,6 +16,9 @@
 #include "bench/rates.hpp"
 #include "train/dnnl_net.hpp"
 #include "train/policy.hpp"
+#include "core/io.hpp"
+#include "train/config.hpp"
+#include "train/evaluate.hpp"
 #include "train/trainer.hpp"
 
 namespace airlane::tools {
@@ -33,8 +37,8 @@ class BusyCore {
       CPU_ZERO(&set);
       CPU_SET(sysconf(_SC_NPROCESSORS_ONLN) - 1, &set);
       sched_setaffinity(0, sizeof set, &set);
-      for (volatile unsigned long k = 0;; k = k + 1) {
-      }
+      std::atomic<unsigned long> spin{0};
+      for (;;) spin.fetch_add(1, std::memory_order_relaxed);
     }
   }
   ~BusyCore() {
@@ -55,7 +59,7 @@ using bench::kUpdateFlop;
 
 void add_bench(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1";
+    std::string scenario = "case1", preset = "default", experiment;
     int envs = 4096, threads = 2, steps = 400, reps = 3, batch = 4096;
     uint64_t seed = 1;
     bool json = false, no_learner = false, contend = false;
@@ -71,6 +75,9 @@ void add_bench(CLI::App& app) {
   c->add_option("--batch", o->batch, "learner batch size")->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_flag("--no-learner", o->no_learner, "skip the network and training benchmarks");
+  c->add_option("--preset", o->preset, "the training configuration whose network and training are measured")
+      ->capture_default_str();
+  c->add_option("--experiment", o->experiment, "... or an experiment file's (its preset key, then its keys)");
   c->add_option("--train-iterations", o->train_iterations,
                 "iterations of the short default-preset training timed end to end (0: skip)")
       ->capture_default_str();
@@ -84,8 +91,16 @@ void add_bench(CLI::App& app) {
     }
     core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
     // a short default-preset training, evaluations (every 20 iterations) included, whole wall time
+    // the configuration measured end to end and whose network is benchmarked beside the paper MLP
+    train::TrainConfig run_cfg = train::preset_config(o->preset);
+    if (!o->experiment.empty()) {
+      nlohmann::json file = core::parse_json(core::read_file(o->experiment), o->experiment);
+      if (file.contains("preset") && file["preset"].is_string()) run_cfg = train::preset_config(file["preset"]);
+      train::apply_config(run_cfg, file, o->experiment);
+    }
+    run_cfg.scenario = o->scenario;
     auto train_rate = [&](int threads) {
-      train::TrainConfig cfg = train::preset_config("default");
+      train::TrainConfig cfg = run_cfg;
       cfg.scenario = o->scenario;
       cfg.threads = threads;
       cfg.seed = o->seed;
@@ -110,6 +125,14 @@ void add_bench(CLI::App& app) {
     j["step_scalar_agent_steps_per_s"] = scalar.agent_steps_per_s;
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
+    {
+      kernels::StageSeconds st = bench::measure_stages(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->seed);
+      j["step_stage_seconds"] = {{"begin_step", st.begin_step}, {"near_pairs", st.near_pairs},
+                                 {"kinematics", st.kinematics}, {"spawn_exit", st.spawn_exit},
+                                 {"separation", st.separation}, {"finish_episodes", st.finish},
+                                 {"observe", st.observe}, {"reward", st.reward}};
+      j["step_stage_note"] = "seconds summed over threads for one run of steps_per_rep steps, vectorized step";
+    }
     if (!o->no_learner) {
       // every implementation on the same inputs in this one run; the unsuffixed keys are the default (fp32)
       j["learner_batch"] = o->batch;
@@ -127,9 +150,22 @@ void add_bench(CLI::App& app) {
       j["update_samples_per_s"] = j["update_samples_per_s_fp32"];
       j["update_fp32_over_eigen"] = double(j["update_samples_per_s_fp32"]) / double(j["update_samples_per_s_eigen"]);
       j["update_bf16_over_eigen"] = double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]);
+      {
+        // the configuration's own network (the keys above are the paper MLP's)
+        core::Sector csec = core::build_sector(train::training_scenarios(run_cfg, 0)[0]);
+        train::NetShape shape = train::shape_for(csec, run_cfg);
+        train::NetImpl impl = train::parse_net_impl(run_cfg.precision);
+        if (impl == train::NetImpl::kBf16 && !train::cpu_has_bf16()) impl = train::NetImpl::kFp32;
+        bench::LearnerRates lr = bench::measure_learner(shape, o->batch, o->threads, o->seed, impl);
+        j["config"] = {{"preset", run_cfg.preset}, {"encoder", run_cfg.encoder}, {"precision", train::net_impl_name(impl)},
+                       {"observation", run_cfg.observation}, {"neighbours", csec.scenario.neighbours},
+                       {"inference_samples_per_s", lr.inference_samples_per_s},
+                       {"update_samples_per_s", lr.update_samples_per_s}};
+      }
       if (o->train_iterations > 0) {
         j["train_iterations"] = o->train_iterations;
         j["train_agent_steps_per_s"] = train_rate(o->threads);
+        j["config"]["train_agent_steps_per_s"] = j["train_agent_steps_per_s"];
       }
     }
     j["omp_wait_policy"] = core::omp_wait_policy();
@@ -157,6 +193,13 @@ void add_bench(CLI::App& app) {
     fmt::print("  step scalar : {:>14.0f} agent-steps/s\n", scalar.agent_steps_per_s);
     fmt::print("  step simd   : {:>14.0f} agent-steps/s   ({:.2f}x scalar)\n", simd.agent_steps_per_s,
                simd.agent_steps_per_s / scalar.agent_steps_per_s);
+    {
+      double total = 0;
+      for (auto& [k, v] : j["step_stage_seconds"].items()) total += double(v);
+      std::string line;
+      for (auto& [k, v] : j["step_stage_seconds"].items()) line += fmt::format(" {} {:.0f} %", k, 100 * double(v) / total);
+      fmt::print("  step stages :{}\n", line);
+    }
     if (!o->no_learner) {
       for (const char* name : {"eigen", "fp32", "bf16"}) {
         fmt::print("  inference {:<5}: {:>12.0f} samples/s (batch {}, {:.0f} GFLOP/s)\n", name,
@@ -166,9 +209,13 @@ void add_bench(CLI::App& app) {
                    double(j[fmt::format("update_samples_per_s_{}", name)]),
                    double(j[fmt::format("update_gflop_per_s_{}", name)]));
       }
+      const auto& k = j["config"];
+      fmt::print("  preset {} ({} encoder, {}): inference {:.0f} samples/s, update {:.0f} samples/s per epoch\n",
+                 std::string(k["preset"]), std::string(k["encoder"]), std::string(k["precision"]),
+                 double(k["inference_samples_per_s"]), double(k["update_samples_per_s"]));
       if (j.contains("train_agent_steps_per_s"))
-        fmt::print("  training     : {:>12.0f} agent-steps/s end to end ({} default-preset iterations, evaluations included)\n",
-                   double(j["train_agent_steps_per_s"]), o->train_iterations);
+        fmt::print("  training     : {:>12.0f} agent-steps/s end to end ({} iterations of preset {}, evaluations included)\n",
+                   double(j["train_agent_steps_per_s"]), o->train_iterations, std::string(k["preset"]));
     }
     fmt::print("  OpenMP waiting: {}\n", std::string(j["omp_wait_policy"]));
     if (o->contend) {

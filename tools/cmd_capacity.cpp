@@ -83,13 +83,7 @@ void add_capacity(CLI::App& app) {
   c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
   c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");
   c->callback([o] {
-    std::vector<std::string> controllers;
-    for (const auto& p : o->policies) {
-      controllers.push_back(p);
-      if (!o->shield.empty()) controllers.push_back(p + " + shield " + o->shield);
-    }
-    controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
-    if (controllers.empty()) throw core::InputError("capacity: expected --policy CKPT or --baseline rule|hold");
+    std::vector<std::string> controllers = controller_list(o->policies, o->baselines, o->shield, "capacity");
     std::vector<double> scales = core::parse_arrival_scales(o->scales, "--scales");
     core::Scenario base = in_world(core::load_scenario(o->scenario), o->uncertainty);
     std::vector<Curve> curves;

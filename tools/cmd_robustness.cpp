@@ -89,13 +89,7 @@ void add_robustness(CLI::App& app) {
               "conflicted, mean_delay_s}]}]");
   c->add_option("-o,--out", o->svg, "write one SVG panel per factor, controllers overlaid");
   c->callback([o] {
-    std::vector<std::string> controllers;
-    for (const auto& p : o->policies) {
-      controllers.push_back(p);
-      if (!o->shield.empty()) controllers.push_back(p + " + shield " + o->shield);
-    }
-    controllers.insert(controllers.end(), o->baselines.begin(), o->baselines.end());
-    if (controllers.empty()) throw core::InputError("robustness: expected --policy CKPT or --baseline rule|hold");
+    std::vector<std::string> controllers = controller_list(o->policies, o->baselines, o->shield, "robustness");
     std::vector<Sweep> sweeps;
     if (o->sweeps.empty())
       for (const char* d : kDefaultSweeps) sweeps.push_back(parse_sweep(d));
@@ -124,9 +118,7 @@ void add_robustness(CLI::App& app) {
         Chart ch{fmt::format("{}: resolution rate against {}", base.name, sw.key), sw.key, "resolution rate", {}};
         int k = 0;
         for (const auto& r : rows) {
-          if (r.factor != sw.key) {
-            continue;
-          }
+          if (r.factor != sw.key) continue;
           std::vector<double> x, y;
           for (const auto& p : r.points) {
             x.push_back(as_number(p.value));
@@ -152,6 +144,7 @@ void add_robustness(CLI::App& app) {
           }
           pts.push_back({{"value", v}, {"resolution_rate", s.resolution_rate}, {"mean_goals", s.mean_goals},
                          {"los_pairs", s.los_pairs}, {"conflicted", s.conflicted}, {"mean_delay_s", s.mean_delay_s}});
+          if (r.controller.find(" + shield ") != std::string::npos) pts.back()["shield_intervention_rate"] = s.shield_rate;
         }
         doc.push_back({{"controller", r.controller}, {"factor", r.factor}, {"world", world_name(base)}, {"points", pts}});
       }

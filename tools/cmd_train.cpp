@@ -19,7 +19,7 @@ void add_train(CLI::App& app) {
     int64_t iterations = -1;
     double max_minutes = -1, reward_delay = -1, reward_los = -1;
     uint64_t seed = 1;
-    bool resume = false;
+    bool resume = false, dry_run = false;
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("train", "train the shared actor-critic with PPO");
@@ -29,8 +29,8 @@ void add_train(CLI::App& app) {
   c->add_option("--scenario-family", o->family, "generated: train across sectors drawn from the family")
       ->check(CLI::IsMember({"generated"}));
   c->add_option("--family", o->family_file, "family file for --scenario-family (default: the documented family)");
-  auto* preset_opt = c->add_option("--preset", o->preset, "default (tuned for wall clock) | paper | timing (attention over 8 neighbours, the timing observation, "
-                "the delay term 0.001, bf16)")->capture_default_str();
+  auto* preset_opt = c->add_option("--preset", o->preset, "default = timing (attention over 8 neighbours, the timing observation, the delay term 0.001, bf16: the "
+                "best measured) | mlp (the paper's network, tuned for wall clock) | paper (the paper's hyperparameters)")->capture_default_str();
   c->add_option("--experiment,--config", o->config,
                 "JSON file of training settings (keys as in RUN/config.json); its \"preset\" key, if any, is the preset it "
                 "starts from. Precedence: preset < this file < --set < the flags given");
@@ -62,7 +62,7 @@ void add_train(CLI::App& app) {
   c->add_option("--max-minutes", o->max_minutes,
                 "wall-clock budget (0 = no limit; default: the preset's 15, none when --iterations is given alone); with "
                 "both, training stops at whichever comes first");
-  c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg)")->required();
+  c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg); required unless --dry-run");
   c->add_option("--reward-delay", o->reward_delay,
                 "reward per second of delay (the config key reward_delay_per_s; 0 = the scenario's, the paper's: none)")
       ->check(CLI::Range(0.0, 1.0));
@@ -82,6 +82,7 @@ void add_train(CLI::App& app) {
                 "uncertainty block; [lo, hi] levels are drawn per episode (docs/model.md, \"Uncertainty\")");
   c->add_option("--init", o->init, "warm start from this checkpoint's policy (e.g. fine-tune a generalist)");
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
+  c->add_flag("--dry-run", o->dry_run, "print the resolved settings (preset, file, --set, flags) as JSON and stop");
   c->add_option("--eval-episodes", o->eval_episodes,
                 "after training: evaluate the best checkpoint over this many episodes, with the baselines");
   c->callback([o, seed_opt, preset_opt] {
@@ -145,6 +146,11 @@ void add_train(CLI::App& app) {
     if (!o->arrival_scales.empty()) {
       core::parse_arrival_scales(o->arrival_scales, "--arrival-scales");
       cfg.arrival_scales = o->arrival_scales;
+    }
+    if (!o->dry_run && o->out.empty()) throw core::InputError("--out: expected the run directory");
+    if (o->dry_run) {
+      fmt::print("{}\n", train::config_to_json(cfg).dump(2));
+      return;
     }
     train::TrainResult r = train::run_training(cfg, o->out, o->resume);
     g_exit_code = r.exit_code;

@@ -44,6 +44,10 @@ struct PointStats {
   double mean_goals = 0, resolution_rate = 0, los_pairs = 0, conflicted = 0, mean_delay_s = 0;
   double shield_rate = 0;  // actions the shield replaced per aircraft-decision (0 without one)
 };
+// the controllers a capacity or robustness run compares: every --policy (with a shield, also as
+// "P + shield S"), then the baselines; none is refused naming `command`
+std::vector<std::string> controller_list(const std::vector<std::string>& policies, const std::vector<std::string>& baselines,
+                                         const std::string& shield, const std::string& command);
 // controller: as make_flight's policy, or "P + shield rule" for P behind the shield
 PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
                          int threads, train::NetImpl impl);

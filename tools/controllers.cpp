@@ -73,6 +73,18 @@ CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into) {
                        "patched over the scenario's own (docs/model.md, \"Uncertainty\")");
 }
 
+std::vector<std::string> controller_list(const std::vector<std::string>& policies, const std::vector<std::string>& baselines,
+                                         const std::string& shield, const std::string& command) {
+  std::vector<std::string> out;
+  for (const auto& p : policies) {
+    out.push_back(p);
+    if (!shield.empty()) out.push_back(p + " + shield " + shield);
+  }
+  out.insert(out.end(), baselines.begin(), baselines.end());
+  if (out.empty()) throw core::InputError(command + ": expected --policy CKPT or --baseline rule|hold");
+  return out;
+}
+
 PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
                          int threads, train::NetImpl impl) {
   // "P + shield rule" names P behind the shield (how capacity and robustness list both)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The README's two commands:
-#   tools/quickstart.sh run    install what is missing, build, train + evaluate case1 (the main job)
+#   tools/quickstart.sh run    install what is missing, build, train case1 for 3 minutes, evaluate (the main job)
 #   tools/quickstart.sh test   install what is missing, build, run the whole test suite (CTest),
 #                              then the ASan+UBSan build of the tests, the fuzz corpus replay
 #                              (clang, libFuzzer) and the ThreadSanitizer tests
@@ -44,7 +44,9 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_WERR
 cmake --build "$build" -j "$jobs"
 
 if [ "$mode" = run ]; then
-  exec "$build/airlane" train --scenario case1 --out runs/case1 --eval-episodes 200 "$@"
+  # the default preset (attention, timing observation, delay term) reaches 30.000 on case1 in about
+  # 2 minutes on 2 cores; 3 minutes of training, then Table 1 beside rule and hold
+  exec "$build/airlane" train --scenario case1 --max-minutes 3 --out runs/case1 --eval-episodes 200 "$@"
 fi
 
 echo "== tests"

@@ -16,7 +16,9 @@ using nlohmann::json;
 TrainConfig preset_config(const std::string& name) {
   TrainConfig c;
   c.preset = name;
-  if (name == "default") return c;
+  // "mlp": the paper's network and observation with airlane's wall-clock hyperparameters (the
+  // default until issue 27; the Table 1 rows of docs/results were made with it)
+  if (name == "mlp") return c;
   if (name == "paper") {
     // Brittain & Wei 2019 / the authors' code: lr 1e-4, gamma 0.99, clip 0.2, Monte-Carlo returns
     // (lambda = 1), advantages normalised, 8 epochs over all transitions of ~5 episodes, entropy 1e-4
@@ -33,9 +35,10 @@ TrainConfig preset_config(const std::string& name) {
     c.update.ppo.vf_coef = 0.5f;
     return c;
   }
-  if (name == "timing") {
-    // the configuration of the README's issue-11 results: attention over 8 neighbours, the timing
-    // observation, the delay term, bf16 products (fp32 where the CPU lacks bf16)
+  if (name == "timing" || name == "default") {
+    // the best configuration measured across the built-in sectors, and so the default (issue 27):
+    // attention over 8 neighbours, the timing observation, the delay term, bf16 products (fp32
+    // where the CPU lacks bf16). "timing" is its name in the issue-11 results.
     c.encoder = "attention";
     c.neighbours = 8;
     c.observation = "timing";
@@ -43,7 +46,7 @@ TrainConfig preset_config(const std::string& name) {
     c.precision = "bf16";
     return c;
   }
-  throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, paper or timing)");
+  throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, timing, mlp or paper)");
 }
 
 json config_to_json(const TrainConfig& c) {

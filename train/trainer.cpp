@@ -360,9 +360,18 @@ void Trainer::resume() {
   const CheckpointMeta& m = ck.meta;
   // the simulators saved belong to the draw of the last iteration run
   build_tracks(draw_for(std::max<int64_t>(0, m.iteration - 1)));
-  if (m.scenario != nlohmann::json::parse(core::scenario_to_json(scenario()))) {
-    throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\"", last,
-                                      m.scenario_name(), scenario().name));
+  const nlohmann::json now = nlohmann::json::parse(core::scenario_to_json(scenario()));
+  if (m.scenario != now) {
+    // name the first field that differs (the sector, or what the settings patch into it: the
+    // observation, neighbours, reward, uncertainty)
+    std::string field;
+    for (auto it = now.begin(); it != now.end() && field.empty(); ++it) {
+      if (!m.scenario.contains(it.key()) || m.scenario[it.key()] != it.value()) field = it.key();
+    }
+    if (field.empty()) field = "(a field this run does not have)";
+    throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\" ({} differs: the "
+                                      "preset or settings must be those of the run)",
+                                      last, m.scenario_name(), scenario().name, field));
   }
   if (m.config.envs != cfg_.envs || m.config.seed != cfg_.seed || m.config.shards != cfg_.shards) {
     throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {} --shards {}; resume with the same", last,

@@ -14,5 +14,6 @@ def run_cli(*args):
 def checkpoint(tmp_path_factory):
     """a small trained policy (3 iterations on case2)"""
     d = tmp_path_factory.mktemp("run")
-    run_cli("train", "--scenario", "case2", "--envs", "16", "--iterations", "3", "--threads", "2", "--out", d / "run")
+    run_cli("train", "--preset", "mlp", "--scenario", "case2", "--envs", "16", "--iterations", "3", "--threads", "2",
+            "--out", d / "run")
     return str(d / "run" / "ckpt_last.bin")

@@ -96,6 +96,23 @@ def test_finished_metrics_match_the_cli():
     assert np.mean(list(goals.values())) == pytest.approx(out["controllers"]["hold"]["mean_goals"])
 
 
+def test_uncertainty_is_the_clis_world():
+    # the same uncertain world from Python and from `airlane sim --uncertainty`: the same episodes
+    u = '{"position_sigma_nm": 0.5, "response_s": [6, 18], "uncooperative": 0.1, "wind_max_kt": 60}'
+    res = airlane.evaluate(lambda obs, mask: np.ones(mask.shape, np.int32), "case2", episodes=6, seed=3, uncertainty=u)
+    out = json.loads(run_cli("sim", "--scenario", "case2", "--envs", "6", "--episodes", "1", "--policy", "hold",
+                             "--seed", "3", "--uncertainty", u, "--json"))
+    assert res["controllers"]["policy"]["mean_goals"] == out["controllers"]["hold"]["mean_goals"]
+    assert res["controllers"]["policy"]["mean_delay_s"] == pytest.approx(out["controllers"]["hold"]["mean_delay_s"])
+    exact = json.loads(run_cli("sim", "--scenario", "case2", "--envs", "6", "--episodes", "1", "--policy", "hold",
+                               "--seed", "3", "--json"))
+    assert exact["controllers"]["hold"]["mean_delay_s"] != out["controllers"]["hold"]["mean_delay_s"]  # the wind
+    env = airlane.VecEnv("case2", num_envs=2, seed=1, uncertainty="realistic")
+    assert json.loads(env.scenario_json)["uncertainty"]["position_sigma_nm"] == 0.25
+    with pytest.raises(ValueError, match="uncertainty.ignore"):
+        airlane.VecEnv("case2", num_envs=2, uncertainty='{"ignore": 2}')
+
+
 # ---------------------------------------------------------------- bad input: clear errors, no crash
 
 @pytest.mark.parametrize("bad, msg", [

@@ -63,7 +63,7 @@ expect 1 "$tmp: cannot write (Is a directory)" -- "$bin" sim --scenario case2 --
 #   stop_and_resume SIGNAL RC MESSAGE [--resume]
 stop_and_resume() {
   local sig=$1 want=$2 msg=$3 resume=${4:-}
-  "$bin" train --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" $resume > "$tmp/train.log" 2>&1 &
+  "$bin" train --preset mlp --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" $resume > "$tmp/train.log" 2>&1 &
   local pid=$!
   for _ in $(seq 1 100); do [ -f "$tmp/run/ckpt_best.bin" ] && break; sleep 0.2; done
   sleep 1
@@ -74,7 +74,7 @@ stop_and_resume() {
   grep -q "$msg: saved $tmp/run/ckpt_last.bin" "$tmp/train.log" || { echo "FAIL: no save message on $sig"; fail=1; }
   local it
   it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
-  "$bin" train --scenario case2 --envs 8 --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
+  "$bin" train --preset mlp --scenario case2 --envs 8 --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
     || { echo "FAIL: resume after $sig"; cat "$tmp/resume.log"; fail=1; }
   grep -q "resumed at iteration $it" "$tmp/resume.log" || { echo "FAIL: resume after $sig did not start at $it"; fail=1; }
   [ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 2)) ] || { echo "FAIL: metrics after $sig resume"; fail=1; }
@@ -87,12 +87,12 @@ stop_and_resume TERM 143 terminated --resume
 echo partial > "$tmp/run/ckpt_last.bin.tmp.4194302"
 echo live > "$tmp/run/ckpt_last.bin.tmp.$$"
 it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
-"$bin" train --scenario case2 --envs 8 --iterations $((it + 1)) --out "$tmp/run" --resume > /dev/null 2>&1 \
+"$bin" train --preset mlp --scenario case2 --envs 8 --iterations $((it + 1)) --out "$tmp/run" --resume > /dev/null 2>&1 \
   || { echo "FAIL: resume beside a stale temporary"; fail=1; }
 [ -e "$tmp/run/ckpt_last.bin.tmp.4194302" ] && { echo "FAIL: stale temporary not removed"; fail=1; }
 [ -e "$tmp/run/ckpt_last.bin.tmp.$$" ] || { echo "FAIL: a live process's temporary was removed"; fail=1; }
 rm -f "$tmp/run/ckpt_last.bin.tmp.$$"
-expect 2 "resume with the same" -- "$bin" train --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
+expect 2 "resume with the same" -- "$bin" train --preset mlp --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
 echo '{"lr": "fast"}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
 echo '{"envs": 5000000000}' > "$tmp/bad.json"   # found by fuzz_config: wrapped silently before
@@ -123,7 +123,7 @@ head -1 "$tmp/att_pol.csv" | grep -q ",in_45,p_0," || { echo "FAIL: the attentio
 # the timing observation: named in the banner; sim flies the policy with it (block 0's last input,
 # in_13, is the paper's constant 0.15 or padding 0 otherwise)
 expect 2 "--observation" -- "$bin" train --observation eta --out "$tmp/x"
-"$bin" train --scenario case2 --envs 16 --iterations 1 --observation timing --out "$tmp/tim" > "$tmp/tim.log" \
+"$bin" train --preset mlp --scenario case2 --envs 16 --iterations 1 --observation timing --out "$tmp/tim" > "$tmp/tim.log" \
   || { echo "FAIL: training with the timing observation"; fail=1; }
 grep -q "3 neighbours, timing observation" "$tmp/tim.log" || { echo "FAIL: the banner names the observation"; fail=1; }
 "$bin" sim --scenario case2 --envs 2 --episodes 1 --policy "$tmp/tim/ckpt_last.bin" --dump-policy "$tmp/tim_pol.csv" > /dev/null \
@@ -306,9 +306,9 @@ assert c["envs"] == 32 and c["encoder"] == "paper", c
 assert c["iterations"] == 1 and c["max_minutes"] == 15, c  # the file gave iterations, the preset's clock stays
 assert open(sys.argv[2]).read().strip() != ""
 PY
-"$bin" train --scenario case2 --experiment "$tmp/exp.json" --set envs=32 --envs 48 --preset default --out "$tmp/exp2" > /dev/null 2>&1 \
+"$bin" train --scenario case2 --experiment "$tmp/exp.json" --set envs=32 --envs 48 --preset mlp --out "$tmp/exp2" > /dev/null 2>&1 \
   || { echo "FAIL: train flags over --set"; fail=1; }
-python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['envs'] == 48 and c['preset'] == 'default' and c['observation'] == '', c" \
+python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['envs'] == 48 and c['preset'] == 'mlp' and c['observation'] == '', c" \
   "$tmp/exp2/config.json" || { echo "FAIL: a flag given must override --set and the file's preset"; fail=1; }
 "$bin" train --scenario case2 --envs 16 --iterations 1 --set eval_every=1 --set eval_episodes=4 --set confirm_episodes=0 --out "$tmp/exp3" > /dev/null 2>&1 \
   || { echo "FAIL: train --iterations alone"; fail=1; }

@@ -17,7 +17,7 @@ no_temporaries() {  # no_temporaries DIR WHAT
 }
 
 echo '{"save_every": 1, "eval_every": 1, "eval_episodes": 2, "confirm_episodes": 0}' > "$tmp/cfg.json"
-"$bin" train --scenario case2 --envs 8 --iterations 2 --config "$tmp/cfg.json" --out "$tmp/run" > /dev/null \
+"$bin" train --preset mlp --scenario case2 --envs 8 --iterations 2 --config "$tmp/cfg.json" --out "$tmp/run" > /dev/null \
   || { echo "FAIL: training the checkpoint the faults use"; exit 1; }
 ck="$tmp/run/ckpt_last.bin"
 
@@ -77,7 +77,7 @@ if mount -t tmpfs -o ro,size=8m tmpfs "$tmp/ro" 2>/dev/null; then
   expect 1 "$tmp/ro/d.csv: cannot create (Read-only file system)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp/ro/d.csv"
   # an existing run directory made read-only afterwards: training stops at its first write
   mount -o remount,rw "$tmp/ro" && cp -r "$tmp/run" "$tmp/ro/run2" && mount -o remount,ro "$tmp/ro"
-  expect 1 "Read-only file system" -- "$bin" train --scenario case2 --envs 8 --iterations 4 --config "$tmp/cfg.json" --out "$tmp/ro/run2" --resume
+  expect 1 "Read-only file system" -- "$bin" train --preset mlp --scenario case2 --envs 8 --iterations 4 --config "$tmp/cfg.json" --out "$tmp/ro/run2" --resume
   cmp -s "$tmp/ro/run2/ckpt_last.bin" "$ck" || { echo "FAIL: the read-only run's checkpoint changed"; fail=1; }
 else
   echo "note: cannot mount a tmpfs here (not root); read-only checks skipped"

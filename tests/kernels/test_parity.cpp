@@ -79,10 +79,10 @@ TEST_CASE("scalar == simd with on_conflict = remove, closest over neighbours and
   CHECK(removed > 0);  // the removal path was exercised
 }
 
-TEST_CASE("results do not depend on thread count or batch size") {
-  core::Sector sec = core::build_sector(core::load_scenario("case1"));
+// instance e of a 40-instance batch is the same sector on 1 and 2 threads and inside a 75-instance batch
+void check_threads_and_batch(const core::Sector& sec, uint64_t seed) {
   auto run = [&](int envs, int threads, core::BatchState& b) {
-    kernels::init_batch(b, sec, envs, 123);
+    kernels::init_batch(b, sec, envs, seed);
     core::AlignedVec<int32_t> a(b.n_lanes(), 1);
     for (int t = 0; t < 300; ++t) {
       kernels::random_actions(b, sec, a.data());
@@ -96,6 +96,10 @@ TEST_CASE("results do not depend on thread count or batch size") {
   CHECK(core::first_difference(one, two) == "");
   CHECK(core::hash_state(one) == core::hash_state(two));
   CHECK(core::first_difference(one, big, 40, 0) == "");
+}
+
+TEST_CASE("results do not depend on thread count or batch size") {
+  check_threads_and_batch(core::build_sector(core::load_scenario("case1")), 123);
 }
 
 TEST_CASE("pair pruning by distance bound changes nothing") {
@@ -132,19 +136,5 @@ TEST_CASE("scalar == simd, bitwise, with every part of the uncertainty on") {
 }
 
 TEST_CASE("with uncertainty, results do not depend on thread count or batch size") {
-  core::Sector sec = core::build_sector(core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test"));
-  auto run = [&](int envs, int threads, core::BatchState& b) {
-    kernels::init_batch(b, sec, envs, 9);
-    core::AlignedVec<int32_t> a(b.n_lanes(), 1);
-    for (int t = 0; t < 300; ++t) {
-      kernels::random_actions(b, sec, a.data());
-      kernels::step(b, sec, a.data(), kernels::Impl::kSimd, threads);
-    }
-  };
-  core::BatchState one, two, big;
-  run(40, 1, one);
-  run(40, 2, two);
-  run(75, 2, big);
-  CHECK(core::first_difference(one, two) == "");
-  CHECK(core::first_difference(one, big, 40, 0) == "");
+  check_threads_and_batch(core::build_sector(core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test")), 9);
 }

@@ -1,4 +1,4 @@
-// the long check (label slow): the default preset on case2 with a fixed seed reaches the paper's
+// the long check (label slow): the mlp preset on case2 with a fixed seed reaches the paper's
 // score over 200 greedy evaluation episodes
 #include <doctest/doctest.h>
 
@@ -10,9 +10,9 @@
 
 using namespace airlane;
 
-TEST_CASE("case2, default preset, seed 1, 300 iterations: mean goals >= 29.9 and median 30 over 200 episodes") {
+TEST_CASE("case2, mlp preset, seed 1, 300 iterations: mean goals >= 29.9 and median 30 over 200 episodes") {
   std::string d = (std::filesystem::temp_directory_path() / ("airlane_case2_" + std::to_string(::getpid()))).string();
-  train::TrainConfig c = train::preset_config("default");
+  train::TrainConfig c = train::preset_config("mlp");
   c.scenario = "case2";
   c.iterations = 300;
   c.threads = 2;

@@ -27,7 +27,7 @@ std::string tmpdir(const std::string& name) {
 }
 
 train::TrainConfig small_config(int64_t iterations) {
-  train::TrainConfig c = train::preset_config("default");
+  train::TrainConfig c = train::preset_config("mlp");
   c.scenario = "case2";
   c.envs = 16;
   c.horizon = 16;
@@ -537,14 +537,20 @@ TEST_CASE("timing observation: the checkpoint and the export record it, evaluati
   CHECK(msg.find("(paper observation)") != std::string::npos);
 
   // a bad value names the field
-  train::TrainConfig bad = train::preset_config("default");
+  train::TrainConfig bad = train::preset_config("mlp");
   CHECK_THROWS_WITH_AS(train::apply_config(bad, nlohmann::json{{"observation", "eta"}}, "cfg.json"),
                        doctest::Contains("cfg.json: observation: expected paper or timing, got \"eta\""), core::InputError);
   fs::remove_all(a);
 }
 
-TEST_CASE("the timing preset is the default one plus the issue-11 configuration") {
-  train::TrainConfig d = train::preset_config("default"), t = train::preset_config("timing");
+TEST_CASE("the default preset is the timing configuration: the mlp preset plus the issue-11 configuration") {
+  train::TrainConfig d = train::preset_config("mlp"), t = train::preset_config("timing");
+  train::TrainConfig def = train::preset_config("default");
+  CHECK(def.preset == "default");
+  def.preset = "timing";
+  CHECK(train::config_to_json(def) == train::config_to_json(t));
+  CHECK(d.encoder == "paper");
+  CHECK(d.observation.empty());
   CHECK(t.preset == "timing");
   CHECK(t.encoder == "attention");
   CHECK(t.neighbours == 8);
@@ -553,6 +559,6 @@ TEST_CASE("the timing preset is the default one plus the issue-11 configuration"
   CHECK(t.precision == "bf16");
   CHECK(t.lr == d.lr);
   CHECK(t.envs == d.envs);
-  CHECK_THROWS_WITH_AS(train::preset_config("fastest"), "--preset: unknown preset \"fastest\" (expected default, paper or timing)",
+  CHECK_THROWS_WITH_AS(train::preset_config("fastest"), "--preset: unknown preset \"fastest\" (expected default, timing, mlp or paper)",
                        core::InputError);
 }

@@ -11,7 +11,7 @@ using namespace airlane;
 
 TEST_CASE("a short case2 training improves mean goals over the untrained policy") {
   std::string d = (std::filesystem::temp_directory_path() / ("airlane_learn_" + std::to_string(::getpid()))).string();
-  train::TrainConfig c = train::preset_config("default");
+  train::TrainConfig c = train::preset_config("mlp");
   c.scenario = "case2";
   c.iterations = 40;
   c.threads = 2;

@@ -35,8 +35,7 @@ class ShieldedController : public Controller {
   void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) override {
     inner_->act(b, sec, actions);
     interventions_ += kernels::shield_actions(b, sec, actions);
-    for (int s = 0; s < b.n_slot; ++s)
-      for (int e = 0; e < b.n_env; ++e) decisions_ += b.active[b.slot_index(s, e)] != 0.0f;
+    for (int e = 0; e < b.n_env; ++e) decisions_ += b.n_active[e];
   }
   Controller& inner() { return *inner_; }
   int64_t decisions() const { return decisions_; }          // aircraft-decisions seen

@@ -67,10 +67,7 @@ void add_capacity(CLI::App& app) {
   auto o = std::make_shared<CapacityOptions>();
   auto* c = app.add_subcommand("capacity", "controllers as traffic gets denser: goals, resolution, LOS, delay per "
                                            "arrival rate, and the sector capacity (resolution >= 99.9 %)");
-  c->add_option("--scenario", o->scenario, "built-in name or scenario file")->required();
-  c->add_option("--policy", o->policies, "checkpoint or exported .safetensors file (repeatable)");
-  c->add_option("--baseline", o->baselines, "rule | hold | random (repeatable)")
-      ->check(CLI::IsMember({"rule", "hold", "random"}));
+  add_controller_options(c, o->scenario, o->policies, o->baselines);
   c->add_option("--scales", o->scales, "inter-arrival gap multipliers, comma-separated")->capture_default_str();
   c->add_option("--episodes", o->episodes, "greedy episodes per point")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();

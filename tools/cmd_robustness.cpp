@@ -67,10 +67,7 @@ void add_robustness(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("robustness", "controllers under uncertainty, one factor at a time: resolution, goals, "
                                              "LOS pairs, conflicted, delay per level");
-  c->add_option("--scenario", o->scenario, "built-in name or scenario file")->required();
-  c->add_option("--policy", o->policies, "checkpoint or exported .safetensors file (repeatable)");
-  c->add_option("--baseline", o->baselines, "rule | hold | random (repeatable)")
-      ->check(CLI::IsMember({"rule", "hold", "random"}));
+  add_controller_options(c, o->scenario, o->policies, o->baselines);
   c->add_option("--sweep", o->sweeps,
                 "KEY=v1,v2,... over one key of the uncertainty block (repeatable; a value is a number, lo:hi or "
                 "true/false; response_s=x means [0, x]). Default: position_sigma_nm, response_s, ignore, "

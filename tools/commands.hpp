@@ -44,6 +44,9 @@ struct PointStats {
   double mean_goals = 0, resolution_rate = 0, los_pairs = 0, conflicted = 0, mean_delay_s = 0;
   double shield_rate = 0;  // actions the shield replaced per aircraft-decision (0 without one)
 };
+// --scenario (required), --policy and --baseline (repeatable), as capacity and robustness take them
+void add_controller_options(CLI::App* c, std::string& scenario, std::vector<std::string>& policies,
+                            std::vector<std::string>& baselines);
 // the controllers a capacity or robustness run compares: every --policy (with a shield, also as
 // "P + shield S"), then the baselines; none is refused naming `command`
 std::vector<std::string> controller_list(const std::vector<std::string>& policies, const std::vector<std::string>& baselines,

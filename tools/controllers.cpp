@@ -73,6 +73,13 @@ CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into) {
                        "patched over the scenario's own (docs/model.md, \"Uncertainty\")");
 }
 
+void add_controller_options(CLI::App* c, std::string& scenario, std::vector<std::string>& policies,
+                            std::vector<std::string>& baselines) {
+  c->add_option("--scenario", scenario, "built-in name or scenario file")->required();
+  c->add_option("--policy", policies, "checkpoint or exported .safetensors file (repeatable)");
+  c->add_option("--baseline", baselines, "rule | hold | random (repeatable)")->check(CLI::IsMember({"rule", "hold", "random"}));
+}
+
 std::vector<std::string> controller_list(const std::vector<std::string>& policies, const std::vector<std::string>& baselines,
                                          const std::string& shield, const std::string& command) {
   std::vector<std::string> out;

@@ -70,13 +70,16 @@ endif()
 target_include_directories(airlane_flags INTERFACE ${PROJECT_SOURCE_DIR})
 
 # built-in scenarios ship as files and are embedded into the library
-set(AIRLANE_BUILTIN_SCENARIOS case1 case2 case1-dense case3 case1-rotated)
+set(AIRLANE_BUILTIN_SCENARIOS case1 case2 case1-dense case3 case1-rotated case1-mixed case2-mixed case3-mixed uam)
 set(_embed "")
 foreach(name ${AIRLANE_BUILTIN_SCENARIOS})
   file(READ ${PROJECT_SOURCE_DIR}/scenarios/${name}.json _text)
   string(APPEND _embed "  {\"${name}\", R\"airlane_json(${_text})airlane_json\"},\n")
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/${name}.json)
 endforeach()
+# the aircraft type table ships as a file and is embedded too
+file(READ ${PROJECT_SOURCE_DIR}/data/aircraft_types.json AIRLANE_FLEET_JSON)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/aircraft_types.json)
 configure_file(core/builtin_scenarios.cpp.in ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
 # the replay viewer's page, embedded into the command
 file(READ ${PROJECT_SOURCE_DIR}/tools/assets/render.html AIRLANE_RENDER_HTML)
@@ -84,9 +87,9 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(tools/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_template.cpp @ONLY)
 
 add_library(airlane_core STATIC
-  core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp
+  core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp core/fleet.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
-target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
 
 # output formats (SVG plots) that the trainer and the command write
 add_library(airlane_output STATIC tools/svg.cpp tools/tables.cpp tools/replay.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)

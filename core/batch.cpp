@@ -26,16 +26,17 @@ void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, 
   b.n_unc = u.any() ? 1 : 0;
   b.n_watch = sec.watch_nm > 0 ? 1 : 0;
   b.n_watch_pairs = b.n_watch * b.n_slot * b.n_slot;
+  b.n_kind_rows = sec.mixed ? b.n_slot : 0;
   const int n_slot = b.n_slot, n_route = b.n_route, n_cp = b.n_cp, n_obs = b.n_obs, n_nb = b.n_nb;
   const int n_surv = b.n_surv, n_pilot = b.n_pilot, n_wind = b.n_wind, n_unc = b.n_unc;
-  const int n_watch = b.n_watch, n_watch_pairs = b.n_watch_pairs;
+  const int n_watch = b.n_watch, n_watch_pairs = b.n_watch_pairs, n_kind_rows = b.n_kind_rows;
   constexpr int kOwnFeat = BatchState::kOwnFeat;
   const std::size_t P = b.n_env_pad;
 #define AIRLANE_ALLOC(type, name, rows, init) b.name.assign(std::size_t(rows) * P, init);
   AIRLANE_BATCH_ARRAYS(AIRLANE_ALLOC)
 #undef AIRLANE_ALLOC
   (void)n_slot, (void)n_route, (void)n_cp, (void)n_obs, (void)n_nb, (void)kOwnFeat;
-  (void)n_surv, (void)n_pilot, (void)n_wind, (void)n_unc, (void)n_watch, (void)n_watch_pairs;
+  (void)n_surv, (void)n_pilot, (void)n_wind, (void)n_unc, (void)n_watch, (void)n_watch_pairs, (void)n_kind_rows;
   b.current.assign(P, EpisodeMetrics{});
   b.finished.assign(P, EpisodeMetrics{});
 }

@@ -55,7 +55,32 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
   X(float, dep_tas, n_slot, 0.0f)                                                                        \
   X(float, dep_conflicted, n_slot, 0.0f)                                                                 \
   X(int32_t, ac_id, n_slot, 0)           /* id unique within the episode, in spawn order */             \
-  X(int32_t, dep_ac_id, n_slot, 0)
+  X(int32_t, dep_ac_id, n_slot, 0)                                                                       \
+  X(float, fuel_kg, n_slot, 0.0f)        /* fuel burnt so far this flight [kg] */                        \
+  X(float, n_adv, n_slot, 0.0f)          /* advisories so far this flight (changes of the command) */    \
+  X(float, dep_fuel, n_slot, 0.0f)       /* the departed aircraft's fuel [kg], advisories, delay [s] */  \
+  X(float, dep_adv, n_slot, 0.0f)                                                                        \
+  X(float, dep_delay, n_slot, 0.0f)      /* flight time - nominal [s]; NaN when removed */               \
+  AIRLANE_KIND_ARRAYS(X)
+
+// a mixed fleet's per-slot type fields (Sector::kinds), set at spawn: empty (0 rows) unless the sector
+// flies more than one kind, so a one-type sector runs on the kind's constants. n_kind_rows = n_slot
+// when mixed
+#define AIRLANE_KIND_ARRAYS(X)                                                                          \
+  X(float, kind, n_kind_rows, 0.0f)      /* index into Sector::kinds */                                 \
+  X(float, k_tas_min, n_kind_rows, 0.0f) /* the type's minimum cruise TAS [kt] */                     \
+  X(float, k_tas_max, n_kind_rows, 0.0f) /* maximum cruise TAS [kt] */                                \
+  X(float, k_dv, n_kind_rows, 0.0f)      /* the most TAS changes in one sub-step [kt] */              \
+  X(float, k_sep, n_kind_rows, 0.0f)     /* its class's separation minimum [nm] */                    \
+  X(float, k_f_lo, n_kind_rows, 0.0f)    /* fuel fit (Kind::f_*): TAS range [kt], centre, 1/scale */  \
+  X(float, k_f_hi, n_kind_rows, 0.0f)                                                                  \
+  X(float, k_f_center, n_kind_rows, 0.0f)                                                              \
+  X(float, k_f_inv, n_kind_rows, 0.0f)                                                                 \
+  X(float, k_f_c0, n_kind_rows, 0.0f)    /* coefficients [kg/s] */                                     \
+  X(float, k_f_c1, n_kind_rows, 0.0f)                                                                  \
+  X(float, k_f_c2, n_kind_rows, 0.0f)                                                                  \
+  X(float, k_f_c3, n_kind_rows, 0.0f)                                                                  \
+  X(float, k_f_c4, n_kind_rows, 0.0f)
 
 #define AIRLANE_BATCH_ARRAYS(X)                                                                              \
   AIRLANE_SLOT_ARRAYS(X)                                                                                     \
@@ -140,6 +165,7 @@ struct BatchState {
   int n_nb = 0;   // neighbours observed
   int n_surv = 0, n_pilot = 0, n_wind = 0, n_unc = 0;  // rows of the uncertainty arrays (above)
   int n_watch = 0, n_watch_pairs = 0;                   // rows of the safety watch's arrays
+  int n_kind_rows = 0;                                  // rows of the mixed fleet's arrays
   static constexpr int kOwnFeat = Sector::kOwnFeatures;
   uint64_t seed = 0;
   // the global index of instance 0: random draws are keyed by first_env + e, so an instance does

@@ -40,6 +40,7 @@ enum class Stream : uint32_t {
   kPilot = 10,        // (instance, episode, decision step * kMaxSlots + slot): response delay, ignore
   kFlight = 11,       // (instance, episode, aircraft id): held errors, uncooperative
   kWorld = 12,        // (instance, episode, word): the episode's levels and wind
+  kType = 13,         // (instance, episode, aircraft id): a mixed route's type draw
 };
 
 struct RngKey {

@@ -2,6 +2,7 @@
 
 #include "core/atmosphere.hpp"
 #include "core/io.hpp"
+#include "core/json_reader.hpp"
 #include "core/sector.hpp"
 
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -28,56 +30,6 @@ bool observation_from(const std::string& name, Observation& o) {
 }
 
 using nlohmann::json;
-
-// walks a JSON document, naming the field of every error
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
-    throw InputError(fmt::format("{}: {}: {}", source_, field, what));
-  }
-
-  void only_keys(const json& obj, const std::string& field, std::set<std::string> allowed) const {
-    for (auto it = obj.begin(); it != obj.end(); ++it) {
-      if (!allowed.count(it.key())) {
-        std::string list;
-        for (const auto& k : allowed) list += (list.empty() ? "" : ", ") + k;
-        fail(join(field, it.key()), "unknown field (expected one of: " + list + ")");
-      }
-    }
-  }
-
-  static std::string join(const std::string& parent, const std::string& key) {
-    return parent.empty() ? key : parent + "." + key;
-  }
-
-  double number(const json& v, const std::string& field, double lo, double hi, bool lo_open = false) const {
-    if (!v.is_number()) fail(field, fmt::format("expected a number, got {}", v.type_name()));
-    double x = v.get<double>();
-    if (!std::isfinite(x) || x < lo || x > hi || (lo_open && x == lo)) {
-      fail(field, fmt::format("expected a number in {}{}, {}], got {}", lo_open ? "(" : "[", lo, hi, x));
-    }
-    return x;
-  }
-
-  int integer(const json& v, const std::string& field, int lo, int hi) const {
-    if (!v.is_number_integer()) fail(field, fmt::format("expected an integer, got {}", v.dump()));
-    long long x = v.get<long long>();
-    if (x < lo || x > hi) fail(field, fmt::format("expected an integer in [{}, {}], got {}", lo, hi, x));
-    return int(x);
-  }
-
-  std::string string(const json& v, const std::string& field) const {
-    if (!v.is_string()) fail(field, fmt::format("expected a string, got {}", v.type_name()));
-    return v.get<std::string>();
-  }
-
-  const std::string& source() const { return source_; }
-
- private:
-  std::string source_;
-};
 
 Arrival read_arrival(const Reader& r, const json& v, const std::string& field) {
   if (!v.is_object()) r.fail(field, "expected an object {\"choice_s\": [...]} or {\"exponential_mean_s\": X}");
@@ -116,6 +68,17 @@ Level read_level(const Reader& r, const json& v, const std::string& field, doubl
 
 json level_json(const Level& l) { return l.lo == l.hi ? json(l.lo) : json::array({l.lo, l.hi}); }
 
+// the slowest TAS any aircraft of the scenario can fly [kt]
+double slowest_tas_kt(const Scenario& s) {
+  double cas = std::numeric_limits<double>::infinity();
+  for (const Route& r : s.routes) {
+    if (r.mix.empty()) cas = std::min(cas, s.cas_min_kt);
+    for (const auto& [type, p] : r.mix) cas = std::min(cas, s.fleet.types.at(type).cas_min_kt);
+  }
+  if (s.routes.empty()) cas = s.cas_min_kt;
+  return cas_to_tas_kt(cas, s.flight_level);
+}
+
 void read_uncertainty(const Reader& r, const json& u, Scenario& s) {
   const std::string f = "uncertainty";
   if (!u.is_object()) r.fail(f, "expected an object");
@@ -153,7 +116,7 @@ void read_uncertainty(const Reader& r, const json& u, Scenario& s) {
   if (u.contains("uncooperative")) x.uncooperative = read_level(r, u["uncooperative"], f + ".uncooperative", 0, 1);
   if (u.contains("wind_max_kt")) {
     // below the slowest TAS, so that every ground speed stays positive
-    double slowest = cas_to_tas_kt(s.cas_min_kt, s.flight_level);
+    double slowest = slowest_tas_kt(s);
     std::string k = f + ".wind_max_kt";
     const json& v = u["wind_max_kt"];
     for (const json& w : v.is_array() ? v : json::array({v})) {
@@ -167,11 +130,33 @@ void read_uncertainty(const Reader& r, const json& u, Scenario& s) {
   range("wind_change_s", 1e6, x.wind_change_lo_s, x.wind_change_hi_s);
 }
 
+// {"A320": 0.5, ...}: known types, probabilities in (0, 1] summing to 1
+std::vector<std::pair<std::string, double>> read_mix(const Reader& r, const json& v, const std::string& field,
+                                                     const Fleet& fleet) {
+  if (!v.is_object() || v.empty()) r.fail(field, "expected an object {\"TYPE\": probability, ...}");
+  std::vector<std::pair<std::string, double>> mix;
+  double sum = 0;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    std::string f = field + "." + it.key();
+    if (!fleet.types.count(it.key())) {
+      std::string list;
+      for (const auto& [k, t] : fleet.types) list += (list.empty() ? "" : ", ") + k;
+      r.fail(f, fmt::format("unknown type (expected one of: {}, or a type the scenario's \"types\" adds)", list));
+    }
+    double p = r.number(*it, f, 0, 1, true);
+    mix.emplace_back(it.key(), p);
+    sum += p;
+  }
+  if (std::fabs(sum - 1.0) > 1e-6) r.fail(field, fmt::format("expected probabilities that sum to 1, got {}", sum));
+  return mix;
+}
+
 Scenario read_scenario(const Reader& r, const json& doc) {
   if (!doc.is_object()) r.fail("(top level)", "expected a JSON object");
   r.only_keys(doc, "", {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
                         "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s",
-                        "on_conflict", "neighbours", "observation", "reward", "uncertainty", "routes"});
+                        "on_conflict", "neighbours", "observation", "reward", "uncertainty", "routes", "types",
+                        "classes", "class_pairs"});
   Scenario s;
   s.source = r.source();
   if (doc.contains("name")) s.name = r.string(doc["name"], "name");
@@ -235,7 +220,10 @@ Scenario read_scenario(const Reader& r, const json& doc) {
   if (doc.contains("reward")) {
     const json& w = doc["reward"];
     if (!w.is_object()) r.fail("reward", "expected an object");
-    r.only_keys(w, "reward", {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s"});
+    r.only_keys(w, "reward", {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s", "fuel_per_kg",
+                              "per_advisory"});
+    if (w.contains("fuel_per_kg")) s.reward_fuel_per_kg = r.number(w["fuel_per_kg"], "reward.fuel_per_kg", 0, 10);
+    if (w.contains("per_advisory")) s.reward_per_advisory = r.number(w["per_advisory"], "reward.per_advisory", 0, 10);
     if (w.contains("delay_per_s")) s.reward_delay_per_s = r.number(w["delay_per_s"], "reward.delay_per_s", 0, 1);
     if (w.contains("alpha")) s.reward_alpha = r.number(w["alpha"], "reward.alpha", 0, 100);
     if (w.contains("beta")) s.reward_beta = r.number(w["beta"], "reward.beta", 0, 100);
@@ -248,7 +236,7 @@ Scenario read_scenario(const Reader& r, const json& doc) {
       else r.fail("reward.closest_over", "expected \"all\" or \"neighbours\", got \"" + v + "\"");
     }
   }
-  if (doc.contains("uncertainty")) read_uncertainty(r, doc["uncertainty"], s);
+  read_fleet(r, doc, s.fleet);
   if (!doc.contains("routes")) r.fail("routes", "missing: expected an array of routes");
   const json& routes = doc["routes"];
   if (!routes.is_array() || routes.empty()) r.fail("routes", "expected a non-empty array of routes");
@@ -258,7 +246,7 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     std::string f = fmt::format("routes[{}]", i);
     const json& rt = routes[i];
     if (!rt.is_object()) r.fail(f, "expected an object with name, waypoints, arrival");
-    r.only_keys(rt, f, {"name", "waypoints", "arrival"});
+    r.only_keys(rt, f, {"name", "waypoints", "arrival", "mix"});
     Route route;
     route.name = rt.contains("name") ? r.string(rt["name"], f + ".name") : fmt::format("R{}", i + 1);
     if (!names.insert(route.name).second) r.fail(f + ".name", "expected a unique route name, got \"" + route.name + "\" twice");
@@ -276,8 +264,11 @@ Scenario read_scenario(const Reader& r, const json& doc) {
       route.waypoints.push_back(p);
     }
     if (rt.contains("arrival")) route.arrival = read_arrival(r, rt["arrival"], f + ".arrival");
+    if (rt.contains("mix")) route.mix = read_mix(r, rt["mix"], f + ".mix", s.fleet);
     s.routes.push_back(std::move(route));
   }
+  // after the routes: the wind limit depends on the slowest type flown
+  if (doc.contains("uncertainty")) read_uncertainty(r, doc["uncertainty"], s);
   return s;
 }
 
@@ -286,6 +277,12 @@ Scenario read_scenario(const Reader& r, const json& doc) {
 Scenario parse_scenario(const std::string& json_text, const std::string& source) {
   Reader r(source);
   return read_scenario(r, parse_json(json_text, source));
+}
+
+bool Scenario::mixed() const {
+  for (const Route& r : routes)
+    if (!r.mix.empty()) return true;
+  return false;
 }
 
 Scenario load_scenario_file(const std::string& path) { return parse_scenario(read_file(path), path); }
@@ -327,6 +324,8 @@ std::string scenario_to_json(const Scenario& s) {
                    {"outer_nm", s.reward_outer_nm},
                    {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
   if (s.reward_delay_per_s != 0) doc["reward"]["delay_per_s"] = s.reward_delay_per_s;
+  if (s.reward_fuel_per_kg != 0) doc["reward"]["fuel_per_kg"] = s.reward_fuel_per_kg;
+  if (s.reward_per_advisory != 0) doc["reward"]["per_advisory"] = s.reward_per_advisory;
   if (s.uncertainty.any()) doc["uncertainty"] = json::parse(uncertainty_to_json(s.uncertainty));
   json routes = json::array();
   for (const auto& r : s.routes) {
@@ -334,9 +333,23 @@ std::string scenario_to_json(const Scenario& s) {
     for (const auto& p : r.waypoints) wps.push_back({p.x_nm, p.y_nm});
     json arr = r.arrival.kind == ArrivalKind::kChoice ? json{{"choice_s", r.arrival.choices_s}}
                                                       : json{{"exponential_mean_s", r.arrival.mean_s}};
-    routes.push_back({{"name", r.name}, {"waypoints", wps}, {"arrival", arr}});
+    json route = {{"name", r.name}, {"waypoints", wps}, {"arrival", arr}};
+    if (!r.mix.empty()) {
+      json mix = json::object();
+      for (const auto& [type, p] : r.mix) mix[type] = p;
+      route["mix"] = mix;
+    }
+    routes.push_back(route);
   }
   doc["routes"] = routes;
+  if (s.mixed()) {  // the types flown, so that the file stands alone
+    std::vector<std::string> names;
+    for (const auto& r : s.routes)
+      for (const auto& [type, p] : r.mix)
+        if (std::find(names.begin(), names.end(), type) == names.end()) names.push_back(type);
+    json blocks = fleet_to_json(s.fleet, names);
+    for (auto it = blocks.begin(); it != blocks.end(); ++it) doc[it.key()] = it.value();
+  }
   return doc.dump(2);
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/fleet.hpp"
 
 namespace airlane::core {
 
@@ -25,6 +26,9 @@ struct Route {
   std::string name;
   std::vector<Point> waypoints;  // entry first, exit last
   Arrival arrival;
+  // the types flown on this route with their probabilities (summing to 1), drawn per aircraft;
+  // empty: every aircraft is the scenario's own `aircraft`
+  std::vector<std::pair<std::string, double>> mix;
 };
 
 enum class OnConflict { kContinue, kRemove };
@@ -95,9 +99,15 @@ struct Scenario {
   // the delay term (off in the paper): each physics sub-step adds -w (dt - progress / initial speed),
   // so an aircraft's rewards sum to -w x its delay [s]
   double reward_delay_per_s = 0;
+  // the cost terms (off in the paper): -w per kg of fuel burnt, -w per advisory (a change of the
+  // commanded speed), charged in the step they happen
+  double reward_fuel_per_kg = 0, reward_per_advisory = 0;
+  bool reward_accumulates() const { return reward_delay_per_s != 0 || reward_fuel_per_kg != 0 || reward_per_advisory != 0; }
   ClosestOver closest_over = ClosestOver::kAll;
   Uncertainty uncertainty;
+  Fleet fleet = builtin_fleet();  // the types a route's mix may name (data/aircraft_types.json + the scenario's own)
   std::vector<Route> routes;
+  bool mixed() const;  // some route has a mix
 };
 
 // parse + validate; `source` names the file in error messages

@@ -97,6 +97,99 @@ double along_of(const std::vector<Leg>& legs, Point p) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+// the kinds flown (kind 0 the scenario's own aircraft when some route has no mix), each route's
+// cumulative mix, and the per-pair minima
+void build_kinds(Sector& sec) {
+  const Scenario& s = sec.scenario;
+  bool own_flown = false;
+  for (const Route& r : s.routes) own_flown = own_flown || r.mix.empty();
+  const Fleet& fleet = s.fleet;
+  auto fuel_of = [](Kind& k, const FuelModel& f) {
+    k.fuel_known = f.known;
+    if (!f.known) return;
+    k.f_lo = float(f.lo);
+    k.f_hi = float(f.hi);
+    k.f_center = float(f.center);
+    k.f_inv_scale = float(1.0 / f.scale);
+    for (int i = 0; i < 5; ++i) k.f_c[i] = float(f.c[std::size_t(i)]);
+  };
+  if (own_flown) {  // the scenario's aircraft block: its envelope, minimum and initial speed
+    Kind k;
+    k.own = true;
+    k.type = s.aircraft_type;
+    auto t = fleet.types.find(s.aircraft_type);
+    k.cls = t != fleet.types.end() ? t->second.cls : "";
+    k.tas_min_kt = cas_to_tas_kt(s.cas_min_kt, s.flight_level);
+    k.tas_max_kt = cas_to_tas_kt(s.cas_max_kt, s.flight_level);
+    k.tas_init_kt = cas_to_tas_kt(s.initial_cas_kt, s.flight_level);
+    k.accel_kt_s = s.accel_kt_s;
+    k.separation_nm = s.separation_nm;
+    if (t != fleet.types.end()) fuel_of(k, t->second.fuel);  // its type's fuel model, if the table has it
+    sec.kinds.push_back(k);
+  }
+  const int first_typed = int(sec.kinds.size());
+  for (const Route& r : s.routes) {
+    std::vector<std::pair<int, double>> cum;
+    double acc = 0;
+    if (r.mix.empty()) cum.emplace_back(0, 1.0);
+    for (const auto& [name, p] : r.mix) {
+      int id = -1;
+      for (int k = first_typed; k < sec.n_kind(); ++k)
+        if (sec.kinds[std::size_t(k)].type == name) id = k;
+      if (id < 0) {
+        const AircraftType& a = fleet.types.at(name);
+        Kind k;
+        k.type = name;
+        k.cls = a.cls;
+        k.tas_min_kt = cas_to_tas_kt(a.cas_min_kt, s.flight_level);
+        k.tas_max_kt = cas_to_tas_kt(a.cas_max_kt, s.flight_level);
+        k.tas_init_kt = cas_to_tas_kt(a.cruise_cas_kt, s.flight_level);
+        k.accel_kt_s = a.accel_kt_s;
+        k.separation_nm = fleet.class_nm.at(a.cls);
+        fuel_of(k, a.fuel);
+        id = sec.n_kind();
+        sec.kinds.push_back(k);
+      }
+      acc += p;
+      cum.emplace_back(id, acc);
+    }
+    cum.back().second = 1.0;  // the last kind takes what rounding leaves
+    sec.route_kinds.push_back(cum);
+  }
+  const int nk = sec.n_kind();
+  sec.mixed = nk > 1;
+  if (sec.mixed && s.closest_over == ClosestOver::kNeighbours) {
+    throw InputError(s.source + ": reward.closest_over: expected \"all\" with mixed fleets (the reward measures every "
+                     "pair against its own minimum)");
+  }
+  sec.tas_min_kt = std::numeric_limits<double>::infinity();
+  sec.tas_max_kt = 0;
+  for (const Kind& k : sec.kinds) {
+    sec.tas_min_kt = std::min(sec.tas_min_kt, k.tas_min_kt);
+    sec.tas_max_kt = std::max(sec.tas_max_kt, k.tas_max_kt);
+    sec.accel_scale_kt_s = std::max(sec.accel_scale_kt_s, k.accel_kt_s);
+    sec.any_fuel = sec.any_fuel || k.fuel_known;
+  }
+  for (int a = 0; a < nk; ++a) {
+    for (int b = 0; b < nk; ++b) {
+      const Kind &ka = sec.kinds[std::size_t(a)], &kb = sec.kinds[std::size_t(b)];
+      // the scenario's own aircraft is separated by separation_nm (the larger with another kind);
+      // typed pairs by the class table
+      double m = (own_flown && (a == 0 || b == 0)) ? std::max(ka.separation_nm, kb.separation_nm)
+                                                   : fleet.pair_minimum(ka.cls, kb.cls);
+      sec.pair_sep_nm.push_back(m);
+      sec.pair_sep2.push_back(float(m * m));
+      double scale = s.separation_nm / m;
+      sec.pair_scale2.push_back(float(scale * scale));
+      sec.scaled = sec.scaled || m != s.separation_nm;
+      sec.max_separation_nm = std::max(sec.max_separation_nm, m);
+    }
+  }
+  sec.dist_scale_nm = Sector::kDistScaleNm * (s.separation_nm / 3.0);
+  sec.sep_scale_nm = Sector::kSepScaleNm * (s.separation_nm / 3.0);
+  for (double m : sec.pair_sep_nm) sec.pair_sep_feat.push_back(float(m / sec.sep_scale_nm));
+}
+
 }  // namespace
 
 int Sector::los_bucket(int route_a, int route_b, double x_nm, double y_nm) const {
@@ -117,6 +210,7 @@ int Sector::los_bucket(int route_a, int route_b, double x_nm, double y_nm) const
 Sector build_sector(const Scenario& s) {
   Sector sec;
   sec.scenario = s;
+  build_kinds(sec);
   int nr = int(s.routes.size());
   std::vector<std::vector<Leg>> legs(nr);
   for (int r = 0; r < nr; ++r) {
@@ -198,7 +292,7 @@ Sector build_sector(const Scenario& s) {
       std::sort(found.begin(), found.end(), [](const auto& l, const auto& r) { return l.along_a_nm < r.along_a_nm; });
       RoutePairRule& ab = sec.pair_rule[a * nr + b];
       RoutePairRule& ba = sec.pair_rule[b * nr + a];
-      ab.can_meet = ba.can_meet = min_dist < s.separation_nm;
+      ab.can_meet = ba.can_meet = min_dist < sec.max_separation_nm;
       for (ConflictPoint& c : found) {
         c.id = int(sec.conflict_points.size());
         if (c.merge) {
@@ -238,8 +332,6 @@ Sector build_sector(const Scenario& s) {
   }
 
   // speeds: commanded as CAS, flown as TAS at the flight level
-  sec.tas_min_kt = cas_to_tas_kt(s.cas_min_kt, s.flight_level);
-  sec.tas_max_kt = cas_to_tas_kt(s.cas_max_kt, s.flight_level);
   sec.tas_init_kt = cas_to_tas_kt(s.initial_cas_kt, s.flight_level);
   sec.n_sub = int(std::lround(s.decision_interval_s / s.substep_s));
   sec.n_obs = Sector::kOwnFeatures + Sector::kNeighbourFeatures * s.neighbours;
@@ -252,7 +344,9 @@ Sector build_sector(const Scenario& s) {
     int cap = s.aircraft_per_episode;
     if (arr.kind == ArrivalKind::kChoice) {
       double gap = *std::min_element(arr.choices_s.begin(), arr.choices_s.end());
-      double transit_s = g.length_nm / sec.tas_min_kt * 3600.0;
+      double slowest = std::numeric_limits<double>::infinity();  // of the kinds this route flies
+      for (const auto& [k, p] : sec.route_kinds[std::size_t(r)]) slowest = std::min(slowest, sec.kinds[std::size_t(k)].tas_min_kt);
+      double transit_s = g.length_nm / slowest * 3600.0;
       cap = std::min(cap, int(std::floor(transit_s / gap)) + 2);
     }
     g.first_slot = sec.n_slot;

@@ -40,6 +40,20 @@ struct RoutePairRule {
   bool can_meet = true;  // false: the polylines never come within the separation minimum
 };
 
+// one kind of aircraft flown in a sector: kind 0 is the scenario's own `aircraft` when a route has no
+// mix, the others the types named in the mixes, in order of first mention
+struct Kind {
+  std::string type;  // the type's name ("B744", ...)
+  std::string cls;   // its separation class
+  bool own = false;  // the scenario's own aircraft (its initial speed: initial_cas_kt or the range)
+  double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
+  double accel_kt_s = 0, separation_nm = 0;                // its class's minimum
+  bool fuel_known = false;
+  // the fuel fit for the kernels: kg/s = c0 + x (c1 + x (c2 + x (c3 + x c4))), x = (clamp(tas, lo, hi) - center) * inv_scale
+  float f_lo = 0, f_hi = 0, f_center = 0, f_inv_scale = 1;
+  float f_c[5] = {0, 0, 0, 0, 0};
+};
+
 struct Sector {
   Scenario scenario;
   std::vector<RouteGeom> routes;
@@ -54,6 +68,26 @@ struct Sector {
   // the safety watch (airlane safety; 0 = off): every pair's closest approach within watch_nm is
   // tracked at every sub-step, pairs closer than nmac_nm counted
   double watch_nm = 0, nmac_nm = 0;
+  // the fleet: kinds flown, per route the cumulative probability of each (kind, P(kind <= k));
+  // mixed = more than one kind, so that the kernels read per-slot type fields
+  std::vector<Kind> kinds;
+  std::vector<std::vector<std::pair<int, double>>> route_kinds;
+  bool mixed = false;
+  bool any_fuel = false;  // some kind has a fuel model
+  // per pair of kinds (ka * n_kind + kb): the separation minimum squared [nm^2], and the square of
+  // separation_nm / that minimum (distances in units where every pair's minimum is separation_nm:
+  // how the reward and `closest` measure a mixed fleet)
+  std::vector<float> pair_sep2, pair_scale2;
+  std::vector<float> pair_sep_feat;  // the minimum as the observation's LOS feature (/ sep_scale_nm)
+  std::vector<double> pair_sep_nm;
+  bool scaled = false;  // some pair's minimum is not separation_nm (so distances are rescaled)
+  double max_separation_nm = 0;  // the largest pair minimum
+  double accel_scale_kt_s = 0;   // the largest acceleration (observation scale)
+  // observation scales of distances: kDistScaleNm and kSepScaleNm for the paper's 3 nm, in
+  // proportion for other minima (a 0.3 nm low-altitude sector sees 2 nm where case1 sees 20)
+  double dist_scale_nm = kDistScaleNm, sep_scale_nm = kSepScaleNm;
+  int n_kind() const { return int(kinds.size()); }
+  double pair_minimum_nm(int ka, int kb) const { return pair_sep_nm[std::size_t(ka) * kinds.size() + kb]; }
   int n_slot = 0;
   static constexpr int kMaxSlots = 1024;
   int n_sub = 12;                        // physics sub-steps per decision interval

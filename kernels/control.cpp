@@ -46,6 +46,7 @@ struct Ac {
   int slot;
   int route;
   double along, tas_nms, id;
+  int kind;
 };
 
 // unit direction of route r's leg just before `along`
@@ -59,10 +60,12 @@ void direction_before(const Sector& sec, int r, double along, double& ux, double
 // first-come-first-served at every conflict point by estimated time of arrival: the later
 // aircraft slows while the predicted spacing is below the minimum plus a margin, then resumes
 bool must_yield(const Sector& sec, const Ac& o, const std::vector<Ac>& all, const RuleParams& rp) {
-  const double need = sec.scenario.separation_nm + rp.margin_nm;
   bool slow = false;
   for (const Ac& j : all) {
     if (j.slot == o.slot || slow) continue;
+    // the pair's minimum plus the margin, in proportion to it (a 3 nm pair keeps 3 + margin_nm)
+    const double pair_nm = sec.pair_minimum_nm(o.kind, j.kind);
+    const double need = pair_nm + rp.margin_nm * (pair_nm / 3.0);
     const core::RoutePairRule& rule = sec.rule(o.route, j.route);
     // in trail on one path (same route, or both past the merge of merging routes)
     double merge_o = 0, merge_j = 0;
@@ -143,7 +146,8 @@ void for_instances(const BatchState& b, const Sector& sec, F&& f) {
     for (int s = 0; s < b.n_slot; ++s) {
       std::size_t i = b.slot_index(s, e);
       if (b.active[i] == 0.0f) continue;
-      Ac truth{s, sec.slot_route[s], double(b.along[i]), double(b.tas[i]) / 3600.0, double(b.ac_id[i])};
+      Ac truth{s, sec.slot_route[s], double(b.along[i]), double(b.tas[i]) / 3600.0, double(b.ac_id[i]),
+               b.n_kind_rows ? int(b.kind[i]) : 0};
       Ac rep = truth;
       if (surv) {
         rep.along = double(b.rep_along[i]);

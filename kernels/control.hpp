@@ -20,7 +20,9 @@ Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"
 const char* baseline_name(Baseline b);
 
 struct RuleParams {
-  double margin_nm = 2.0;      // separation minimum + this margin is the gap the rule keeps
+  // the gap the rule keeps: the pair's minimum + margin_nm x (that minimum / 3 nm), so 5 nm for
+  // the paper's 3 nm, in proportion for other minima (0.5 nm for a 0.3 nm helicopter pair)
+  double margin_nm = 2.0;
   double lookahead_s = 120.0;  // horizon for the in-trail closure check
   double deadband_kt = 6.0;    // "resume": back to the initial speed within this band
 };

@@ -37,6 +37,16 @@ float initial_tas(const BatchState& b, const Sector& sec, int e, int id) {
   return float(core::cas_to_tas_kt(cas, s.flight_level));
 }
 
+// the kind of route r's aircraft `id`: the one kind of an unmixed route, else drawn from its mix
+int draw_kind(const BatchState& b, const Sector& sec, int e, int r, int id) {
+  const auto& cum = sec.route_kinds[std::size_t(r)];
+  if (cum.size() == 1) return cum[0].first;
+  double u = core::draw_uniform({b.seed, Stream::kType}, b.key(e), uint32_t(b.episode[e]), uint64_t(id));
+  for (const auto& [k, upto] : cum)
+    if (u < upto) return k;
+  return cum.back().first;
+}
+
 // the uncertain parts an aircraft keeps for its flight: held report errors, whether it cooperates
 // (kFlight blocks of the aircraft id: 0 position, 1 speed, 2 cooperation)
 void start_flight(BatchState& b, int s, int e, int id) {
@@ -85,6 +95,24 @@ void close_pairs_of(BatchState& b, const Sector& sec, int s, int e) {
 }
 
 }  // namespace
+
+void set_kind(BatchState& b, const Sector& sec, std::size_t i, int k) {
+  const core::Kind& kd = sec.kinds[std::size_t(k)];
+  b.kind[i] = float(k);
+  b.k_tas_min[i] = float(kd.tas_min_kt);
+  b.k_tas_max[i] = float(kd.tas_max_kt);
+  b.k_dv[i] = float(kd.accel_kt_s) * float(sec.scenario.substep_s);
+  b.k_sep[i] = float(kd.separation_nm);
+  b.k_f_lo[i] = kd.f_lo;
+  b.k_f_hi[i] = kd.f_hi;
+  b.k_f_center[i] = kd.f_center;
+  b.k_f_inv[i] = kd.f_inv_scale;
+  b.k_f_c0[i] = kd.f_c[0];
+  b.k_f_c1[i] = kd.f_c[1];
+  b.k_f_c2[i] = kd.f_c[2];
+  b.k_f_c3[i] = kd.f_c[3];
+  b.k_f_c4[i] = kd.f_c[4];
+}
 
 void on_close(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
   std::size_t a = b.slot_index(i_slot, e), c = b.slot_index(j_slot, e);
@@ -185,13 +213,17 @@ void issue_advisory(BatchState& b, const Sector& sec, int s, int e, float target
   b.adv_due[i] = b.sub_index[e] + float(std::ceil(delay_s / sec.scenario.substep_s - 1e-9));
 }
 
-float closest_d2(const BatchState& b, int s, int e) {
+float closest_d2(const BatchState& b, const Sector& sec, int s, int e) {
   float best = std::numeric_limits<float>::infinity();
   std::size_t i = b.slot_index(s, e);
   for (int j = 0; j < b.n_slot; ++j) {
     std::size_t k = b.slot_index(j, e);
     if (j == s || (b.active[k] == 0.0f && b.pending_remove[k] == 0.0f)) continue;
     float d2 = dist2_lane(b.x[i], b.y[i], b.x[k], b.y[k]);
+    if (sec.scaled) {
+      d2 = d2 * (b.n_kind_rows ? sec.pair_scale2[std::size_t(b.kind[i]) * sec.kinds.size() + std::size_t(b.kind[k])]
+                               : sec.pair_scale2[0]);
+    }
     if (d2 < best) best = d2;
   }
   return best;
@@ -224,7 +256,12 @@ void spawn_due(BatchState& b, const Sector& sec, int e, int r) {
     b.active[i] = 1.0f;
     b.fresh[i] = 1.0f;
     b.along[i] = 0.0f;
-    b.tas[i] = b.tas_cmd[i] = b.tas_init[i] = initial_tas(b, sec, e, id);
+    const int kind = draw_kind(b, sec, e, r, id);
+    const core::Kind& kd = sec.kinds[std::size_t(kind)];
+    b.tas[i] = b.tas_cmd[i] = b.tas_init[i] = kd.own ? initial_tas(b, sec, e, id) : float(kd.tas_init_kt);
+    if (b.n_kind_rows) set_kind(b, sec, i, kind);
+    b.fuel_kg[i] = 0.0f;
+    b.n_adv[i] = 0.0f;
     if (b.n_surv || b.n_pilot) start_flight(b, s, e, id);
     b.accel[i] = 0.0f;
     b.x[i] = float(g.x0[0]);
@@ -254,11 +291,11 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     // entered during this step and never acted: nothing to report for the step
     b.fresh[i] = 0.0f;
   } else {
-    float d = std::sqrt(closest_d2(b, s, e));
+    float d = std::sqrt(closest_d2(b, sec, s, e));
     b.departed[i] = 1.0f;
     b.closest[i] = d;
     float r = removed ? -1.0f : reward_lane(sec.scenario, d);
-    if (sec.scenario.reward_delay_per_s != 0) r += b.reward[i];  // the delay term so far this step
+    if (sec.scenario.reward_accumulates()) r += b.reward[i];  // the cost terms so far this step
     b.reward[i] = r;
     b.dep_along[i] = b.along[i];
     b.dep_x[i] = b.x[i];
@@ -271,6 +308,15 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     close_pairs_of(b, sec, s, e);
     b.flight_s_cur[e] += b.time_s(sec, e) - double(b.t_spawn[i]);
   }
+  // what the flight cost: fuel (types with a model), advisories, and its time against the nominal
+  const int kind = b.n_kind_rows ? int(b.kind[i]) : 0;
+  if (sec.kinds[std::size_t(kind)].fuel_known) {
+    m.fuel_kg_sum += double(b.fuel_kg[i]);
+    m.fuel_n++;
+  }
+  m.advisories += int32_t(b.n_adv[i]);
+  m.left++;
+  float delay = std::numeric_limits<float>::quiet_NaN();
   if (removed) {
     m.removed++;
   } else {
@@ -280,7 +326,13 @@ void depart(BatchState& b, const Sector& sec, int s, int e, bool removed) {
     double nominal_s = sec.routes[sec.slot_route[s]].length_nm / double(b.tas_init[i]) * 3600.0;
     m.delay_sum_s += flight_s - nominal_s;
     m.delay_n++;
+    m.early_sum_s += std::max(0.0, nominal_s - flight_s);
+    m.late_sum_s += std::max(0.0, flight_s - nominal_s);
+    delay = float(flight_s - nominal_s);
   }
+  b.dep_fuel[i] = b.fuel_kg[i];
+  b.dep_adv[i] = b.n_adv[i];
+  b.dep_delay[i] = delay;
   b.active[i] = 0.0f;
   if (b.n_surv) b.rep_seen[i] = 0.0f;  // no report of a free slot (whichever slots its block scans)
   b.n_active[e]--;

@@ -13,6 +13,8 @@ void init_batch(core::BatchState& b, const core::Sector& sec, int n_env, uint64_
 void reset_env(core::BatchState& b, const core::Sector& sec, int e);
 // due spawns of route r in instance e at the current sub-step (time sub_index * substep_s)
 void spawn_due(core::BatchState& b, const core::Sector& sec, int e, int r);
+// a mixed fleet's per-slot type fields of lane i (slot * n_env_pad + env) for Sector::kinds[k]
+void set_kind(core::BatchState& b, const core::Sector& sec, std::size_t i, int k);
 // the aircraft in slot s of instance e leaves (exit, or removed after a LOS)
 void depart(core::BatchState& b, const core::Sector& sec, int s, int e, bool removed);
 // slots i < j of instance e are closer than the separation minimum at this sub-step
@@ -20,8 +22,9 @@ void on_los(core::BatchState& b, const core::Sector& sec, int i, int j, int e);
 // the safety watch: slots i < j of instance e are within watch_nm at this sub-step
 void on_close(core::BatchState& b, const core::Sector& sec, int i, int j, int e);
 // squared distance from slot s to the closest other aircraft of instance e (inf if none); aircraft
-// pending removal still count
-float closest_d2(const core::BatchState& b, int s, int e);
+// pending removal still count. A mixed fleet measures each pair in units of its own minimum
+// (Sector::pair_scale2), as the reward does
+float closest_d2(const core::BatchState& b, const core::Sector& sec, int s, int e);
 
 // the uncertain world (core::Uncertainty), per lane; both kernel variants call these
 // the episode's levels and wind for instance e (at reset)

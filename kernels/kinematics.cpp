@@ -21,7 +21,8 @@ inline VF load_action(const int32_t* a, VF) { return xsimd::batch_cast<float>(VI
 template <class T>
 void begin_step_t(BatchState& b, const Sector& sec, const int32_t* actions, Block blk) {
   const T tmin(float(sec.tas_min_kt)), tmax(float(sec.tas_max_kt)), zero(0.0f), one(1.0f), two(2.0f);
-  const bool pilots = b.n_pilot > 0;
+  const T adv_tol(kAdvisoryToleranceKt), adv_w(float(sec.scenario.reward_per_advisory));
+  const bool pilots = b.n_pilot > 0, mixed = b.n_kind_rows > 0, adv_cost = sec.scenario.reward_per_advisory != 0;
   for (int s = 0; s < b.n_slot; ++s) {
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(s, e);
@@ -35,14 +36,21 @@ void begin_step_t(BatchState& b, const Sector& sec, const int32_t* actions, Bloc
       // the action sets the commanded speed; hold = the TAS flown now (constant level, so CAS too)
       T a = load_action(actions + i, T());
       T tas = ld<T>(b.tas, i);
-      T cmd = select(a == zero, tmin, select(a == two, tmax, tas));
+      // (a mixed fleet: each its own type's envelope)
+      T lo = mixed ? ld<T>(b.k_tas_min, i) : tmin, hi = mixed ? ld<T>(b.k_tas_max, i) : tmax;
+      T cmd = select(a == zero, lo, select(a == two, hi, tas));
+      // an advisory is a change of the command (against the one pending, else the one flown) by
+      // more than the tolerance; counted for the flight, and charged when reward.per_advisory is set
+      T last = pilots ? select(ld<T>(b.adv_due, i) < T(kInf), ld<T>(b.adv_tas, i), ld<T>(b.tas_cmd, i))
+                      : ld<T>(b.tas_cmd, i);
+      auto changed = mask_and(act == one, mask_or(cmd - last > adv_tol, last - cmd > adv_tol));
+      st<T>(b.n_adv, i, select(changed, ld<T>(b.n_adv, i) + one, ld<T>(b.n_adv, i)));
+      if (adv_cost) st<T>(b.reward, i, select(changed, zero - adv_w, zero));
       if (!pilots) {
         st<T>(b.tas_cmd, i, select(act == one, cmd, ld<T>(b.tas_cmd, i)));
         continue;
       }
-      // an advisory is a change of the command (against the one pending, else the one flown);
       // an uncooperative pilot receives none that matter
-      T last = select(ld<T>(b.adv_due, i) < T(kInf), ld<T>(b.adv_tas, i), ld<T>(b.tas_cmd, i));
       auto issued = mask_and(mask_and(act == one, ld<T>(b.uncoop, i) == zero), cmd != last);
       if (any(issued)) {
         alignas(64) float cmds[16];
@@ -59,8 +67,12 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
   const float dt = float(sec.scenario.substep_s);
   const float delay_w = float(sec.scenario.reward_delay_per_s);
   const T max_dv(float(sec.scenario.accel_kt_s) * dt), dt_h(dt / 3600.0f), inv_dt(1.0f / dt), half(0.5f), one(1.0f),
-      zero(0.0f);
-  const bool pilots = b.n_pilot > 0, wind = b.n_wind > 0;
+      zero(0.0f), t_dt(dt);
+  const bool pilots = b.n_pilot > 0, wind = b.n_wind > 0, mixed = b.n_kind_rows > 0;
+  // fuel: the kind's fit at the mean TAS of the sub-step (a one-kind sector: its constants)
+  const core::Kind& k0 = sec.kinds[0];
+  const bool fuel = sec.any_fuel;
+  const float fuel_w = float(sec.scenario.reward_fuel_per_kg);
   if (wind) {  // the episode's one change of wind, when it is due
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       auto now = ld<T>(b.wind_change_sub, e) <= ld<T>(b.sub_index, e);
@@ -84,8 +96,26 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       }
       // speed toward the command at no more than the acceleration limit; the trapezoid rule is
       // exact for constant acceleration within the sub-step
-      T dv = vmin(vmax(ld<T>(b.tas_cmd, i) - tas, -max_dv), max_dv);
+      T dv_lim = mixed ? ld<T>(b.k_dv, i) : max_dv;
+      T dv = vmin(vmax(ld<T>(b.tas_cmd, i) - tas, -dv_lim), dv_lim);
       T air = tas + half * dv;  // mean TAS over the sub-step
+      if (fuel) {
+        T flo = mixed ? ld<T>(b.k_f_lo, i) : T(k0.f_lo), fhi = mixed ? ld<T>(b.k_f_hi, i) : T(k0.f_hi);
+        T fc = mixed ? ld<T>(b.k_f_center, i) : T(k0.f_center), fs = mixed ? ld<T>(b.k_f_inv, i) : T(k0.f_inv_scale);
+        T x = (vmin(vmax(air, flo), fhi) - fc) * fs;
+        T ff = mixed ? ld<T>(b.k_f_c4, i) : T(k0.f_c[4]);
+        ff = ff * x + (mixed ? ld<T>(b.k_f_c3, i) : T(k0.f_c[3]));
+        ff = ff * x + (mixed ? ld<T>(b.k_f_c2, i) : T(k0.f_c[2]));
+        ff = ff * x + (mixed ? ld<T>(b.k_f_c1, i) : T(k0.f_c[1]));
+        ff = ff * x + (mixed ? ld<T>(b.k_f_c0, i) : T(k0.f_c[0]));
+        T kg = ff * t_dt;
+        st<T>(b.fuel_kg, i, select(act, ld<T>(b.fuel_kg, i) + kg, ld<T>(b.fuel_kg, i)));
+        if (fuel_w != 0.0f) {  // charged to the aircraft that acted (as the delay term below)
+          auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
+                                 mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
+          st<T>(b.reward, i, select(acting, ld<T>(b.reward, i) - T(fuel_w) * kg, ld<T>(b.reward, i)));
+        }
+      }
       if (wind) {  // ground speed = TAS + the wind's component along the leg flown now
         T ux, uy;
         direction_lane(legs, along, ux, uy);

@@ -23,10 +23,17 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   const T inv_len(float(1.0 / sec.max_route_nm));
   const float mid = float(0.5 * (sec.tas_max_kt + sec.tas_min_kt));
   const float inv_half = float(2.0 / (sec.tas_max_kt - sec.tas_min_kt));
-  const T inv_amax(float(1.0 / sc.accel_kt_s));
-  const T half_sep(float(0.5 * sc.separation_nm / Sector::kSepScaleNm));
-  const T sep_feat(float(sc.separation_nm / Sector::kSepScaleNm));
-  const T inv_dist(float(1.0 / Sector::kDistScaleNm)), two(2.0f);
+  const T inv_amax(float(1.0 / sec.accel_scale_kt_s));
+  const T half_sep(float(0.5 * sec.kinds[0].separation_nm / sec.sep_scale_nm));
+  const T sep_feat(sec.pair_sep_feat[0]);
+  const T inv_dist(float(1.0 / sec.dist_scale_nm)), two(2.0f);
+  // a mixed fleet: the half-LOS feature is the own type's, a neighbour's LOS feature the pair's
+  // minimum (the paper's design for non-uniform minima), the closest distance in units of each
+  // pair's minimum
+  const bool mixed = b.n_kind_rows > 0, scaled = sec.scaled;
+  const T scale0(sec.pair_scale2[0]);
+  const T half_per_nm(float(0.5 / sec.sep_scale_nm)), n_kind(float(sec.n_kind()));
+
   const bool timing = sc.observation == core::Observation::kTiming;
   const T inv_time(float(1.0 / Sector::kTimeScaleS)), inv_gap(float(1.0 / Sector::kGapScaleS));
   const T s_per_h(3600.0f), min_tas(1.0f);
@@ -74,7 +81,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         f[2] = ld<T>(b.accel, i) * inv_amax;
         f[3] = select(next == inf, one, (next - along) * inv_len);
         f[4] = T(g.f_code);
-        f[5] = half_sep;
+        f[5] = mixed ? ld<T>(b.k_sep, i) * half_per_nm : half_sep;
       };
       T f[Sector::kOwnFeatures], q[Sector::kOwnFeatures];
       features(ld<T>(own_along, i), ld<T>(own_tas, i), f);
@@ -103,12 +110,15 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         T xt = ld<T>(b.x, io), yt = ld<T>(b.y, io);  // true, for the closest distance
         T xo = ld<T>(own_x, io), yo = ld<T>(own_y, io), ao = ld<T>(own_along, io);
         T vo = vmax(ld<T>(own_tas, io), min_tas);  // free lanes hold 0 kt
+        T ko = mixed ? ld<T>(b.kind, io) : zero;
         for (int j = 0; j < b.n_slot; ++j) {
           if (j == o || !used[j]) continue;
           std::size_t ij = b.slot_index(j, e);
           auto aj = Lanes<T>::load(pactive + ij) == one;
           T d2t = dist2_lane(xt, yt, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
-          c2 = select(mask_and(aj, d2t < c2), d2t, c2);
+          T d2c = d2t;
+          if (scaled) d2c = d2t * (mixed ? gather_table(sec.pair_scale2.data(), ko * n_kind + ld<T>(b.kind, ij)) : scale0);
+          c2 = select(mask_and(aj, d2c < c2), d2c, c2);
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
           if (!rule.always && rule.cross_along_own_nm.empty()) continue;
           T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
@@ -173,8 +183,13 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         std::size_t base = std::size_t(Sector::kOwnFeatures + Sector::kNeighbourFeatures * k) * SP + io;
         T dfeat = vmin(vsqrt(nd[k]) * inv_dist, two) - one;
         st<T>(b.obs, base, select(valid, dfeat, zero));
-        st<T>(b.obs, base + SP, select(valid, sep_feat, zero));
         T slot = select(valid, nj[k], T(-1.0f));
+        T sep_k = sep_feat;
+        if (mixed) {
+          T kj = gather_slot(b.kind.data(), slot, P, e);
+          sep_k = gather_table(sec.pair_sep_feat.data(), ld<T>(b.kind, io) * n_kind + kj);
+        }
+        st<T>(b.obs, base + SP, select(valid, sep_k, zero));
         for (int f = 0; f < Sector::kOwnFeatures; ++f) {
           st<T>(b.obs, base + (2 + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
         }

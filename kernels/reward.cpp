@@ -25,7 +25,7 @@ void reward_t(BatchState& b, const Sector& sec, Block blk) {
       auto stayed = mask_and(ld<T>(b.acted, i) == one, ld<T>(b.departed, i) == zero);
       if (!any(stayed)) continue;
       T r = reward_lane(sc, ld<T>(dist, i));
-      if (sc.reward_delay_per_s != 0) r = r + ld<T>(b.reward, i);  // the delay term kinematics summed
+      if (sc.reward_accumulates()) r = r + ld<T>(b.reward, i);  // the cost terms begin_step and kinematics summed
       st<T>(b.reward, i, select(stayed, r, ld<T>(b.reward, i)));
     }
   }

@@ -7,6 +7,10 @@
 
 namespace airlane::kernels {
 
+// a change of the commanded speed by more than this is an advisory [kt] (a "hold" that keeps the
+// speed flown differs from the command by rounding only)
+inline constexpr float kAdvisoryToleranceKt = 0.5f;
+
 // the paper's reward for the distance d [nm] to the closest aircraft: -1 in LOS, -alpha + beta d
 // inside the outer ring, 0 beyond
 template <class T>

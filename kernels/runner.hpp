@@ -47,10 +47,19 @@ class ShieldedController : public Controller {
   int64_t decisions_ = 0, interventions_ = 0;
 };
 
+// one aircraft that left: what its flight cost
+struct Flight {
+  float delay_s;  // flight time - nominal [s] (NaN: removed after a LOS)
+  float fuel_kg;  // NaN when its type has no fuel model
+  float advisories;
+  int32_t kind;  // index into Sector::kinds
+};
+
 struct EpisodeRecord {
   int env = 0, episode = 0;  // env: first_env + the batch's instance
   core::EpisodeMetrics m;
   std::vector<int> los_per_cp;  // (n_cp + 1), last = along route
+  std::vector<Flight> flights;  // RunOptions::flights: every aircraft that left, in departure order
 };
 
 struct RunOptions {
@@ -61,6 +70,7 @@ struct RunOptions {
   int threads = 0;
   Impl impl = Impl::kSimd;
   long max_steps = 200000;  // a guard against a controller that never lets an episode end
+  bool flights = true;      // keep every flight's record (EpisodeRecord::flights)
 };
 
 // after each step: the state, the actions just flown

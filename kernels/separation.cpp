@@ -20,7 +20,7 @@ int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pai
   const core::Scenario& sc = sec.scenario;
   // (the safety watch looks further: its pairs must be checked too; wind adds to the ground speed)
   const double wind = sc.uncertainty.wind_max_kt.hi;
-  const double reach = std::max(sc.separation_nm, sec.watch_nm) +
+  const double reach = std::max(sec.max_separation_nm, sec.watch_nm) +
                        2.0 * (sec.tas_max_kt + wind) * sc.decision_interval_s / 3600.0 + 0.01;
   const T reach2(float(reach * reach)), one(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
@@ -42,8 +42,10 @@ int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pai
 
 template <class T>
 void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
-  const T sep2(float(sec.scenario.separation_nm * sec.scenario.separation_nm)), one(1.0f);
-  const bool watch = b.n_watch > 0;
+  const T sep2(sec.pair_sep2[0]), one(1.0f);  // one kind: its minimum (the scenario's for its own aircraft)
+  // a mixed fleet: each pair's minimum from the table of kinds
+  const bool watch = b.n_watch > 0, mixed = b.n_kind_rows > 0;
+  const T n_kind(float(sec.n_kind()));
   const T watch2(float(sec.watch_nm * sec.watch_nm));
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
@@ -65,7 +67,8 @@ void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
       T d2 = dist2_lane(ld<T>(b.x, i), ld<T>(b.y, i), ld<T>(b.x, k), ld<T>(b.y, k));
       // strict < (DAIDALUS): 3.000 nmi is not LOS
       auto both = mask_and(ld<T>(b.active, i) == one, ld<T>(b.active, k) == one);
-      auto m = mask_and(both, d2 < sep2);
+      T min2 = mixed ? gather_table(sec.pair_sep2.data(), ld<T>(b.kind, i) * n_kind + ld<T>(b.kind, k)) : sep2;
+      auto m = mask_and(both, d2 < min2);
       if (any(m)) for_set_lanes(m, e, [&](int lane) { on_los(b, sec, p, q, lane); });
       if (watch) {
         auto w = mask_and(both, d2 < watch2);

@@ -118,4 +118,19 @@ inline VF gather_slot(const float* base_of_lane0, VF slot, int stride, int lane0
 }
 #endif
 
+// table[int(idx)] for float-valued indices >= 0 (a small per-sector table)
+inline float gather_table(const float* table, float idx) { return table[int(idx)]; }
+#ifndef AIRLANE_NO_SIMD
+inline VF gather_table(const float* table, VF idx) {
+  VI k = xsimd::batch_cast<int32_t>(idx);
+#if defined(__AVX512F__)
+  return VF(_mm512_i32gather_ps(__m512i(k), table, 4));
+#elif defined(__AVX2__)
+  return VF(_mm256_i32gather_ps(table, __m256i(k), 4));
+#else
+  return VF::gather(table, k);
+#endif
+}
+#endif
+
 }  // namespace airlane::kernels

@@ -11,6 +11,7 @@
 namespace airlane::train {
 
 static_assert(std::is_trivially_copyable_v<core::EpisodeMetrics>, "episode metrics travel as bytes");
+static_assert(std::is_trivially_copyable_v<kernels::Flight>, "flights travel as bytes");
 
 static_assert(NetShape::kNbFeatures == core::Sector::kNeighbourFeatures);
 
@@ -75,16 +76,17 @@ std::vector<kernels::EpisodeRecord> run_episodes_spread(const core::Sector& sec,
   std::string bytes;
   auto put = [&](const void* p, std::size_t n) { bytes.append(static_cast<const char*>(p), n); };
   for (const auto& r : mine) {
-    int32_t head[3] = {r.env, r.episode, int32_t(r.los_per_cp.size())};
+    int32_t head[4] = {r.env, r.episode, int32_t(r.los_per_cp.size()), int32_t(r.flights.size())};
     put(head, sizeof head);
     put(&r.m, sizeof r.m);
     put(r.los_per_cp.data(), sizeof(int) * r.los_per_cp.size());
+    put(r.flights.data(), sizeof(kernels::Flight) * r.flights.size());
   }
   std::vector<kernels::EpisodeRecord> all;
   for (const std::string& b : comm.allgather_bytes(bytes)) {
     for (std::size_t pos = 0; pos < b.size();) {
       kernels::EpisodeRecord r;
-      int32_t head[3];
+      int32_t head[4];
       std::memcpy(head, b.data() + pos, sizeof head);
       pos += sizeof head;
       r.env = head[0], r.episode = head[1];
@@ -93,6 +95,9 @@ std::vector<kernels::EpisodeRecord> run_episodes_spread(const core::Sector& sec,
       r.los_per_cp.resize(std::size_t(head[2]));
       std::memcpy(r.los_per_cp.data(), b.data() + pos, sizeof(int) * r.los_per_cp.size());
       pos += sizeof(int) * r.los_per_cp.size();
+      r.flights.resize(std::size_t(head[3]));
+      std::memcpy(r.flights.data(), b.data() + pos, sizeof(kernels::Flight) * r.flights.size());
+      pos += sizeof(kernels::Flight) * r.flights.size();
       all.push_back(std::move(r));
     }
   }

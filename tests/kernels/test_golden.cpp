@@ -21,14 +21,20 @@ struct Golden {
   const char* uncertainty = "";  // patched over the scenario's block ("" = none)
 };
 
+// (the hashes cover every array and metric: they changed when the state gained each flight's fuel,
+// advisories and schedule, with the trajectories unchanged: case1/case2 rule metrics at seed 2024 are
+// as before to the last digit)
 // 420 (case1) and 520 (case2) decision steps: every instance finishes its first episode and starts the next (auto-reset)
 constexpr Golden kGolden[] = {
-    {"case1", 2024, 37, 420, 0x4f2ac14c348b0282ull},
-    {"case2", 7, 21, 520, 0x632c98b638be6f57ull},
+    {"case1", 2024, 37, 420, 0x1969bd959d1eafa8ull},
+    {"case2", 7, 21, 520, 0xe008f0c71730c53bull},
     // the uncertain world, every part on (its draws: Philox blocks through Box-Muller in libm)
-    {"case1", 11, 19, 420, 0xef20feaae94dda1aull,
+    {"case1", 11, 19, 420, 0x4440d402bea8e0ccull,
      R"({"position_sigma_nm": 0.3, "speed_sigma_kt": 6, "dropout": 0.05, "response_s": [6, 18], "ignore": 0.05,
          "uncooperative": 0.05, "wind_max_kt": [0, 60], "wind_change_s": [300, 1500]})"},
+    // mixed fleets: per-slot types, fuel, per-pair minima (jets; helicopters and drones)
+    {"case3-mixed", 5, 17, 560, 0x4f06826b3a996d57ull},
+    {"uam", 3, 16, 1100, 0x45cdab121061ab72ull},
 };
 
 uint64_t rollout_hash(const Golden& g, int threads, kernels::Impl impl) {
@@ -49,7 +55,7 @@ uint64_t rollout_hash(const Golden& g, int threads, kernels::Impl impl) {
 
 }  // namespace
 
-TEST_CASE("golden hash of fixed case1 and case2 rollouts, 1 and 2 threads, scalar and SIMD") {
+TEST_CASE("golden hash of fixed rollouts (case1, case2, uncertain, mixed fleets), 1 and 2 threads, scalar and SIMD") {
   for (const Golden& g : kGolden) {
     for (int threads : {1, 2}) {
       for (kernels::Impl impl : {kernels::Impl::kScalar, kernels::Impl::kSimd}) {

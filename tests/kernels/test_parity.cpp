@@ -98,6 +98,20 @@ void check_threads_and_batch(const core::Sector& sec, uint64_t seed) {
   CHECK(core::first_difference(one, big, 40, 0) == "");
 }
 
+// mixed fleets: per-slot envelopes, fuel fits and pair minima, with the cost terms of the reward on;
+// the low-altitude sector with every part of the uncertainty too
+TEST_CASE("scalar == simd, bitwise, with mixed fleets") {
+  core::Scenario jets = timing("case3-mixed", 8);
+  jets.reward_fuel_per_kg = 1e-4;
+  jets.reward_per_advisory = 0.01;
+  jets.reward_delay_per_s = 0.001;
+  check_parity(jets, 8, 16, 600);
+  core::Scenario uam = core::patch_uncertainty(core::load_scenario("uam"), R"({"position_sigma_nm": 0.02,
+      "speed_sigma_kt": 2, "dropout": 0.05, "response_s": [2, 6], "ignore": 0.05, "uncooperative": 0.05,
+      "wind_max_kt": [0, 10], "wind_change_s": [300, 900]})", "test");
+  check_parity(uam, 4, 16, 1100);
+}
+
 TEST_CASE("results do not depend on thread count or batch size") {
   check_threads_and_batch(core::build_sector(core::load_scenario("case1")), 123);
 }

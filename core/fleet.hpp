@@ -18,7 +18,9 @@ namespace airlane::core {
 
 // fuel flow [kg/s] of level unaccelerated flight as a function of TAS: the table, and the
 // polynomial of degree <= 4 in x = (clamp(tas, lo, hi) - center) / scale fitted to it by least
-// squares, which the kernels evaluate every sub-step (one expression, no table lookups)
+// squares, which the kernels evaluate every sub-step (one expression, no table lookups). Outside
+// the table's speeds the flow follows the drag law of that side: x (tas / hi)^2 above it
+// (parasitic drag), x (lo / tas)^2 below it (induced drag)
 struct FuelModel {
   bool known = false;       // false: the type has no model (its fuel is not reported)
   bool substitute = false;  // the table is derived from another type's (documented in source)

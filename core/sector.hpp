@@ -50,7 +50,7 @@ struct Kind {
   double accel_kt_s = 0, separation_nm = 0;                // its class's minimum
   bool fuel_known = false;
   // the fuel fit for the kernels: kg/s = c0 + x (c1 + x (c2 + x (c3 + x c4))), x = (clamp(tas, lo, hi) - center) * inv_scale
-  float f_lo = 0, f_hi = 0, f_center = 0, f_inv_scale = 1;
+  float f_lo = 1, f_hi = 1, f_center = 0, f_inv_scale = 1;  // (no model: coefficients 0, flow 0)
   float f_c[5] = {0, 0, 0, 0, 0};
 };
 

@@ -159,6 +159,13 @@ class VecEnv {
     d["ac_id"] = slot_view<int32_t>(self, b_.ac_id.data());
     d["dep_ac_id"] = slot_view<int32_t>(self, b_.dep_ac_id.data());
     d["closest_nm"] = slot_view<float>(self, b_.closest.data());
+    // what each flight cost so far (fuel [kg], advisories), and of the aircraft that left during
+    // the step: its fuel, advisories and delay against its nominal time [s] (NaN when removed)
+    d["fuel_kg"] = slot_view<float>(self, b_.fuel_kg.data());
+    d["advisories"] = slot_view<float>(self, b_.n_adv.data());
+    d["dep_fuel_kg"] = slot_view<float>(self, b_.dep_fuel.data());
+    d["dep_advisories"] = slot_view<float>(self, b_.dep_adv.data());
+    d["dep_delay_s"] = slot_view<float>(self, b_.dep_delay.data());
     d["los"] = slot_view<float>(self, b_.los_step.data());
     d["nb_mask"] = slot_view<float>(self, b_.nb_mask.data(), b_.n_nb);
     d["episode"] = env_view<int32_t>(self, b_.episode.data());

@@ -26,7 +26,8 @@ struct CapacityOptions {
 };
 
 struct Point {
-  double scale, arrivals_per_hour, mean_goals, resolution_rate, los_pairs, mean_delay_s;
+  double scale, arrivals_per_hour;
+  PointStats stats;
 };
 
 struct Curve {
@@ -39,7 +40,7 @@ struct Curve {
 double capacity_of(const std::vector<Point>& pts) {
   double cap = 0;
   for (const auto& p : pts) {
-    if (p.resolution_rate < 0.999) break;
+    if (p.stats.resolution_rate < 0.999) break;
     cap = p.arrivals_per_hour;
   }
   return cap;
@@ -48,15 +49,16 @@ double capacity_of(const std::vector<Point>& pts) {
 Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
   core::Scenario sc = core::scale_arrivals(base, scale);
   PointStats p = measure_point(controller, sc, o.episodes, o.seed, o.threads, train::parse_net_impl(o.precision));
-  return {scale, core::arrivals_per_hour(sc), p.mean_goals, p.resolution_rate, p.los_pairs, p.mean_delay_s};
+  return {scale, core::arrivals_per_hour(sc), p};
 }
 
 nlohmann::json to_json(const Curve& c) {
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : c.points) {
-    pts.push_back({{"scale", p.scale}, {"arrivals_per_hour", p.arrivals_per_hour}, {"mean_goals", p.mean_goals},
-                   {"resolution_rate", p.resolution_rate}, {"los_pairs", p.los_pairs},
-                   {"mean_delay_s", p.mean_delay_s}});
+    const PointStats& s = p.stats;
+    pts.push_back({{"scale", p.scale}, {"arrivals_per_hour", p.arrivals_per_hour}, {"mean_goals", s.mean_goals},
+                   {"resolution_rate", s.resolution_rate}, {"los_pairs", s.los_pairs},
+                   {"mean_delay_s", s.mean_delay_s}, {"cost", cost_json(s)}});
   }
   return {{"controller", c.controller}, {"points", pts}, {"capacity_per_hour", c.capacity_per_hour}};
 }
@@ -99,9 +101,9 @@ void add_capacity(CLI::App& app) {
         std::vector<double> x, r, d, l;
         for (const auto& p : cv.points) {
           x.push_back(p.arrivals_per_hour);
-          r.push_back(p.resolution_rate);
-          d.push_back(p.mean_delay_s);
-          l.push_back(p.los_pairs);
+          r.push_back(p.stats.resolution_rate);
+          d.push_back(p.stats.mean_delay_s);
+          l.push_back(p.stats.los_pairs);
         }
         std::string label = fmt::format("{} (capacity {:.1f}/h)", cv.controller, cv.capacity_per_hour);
         std::string color = series_color(k++);
@@ -121,11 +123,13 @@ void add_capacity(CLI::App& app) {
     fmt::print("{}: {} greedy episodes per point, seed {}, world: {}\n", base.name, o->episodes, o->seed, world_name(base));
     for (const auto& cv : curves) {
       fmt::print("\n{}: capacity {:.1f} arrivals/h (resolution >= 99.9 %)\n", cv.controller, cv.capacity_per_hour);
-      fmt::print("{:>6} {:>10} {:>8} {:>11} {:>9} {:>9}\n", "scale", "arrivals/h", "goals", "resolution", "LOS pairs",
-                 "delay [s]");
+      fmt::print("{:>6} {:>10} {:>8} {:>11} {:>9} {:>9} {:>9} {:>10}\n", "scale", "arrivals/h", "goals", "resolution",
+                 "LOS pairs", "delay [s]", "fuel [kg]", "advisories");
       for (const auto& p : cv.points) {
-        fmt::print("{:>6.2f} {:>10.1f} {:>8.3f} {:>11.4f} {:>9.3f} {:>9.1f}\n", p.scale, p.arrivals_per_hour,
-                   p.mean_goals, p.resolution_rate, p.los_pairs, p.mean_delay_s);
+        const PointStats& s = p.stats;
+        fmt::print("{:>6.2f} {:>10.1f} {:>8.3f} {:>11.4f} {:>9.3f} {:>9.1f} {:>9.1f} {:>10.2f}\n", p.scale,
+                   p.arrivals_per_hour, s.mean_goals, s.resolution_rate, s.los_pairs, s.mean_delay_s, s.mean_fuel_kg,
+                   s.mean_advisories);
       }
     }
     if (!o->svg.empty()) fmt::print("wrote {}\n", o->svg);

@@ -140,7 +140,8 @@ void add_robustness(CLI::App& app) {
             v = p.value;  // lo:hi stays text
           }
           pts.push_back({{"value", v}, {"resolution_rate", s.resolution_rate}, {"mean_goals", s.mean_goals},
-                         {"los_pairs", s.los_pairs}, {"conflicted", s.conflicted}, {"mean_delay_s", s.mean_delay_s}});
+                         {"los_pairs", s.los_pairs}, {"conflicted", s.conflicted}, {"mean_delay_s", s.mean_delay_s},
+                         {"cost", cost_json(s)}});
           if (r.controller.find(" + shield ") != std::string::npos) pts.back()["shield_intervention_rate"] = s.shield_rate;
         }
         doc.push_back({{"controller", r.controller}, {"factor", r.factor}, {"world", world_name(base)}, {"points", pts}});

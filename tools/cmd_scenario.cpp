@@ -19,6 +19,16 @@ void add_scenario(CLI::App& app) {
     core::Sector sec = core::build_sector(s);
     fmt::print("{}: ok: scenario \"{}\", {} routes, {} conflict points, {} aircraft slots, {} aircraft per episode\n",
                *file, s.name, sec.n_route(), sec.conflict_points.size(), sec.n_slot, s.aircraft_per_episode);
+    for (const auto& k : sec.kinds) {
+      auto t = s.fleet.types.find(k.type);
+      const core::FuelModel* fm = t != s.fleet.types.end() && k.fuel_known ? &t->second.fuel : nullptr;
+      fmt::print("  {} {}: {} nm minimum, TAS {:.1f}-{:.1f} kt (nominal {:.1f}), {} kt/s, fuel {}\n",
+                 k.own ? "aircraft" : "type", k.type, k.separation_nm, k.tas_min_kt, k.tas_max_kt, k.tas_init_kt,
+                 k.accel_kt_s,
+                 fm ? fmt::format("fit within {:.2f} % of its table{}", 100 * fm->max_rel_error,
+                                  fm->substitute ? " (a substitute table)" : "")
+                    : std::string("not modelled"));
+    }
     for (const auto& c : sec.conflict_points) {
       fmt::print("  {} {} of {} and {} at ({:.2f}, {:.2f}) nm, {:.2f} / {:.2f} nm along\n", c.label,
                  c.merge ? "merge" : "crossing", s.routes[c.route_a].name, s.routes[c.route_b].name, c.x_nm, c.y_nm,

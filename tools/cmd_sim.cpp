@@ -15,7 +15,7 @@ void add_sim(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("sim", "run episodes with a controller and print the episode metrics");
-  c->add_option("--scenario", o->scenario, "case1 | case2 | case1-dense | case3 | FILE.json")->capture_default_str();
+  c->add_option("--scenario", o->scenario, builtin_list() + " | FILE.json")->capture_default_str();
   c->add_option("--envs", o->envs, "sector instances run side by side")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   c->add_option("--episodes", o->episodes, "episodes per instance")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   c->add_option("--policy", o->policy, "hold | random | rule | a checkpoint or exported .safetensors file")->capture_default_str();

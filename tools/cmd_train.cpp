@@ -24,7 +24,7 @@ void add_train(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("train", "train the shared actor-critic with PPO");
   c->add_option("--scenario", o->scenarios,
-                 "case1 | case2 | case1-dense | case3 | case1-rotated | FILE.json (default: case1); repeat it to train "
+                 builtin_list() + " | FILE.json (default: case1); repeat it to train "
                  "one policy across several sectors");
   c->add_option("--scenario-family", o->family, "generated: train across sectors drawn from the family")
       ->check(CLI::IsMember({"generated"}));

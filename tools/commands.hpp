@@ -2,6 +2,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -42,8 +43,14 @@ CLI::Option* add_uncertainty_option(CLI::App* c, std::string& into);
 // over the ranks of an MPI run
 struct PointStats {
   double mean_goals = 0, resolution_rate = 0, los_pairs = 0, conflicted = 0, mean_delay_s = 0;
+  // the cost of a flight: per aircraft fuel [kg] (NaN: no type has a model), advisories, early and late [s]
+  double mean_fuel_kg = 0, mean_advisories = 0, mean_early_s = 0, mean_late_s = 0;
   double shield_rate = 0;  // actions the shield replaced per aircraft-decision (0 without one)
 };
+// "case1 | case2 | ..." : the built-in scenarios, for help texts
+std::string builtin_list();
+// {"fuel_kg", "advisories", "early_s", "late_s"} per aircraft (fuel null without a model)
+nlohmann::json cost_json(const PointStats& p);
 // --scenario (required), --policy and --baseline (repeatable), as capacity and robustness take them
 void add_controller_options(CLI::App* c, std::string& scenario, std::vector<std::string>& policies,
                             std::vector<std::string>& baselines);

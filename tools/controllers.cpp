@@ -1,8 +1,13 @@
 #include <fmt/format.h>
 
+#include <cmath>
+#include <limits>
+
 #include "kernels/control.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
+
+#include <limits>
 #include "train/evaluate.hpp"
 
 namespace airlane::tools {
@@ -116,6 +121,10 @@ PointStats measure_point(const std::string& controller, const core::Scenario& sc
     p.los_pairs += e.m.los_pairs;
     p.conflicted += e.m.conflicted;
     p.mean_delay_s += e.m.mean_delay_s();
+    p.mean_fuel_kg += e.m.mean_fuel_kg();
+    p.mean_advisories += e.m.mean_advisories();
+    p.mean_early_s += e.m.mean_early_s();
+    p.mean_late_s += e.m.mean_late_s();
   }
   double n = double(eps.size());
   p.mean_goals = goals / n;
@@ -123,8 +132,23 @@ PointStats measure_point(const std::string& controller, const core::Scenario& sc
   p.los_pairs /= n;
   p.conflicted /= n;
   p.mean_delay_s /= n;
+  p.mean_fuel_kg = sec.any_fuel ? p.mean_fuel_kg / n : std::numeric_limits<double>::quiet_NaN();
+  p.mean_advisories /= n;
+  p.mean_early_s /= n;
+  p.mean_late_s /= n;
   if (auto* sh = shield_of(ctl.get())) p.shield_rate = sh->rate();
   return p;
+}
+
+std::string builtin_list() {
+  std::string out;
+  for (const auto& n : core::builtin_scenario_names()) out += (out.empty() ? "" : " | ") + n;
+  return out;
+}
+
+nlohmann::json cost_json(const PointStats& p) {
+  return {{"fuel_kg", std::isnan(p.mean_fuel_kg) ? nlohmann::json() : nlohmann::json(p.mean_fuel_kg)},
+          {"advisories", p.mean_advisories}, {"early_s", p.mean_early_s}, {"late_s", p.mean_late_s}};
 }
 
 train::PolicyController* policy_controller(kernels::Controller* c) {

@@ -144,6 +144,9 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
   if (c.reward_los_nm < 0 || c.reward_los_nm > 1000) {
     throw core::InputError(fmt::format("{}: reward_los_nm: expected 0 (the scenario's) to 1000, got {}", source, c.reward_los_nm));
   }
+  for (auto [key, v] : {std::pair{"reward_fuel_per_kg", c.reward_fuel_per_kg}, std::pair{"reward_per_advisory", c.reward_per_advisory}}) {
+    if (!(v >= 0) || v > 10) throw core::InputError(fmt::format("{}: {}: expected 0 (the scenario's) to 10, got {}", source, key, v));
+  }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }

@@ -43,6 +43,8 @@ struct TrainConfig {
   double stop_goals = 0;         // stop once an evaluation reaches this mean (0: never)
   std::string init;              // warm start: a checkpoint whose policy weights start this run
   double reward_delay_per_s = 0;  // > 0: replaces the scenario's reward.delay_per_s (0: keep it)
+  // > 0: replace the scenario's reward.fuel_per_kg and reward.per_advisory (0: keep them)
+  double reward_fuel_per_kg = 0, reward_per_advisory = 0;
   // > 0: replaces the scenario's reward.los_nm (0: keep it); above the separation it trains a safety
   // buffer: closer than this costs what a loss of separation costs, goals and LOS still count at separation_nm
   double reward_los_nm = 0;
@@ -75,7 +77,8 @@ struct TrainConfig {
   X(ent_coef, ent_coef) X(ent_final, ent_final) X(anneal_iterations, anneal_iterations)               \
   X(param_ema, param_ema) X(eval_every, eval_every) X(eval_episodes, eval_episodes)                   \
   X(confirm_episodes, confirm_episodes) X(save_every, save_every) X(stop_goals, stop_goals) \
-  X(reward_delay_per_s, reward_delay_per_s) X(reward_los_nm, reward_los_nm) X(init, init) \
+  X(reward_delay_per_s, reward_delay_per_s) X(reward_los_nm, reward_los_nm) \
+  X(reward_fuel_per_kg, reward_fuel_per_kg) X(reward_per_advisory, reward_per_advisory) X(init, init) \
   X(family, family) X(family_file, family_file) X(family_sectors, family_sectors) X(family_redraw, family_redraw) \
   X(family_eval_sectors, family_eval_sectors) X(encoder, encoder) X(enc_dim, enc_dim) X(heads, heads) \
   X(head_dim, head_dim) X(neighbours, neighbours) X(observation, observation) X(arrival_scales, arrival_scales) \

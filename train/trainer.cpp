@@ -115,6 +115,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // the scenario as trained: the config's reward.delay_per_s and reward.los_nm when it sets them
 core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
   if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
+  if (cfg.reward_fuel_per_kg > 0) s.reward_fuel_per_kg = cfg.reward_fuel_per_kg;
+  if (cfg.reward_per_advisory > 0) s.reward_per_advisory = cfg.reward_per_advisory;
   if (cfg.reward_los_nm > 0) {
     if (cfg.reward_los_nm > s.reward_outer_nm) {
       throw core::InputError(fmt::format("reward_los_nm: expected at most {}'s reward.outer_nm ({} nm), got {}", s.name,

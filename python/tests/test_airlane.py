@@ -96,6 +96,35 @@ def test_finished_metrics_match_the_cli():
     assert np.mean(list(goals.values())) == pytest.approx(out["controllers"]["hold"]["mean_goals"])
 
 
+def test_flight_costs_in_infos_and_evaluate_match_the_cli():
+    # mixed fleet: the departed aircraft's fuel, advisories and delay in the infos add up to the
+    # episode's metrics, and evaluate() reports what `airlane sim --json` does
+    env = airlane.VecEnv("case1-mixed", num_envs=2, seed=5, threads=1)
+    env.reset()
+    fuel, adv, fins = [0.0, 0.0], [0.0, 0.0], {}
+    while len(fins) < 2:
+        _, _, _, _, info = env.step(np.full((2, env.max_aircraft), 2, np.int32))
+        dep = info["departed"] == 1
+        for e in range(2):
+            if e in fins:
+                continue
+            fuel[e] += float(info["dep_fuel_kg"][e][dep[e]].sum())
+            adv[e] += float(info["dep_advisories"][e][dep[e]].sum())
+            assert np.all(info["dep_delay_s"][e][dep[e]] < 0)  # at maximum cruise: early
+        fin = env.finished()
+        for e in np.flatnonzero(info["episode_done"]):
+            fins.setdefault(int(e), (float(fin["fuel_kg_sum"][e]), int(fin["advisories"][e])))
+    for e in range(2):
+        assert fuel[e] == pytest.approx(fins[e][0], rel=1e-5)
+        assert adv[e] == fins[e][1] == 30  # one advisory per aircraft: to maximum cruise
+    got = airlane.evaluate(lambda obs, mask: np.ones(mask.shape, np.int32), "case1-mixed", episodes=4, seed=3)
+    out = json.loads(run_cli("sim", "--scenario", "case1-mixed", "--envs", "4", "--episodes", "1", "--policy", "hold",
+                             "--seed", "3", "--json"))
+    a, b = got["controllers"]["policy"], out["controllers"]["hold"]
+    assert a["mean_fuel_kg"] == pytest.approx(b["mean_fuel_kg"]) and a["mean_fuel_kg"] > 500
+    assert a["schedule"] == pytest.approx(b["schedule"])
+
+
 def test_uncertainty_is_the_clis_world():
     # the same uncertain world from Python and from `airlane sim --uncertainty`: the same episodes
     u = '{"position_sigma_nm": 0.5, "response_s": [6, 18], "uncooperative": 0.1, "wind_max_kt": 60}'

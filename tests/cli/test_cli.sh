@@ -201,7 +201,8 @@ assert hold["controller"] == "hold" and rule["controller"] == "rule"
 for c in (hold, rule):
     rates = [p["arrivals_per_hour"] for p in c["points"]]
     assert rates == sorted(rates) and abs(rates[0] - 24.0) < 1e-9, rates  # 2 routes x 3600 / 300 s
-    assert set(c["points"][0]) == {"scale", "arrivals_per_hour", "mean_goals", "resolution_rate", "los_pairs", "mean_delay_s"}
+    assert set(c["points"][0]) == {"scale", "arrivals_per_hour", "mean_goals", "resolution_rate", "los_pairs", "mean_delay_s", "cost"}
+    assert set(c["points"][0]["cost"]) == {"fuel_kg", "advisories", "early_s", "late_s"}
 res = [p["resolution_rate"] for p in hold["points"]]
 assert all(a >= b for a, b in zip(res, res[1:])) and res[-1] < res[0], res
 assert hold["capacity_per_hour"] == 0 and rule["capacity_per_hour"] >= 40, (hold, rule)
@@ -217,6 +218,19 @@ expect 2 "$tmp/unc.json: uncertainty.ignore: expected a number in [0, 1], got 1.
 expect 2 "--uncertainty: uncertainty.wind_max_kt: expected a wind below the slowest TAS" -- "$bin" sim --envs 1 --episodes 1 --uncertainty '{"wind_max_kt": 300}'
 expect 2 "--uncertainty: expected a JSON object or a named level (exact, realistic), got \"stormy\"" -- "$bin" sim --envs 1 --episodes 1 --uncertainty stormy
 expect 2 "--uncertainty: uncertainty.response_s[1]: expected hi >= lo (18), got 6" -- "$bin" sim --envs 1 --episodes 1 --uncertainty '{"response_s": [18, 6]}'
+
+# mixed fleets and the cost of a flight (issue 29): bad tables exit 2 naming file and field; every
+# command that prints metrics prints fuel, advisories and early/late
+printf '{"routes": [{"waypoints": [[0, 0], [50, 0]], "mix": {"A320": 0.5, "B999": 0.5}}]}' > "$tmp/mix.json"
+expect 2 "$tmp/mix.json: routes[0].mix.B999: unknown type" -- "$bin" scenario check "$tmp/mix.json"
+printf '{"types": {"X1": {"class": "jet", "cas_min_kt": 150, "cas_max_kt": 140, "cruise_cas_kt": 145, "accel_kt_s": 1, "fuel": null}}, "routes": [{"waypoints": [[0, 0], [50, 0]], "mix": {"X1": 1}}]}' > "$tmp/type.json"
+expect 2 "$tmp/type.json: types.X1.cas_max_kt: expected more than cas_min_kt (150), got 140" -- "$bin" scenario check "$tmp/type.json"
+expect 0 "type MRD: 0.1 nm minimum" -- "$bin" scenario check uam
+expect 0 "fuel / aircraft [kg]" -- "$bin" sim --scenario case1-mixed --envs 4 --episodes 1
+expect 0 "late p95 [s]" -- "$bin" sim --scenario case2 --envs 4 --episodes 1
+printf '{"flight_level": 10, "separation_nm": 0.1, "routes": [{"waypoints": [[0, 0], [3, 0]], "mix": {"MRD": 1}}]}' > "$tmp/drones.json"
+expect 0 '"mean_fuel_kg": null' -- "$bin" sim --scenario "$tmp/drones.json" --envs 2 --episodes 1 --json
+expect 0 '"advisories":' -- "$bin" capacity --scenario case1-mixed --baseline rule --scales 1 --episodes 4 --json
 expect 2 "--sweep ignore: uncertainty.ignore: expected a number, lo:hi or true/false, got \"x\"" -- "$bin" robustness --scenario case2 --baseline rule --sweep ignore=0,x
 expect 2 "--sweep: expected KEY=v1,v2,..." -- "$bin" robustness --scenario case2 --baseline rule --sweep ignore
 expect 2 "--sweep gusts: uncertainty.gusts: unknown field" -- "$bin" robustness --scenario case2 --baseline rule --sweep gusts=1
@@ -231,7 +245,7 @@ assert [(r["controller"], r["factor"]) for r in rows] == [("rule", "position_sig
                                                            ("hold", "position_sigma_nm"), ("hold", "uncooperative")], rows
 for r in rows:
     assert r["world"] == "exact" and [p["value"] for p in r["points"]] in ([0, 1], [0, 0.5]), r
-    assert set(r["points"][0]) == {"value", "resolution_rate", "mean_goals", "los_pairs", "conflicted", "mean_delay_s"}
+    assert set(r["points"][0]) == {"value", "resolution_rate", "mean_goals", "los_pairs", "conflicted", "mean_delay_s", "cost"}
 rule_pos = rows[0]["points"]
 assert rule_pos[0]["mean_goals"] == exact["mean_goals"] and rule_pos[0]["los_pairs"] == exact["los_pairs"], (rule_pos, exact)
 # half the aircraft uncooperative costs the rule separations; hold is the same whatever pilots do

@@ -47,8 +47,10 @@ TEST_CASE("the shipped table: OpenAP jets with their fuel tables, a helicopter, 
     INFO(t);
     CHECK(m.max_rel_error < 0.005);
     for (std::size_t i = 0; i < m.tas_kt.size(); ++i) CHECK(m.flow(m.tas_kt[i]) == doctest::Approx(m.kg_s[i]).epsilon(0.005));
-    // outside the table the flow is the end value
-    CHECK(m.flow(m.tas_kt.front() - 50) == m.flow(m.tas_kt.front()));
+    // outside the table: the drag law of that side
+    const double lo = m.tas_kt.front(), hi = m.tas_kt.back();
+    CHECK(m.flow(hi * 1.1) == doctest::Approx(m.flow(hi) * 1.21));
+    CHECK(m.flow(lo / 1.1) == doctest::Approx(m.flow(lo) * 1.21));
   }
   CHECK(f.types.at("B744").fuel.substitute);
   CHECK_FALSE(f.types.at("MRD").fuel.known);  // battery-electric: no fuel model

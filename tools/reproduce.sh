@@ -8,6 +8,8 @@
 #        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)
 #        tools/reproduce.sh BUILD_DIR uncertainty (issues 28 and 30: exact- and robust-trained policies, the
 #                                                 realistic level, the sweeps, the safety runs; ~35 minutes)
+#        tools/reproduce.sh BUILD_DIR fleet       (issue 29: mixed fleets and the cost of a flight: the four mixed
+#                                                 sectors, fuel-aware training, single-type re-reports; ~65 minutes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
@@ -27,6 +29,22 @@ run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished r
 }
 
 mkdir -p runs docs/results
+if [ "$set_name" = fleet ]; then
+  R=docs/results/fleet
+  mkdir -p "$R"
+  # the default preset on each mixed sector, and fuel-aware training (reward.fuel_per_kg, no delay term)
+  for x in mixed-case1 mixed-case2 mixed-case3 mixed-uam fuel-case1 fuel-case1-mixed; do
+    "$bin" train --experiment "experiments/$x.json" --seed 1 --out "runs/$x" | tail -1
+    sc=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["scenario"])' "experiments/$x.json")
+    "$bin" eval --policy "runs/$x/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json > "$R/eval-$x.json"
+  done
+  # today's single-type controllers (the uncertainty set's exact-trained ones) with fuel, advisories, early/late
+  for c in case1 case2; do
+    "$bin" eval --policy "runs/u-exact-$c/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --json > "$R/eval-$c-single.json"
+  done
+  python3 tools/fleet_tables.py "$R" > "$R/tables.md"
+  exit 0
+fi
 if [ "$set_name" = uncertainty ]; then
   R=docs/results/uncertainty
   mkdir -p "$R"

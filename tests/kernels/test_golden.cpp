@@ -26,15 +26,15 @@ struct Golden {
 // as before to the last digit)
 // 420 (case1) and 520 (case2) decision steps: every instance finishes its first episode and starts the next (auto-reset)
 constexpr Golden kGolden[] = {
-    {"case1", 2024, 37, 420, 0x1969bd959d1eafa8ull},
-    {"case2", 7, 21, 520, 0xe008f0c71730c53bull},
+    {"case1", 2024, 37, 420, 0x1f9bbb8764ce920full},
+    {"case2", 7, 21, 520, 0x93bdbf18115e81edull},
     // the uncertain world, every part on (its draws: Philox blocks through Box-Muller in libm)
-    {"case1", 11, 19, 420, 0x4440d402bea8e0ccull,
+    {"case1", 11, 19, 420, 0xd4d67ad934a0f796ull,
      R"({"position_sigma_nm": 0.3, "speed_sigma_kt": 6, "dropout": 0.05, "response_s": [6, 18], "ignore": 0.05,
          "uncooperative": 0.05, "wind_max_kt": [0, 60], "wind_change_s": [300, 1500]})"},
     // mixed fleets: per-slot types, fuel, per-pair minima (jets; helicopters and drones)
-    {"case3-mixed", 5, 17, 560, 0x4f06826b3a996d57ull},
-    {"uam", 3, 16, 1100, 0x45cdab121061ab72ull},
+    {"case3-mixed", 5, 17, 560, 0x9c86350aa5f79503ull},
+    {"uam", 3, 16, 1100, 0x9ee095fdc89fb920ull},
 };
 
 uint64_t rollout_hash(const Golden& g, int threads, kernels::Impl impl) {

@@ -86,8 +86,8 @@ void read_fuel(const Reader& r, const json& v, const std::string& field, FuelMod
 double FuelModel::flow(double tas) const {
   if (!known) return 0;
   double x = (std::clamp(tas, lo, hi) - center) / scale;
-  double above = std::max(tas, hi) / hi, below = lo / std::min(tas, lo);
-  return (c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * c[4])))) * (above * above) * (below * below);
+  double r = (std::max(tas, hi) * lo) / (hi * std::min(tas, lo));
+  return (c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * c[4])))) * (r * r);
 }
 
 double Fleet::pair_minimum(const std::string& a, const std::string& b) const {

@@ -104,13 +104,14 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
         T fc = mixed ? ld<T>(b.k_f_center, i) : T(k0.f_center), fs = mixed ? ld<T>(b.k_f_inv, i) : T(k0.f_inv_scale);
         T x = (vmin(vmax(air, flo), fhi) - fc) * fs;
         // outside the table: the drag law of that side, flow ~ v^2 above it, ~ 1 / v^2 below it
-        T above = vmax(air, fhi) / fhi, below = flo / vmin(air, flo);
+        // (one division: r = (max(v, hi) / hi) (lo / min(v, lo)), 1 inside the table)
+        T r = (vmax(air, fhi) * flo) / (fhi * vmin(air, flo));
         T ff = mixed ? ld<T>(b.k_f_c4, i) : T(k0.f_c[4]);
         ff = ff * x + (mixed ? ld<T>(b.k_f_c3, i) : T(k0.f_c[3]));
         ff = ff * x + (mixed ? ld<T>(b.k_f_c2, i) : T(k0.f_c[2]));
         ff = ff * x + (mixed ? ld<T>(b.k_f_c1, i) : T(k0.f_c[1]));
         ff = ff * x + (mixed ? ld<T>(b.k_f_c0, i) : T(k0.f_c[0]));
-        T kg = ff * (above * above) * (below * below) * t_dt;
+        T kg = ff * (r * r) * t_dt;
         st<T>(b.fuel_kg, i, select(act, ld<T>(b.fuel_kg, i) + kg, ld<T>(b.fuel_kg, i)));
         if (fuel_w != 0.0f) {  // charged to the aircraft that acted (as the delay term below)
           auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),

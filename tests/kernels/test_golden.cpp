@@ -33,8 +33,8 @@ constexpr Golden kGolden[] = {
      R"({"position_sigma_nm": 0.3, "speed_sigma_kt": 6, "dropout": 0.05, "response_s": [6, 18], "ignore": 0.05,
          "uncooperative": 0.05, "wind_max_kt": [0, 60], "wind_change_s": [300, 1500]})"},
     // mixed fleets: per-slot types, fuel, per-pair minima (jets; helicopters and drones)
-    {"case3-mixed", 5, 17, 560, 0x9c86350aa5f79503ull},
-    {"uam", 3, 16, 1100, 0x9ee095fdc89fb920ull},
+    {"case3-mixed", 5, 17, 560, 0x8bbbadd126e9ac55ull},
+    {"uam", 3, 16, 1100, 0x7ad74603de1874e6ull},
 };
 
 uint64_t rollout_hash(const Golden& g, int threads, kernels::Impl impl) {

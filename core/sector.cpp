@@ -158,10 +158,7 @@ void build_kinds(Sector& sec) {
   }
   const int nk = sec.n_kind();
   sec.mixed = nk > 1;
-  if (sec.mixed && s.closest_over == ClosestOver::kNeighbours) {
-    throw InputError(s.source + ": reward.closest_over: expected \"all\" with mixed fleets (the reward measures every "
-                     "pair against its own minimum)");
-  }
+
   sec.tas_min_kt = std::numeric_limits<double>::infinity();
   sec.tas_max_kt = 0;
   for (const Kind& k : sec.kinds) {
@@ -184,6 +181,10 @@ void build_kinds(Sector& sec) {
       sec.scaled = sec.scaled || m != s.separation_nm;
       sec.max_separation_nm = std::max(sec.max_separation_nm, m);
     }
+  }
+  if (sec.scaled && s.closest_over == ClosestOver::kNeighbours) {
+    throw InputError(s.source + ": reward.closest_over: expected \"all\" where pairs have minima other than "
+                     "separation_nm (the reward measures every pair against its own minimum)");
   }
   sec.dist_scale_nm = Sector::kDistScaleNm * (s.separation_nm / 3.0);
   sec.sep_scale_nm = Sector::kSepScaleNm * (s.separation_nm / 3.0);

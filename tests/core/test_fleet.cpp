@@ -134,7 +134,10 @@ TEST_CASE("bad fleets and mixes: exit 2 naming the file and field") {
         "f.json: classes.jet.separation_nm: missing: expected the class's minimum [nm]");
   CHECK(error_of(with_mix(R"({"A320": 1})", R"("reward": {"closest_over": "neighbours"}, )")) == "");  // one kind
   CHECK(error_of(with_mix(R"({"A320": 0.5, "MRD": 0.5})", R"("reward": {"closest_over": "neighbours"}, )"))
-            .find("reward.closest_over: expected \"all\" with mixed fleets") != std::string::npos);
+            .find("reward.closest_over: expected \"all\" where pairs have minima other than separation_nm") !=
+        std::string::npos);
+  // jets of several types share the 3 nm minimum: nothing to rescale
+  CHECK(error_of(with_mix(R"({"A320": 0.5, "B744": 0.5})", R"("reward": {"closest_over": "neighbours"}, )")) == "");
   // the wind limit follows the slowest type flown (the drone: 20 kt CAS)
   CHECK(error_of(with_mix(R"({"MRD": 1})", R"("flight_level": 10, "uncertainty": {"wind_max_kt": 30}, )"))
             .find("uncertainty.wind_max_kt: expected a wind below the slowest TAS") != std::string::npos);

@@ -104,13 +104,15 @@ add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
   train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp train/comm.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
-# the version a run directory records (RUN/version.txt): git describe when configured from a clone
-execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE AIRLANE_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0 OR AIRLANE_GIT_DESCRIBE STREQUAL "")
-  set(AIRLANE_GIT_DESCRIBE "${PROJECT_VERSION}")
-endif()
-set_source_files_properties(train/trainer.cpp PROPERTIES COMPILE_DEFINITIONS "AIRLANE_VERSION=\"${AIRLANE_GIT_DESCRIBE}\"")
+# the version a run directory records (RUN/version.txt): git describe at build time (every build
+# runs cmake/version.cmake; version.cpp changes, and is recompiled, only when the description does)
+add_custom_target(airlane_version ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PROJECT_BINARY_DIR}/version.cpp
+          -DFALLBACK=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/version.cpp
+  COMMENT "git describe")
+target_sources(airlane_train PRIVATE ${PROJECT_BINARY_DIR}/version.cpp)
+add_dependencies(airlane_train airlane_version)
 # many machines: Open MPI from Debian (libopenmpi-dev); without it one process, and mpirun refused
 option(AIRLANE_MPI "data-parallel training over MPI when MPI is found" ON)
 if(AIRLANE_MPI)

@@ -95,12 +95,9 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   return c;
 }
 
-namespace {
+const char* build_version();  // `git describe --always --dirty --tags` at build time (cmake/version.cmake)
 
-#ifndef AIRLANE_VERSION
-#define AIRLANE_VERSION "unknown"
-#endif
-constexpr const char* kVersion = AIRLANE_VERSION;  // `git describe --always --dirty` at configure time
+namespace {
 
 // schedules run on the iteration count, never on the clock, so a resumed run equals an uninterrupted one
 float anneal(float from, float to, int64_t it, int64_t n) {
@@ -568,7 +565,7 @@ void Trainer::progress(const MetricsRow& r, double secs) const {
 TrainResult Trainer::run() {
   TrainResult result;
   core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
-  core::write_file_atomic(path("version.txt"), std::string(kVersion) + "\n");  // the binary that trained it
+  core::write_file_atomic(path("version.txt"), std::string(build_version()) + "\n");  // the binary that trained it
   core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   if (!quiet_) {
     fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "

@@ -81,6 +81,13 @@ endforeach()
 file(READ ${PROJECT_SOURCE_DIR}/data/aircraft_types.json AIRLANE_FLEET_JSON)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/aircraft_types.json)
 configure_file(core/builtin_scenarios.cpp.in ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp @ONLY)
+# the training presets ship as experiment files and are embedded into the trainer
+foreach(name default mlp paper)
+  string(TOUPPER ${name} _up)
+  file(READ ${PROJECT_SOURCE_DIR}/experiments/${name}.json AIRLANE_PRESET_${_up})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/experiments/${name}.json)
+endforeach()
+configure_file(train/presets.cpp.in ${PROJECT_BINARY_DIR}/presets.cpp @ONLY)
 # the replay viewer's page, embedded into the command
 file(READ ${PROJECT_SOURCE_DIR}/tools/assets/render.html AIRLANE_RENDER_HTML)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/assets/render.html)
@@ -102,7 +109,8 @@ target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp train/comm.cpp)
+  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp train/comm.cpp
+  ${PROJECT_BINARY_DIR}/presets.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
 # the version a run directory records (RUN/version.txt): git describe at build time (every build
 # runs cmake/version.cmake; version.cpp changes, and is recompiled, only when the description does)

@@ -353,6 +353,14 @@ std::string scenario_to_json(const Scenario& s) {
   return doc.dump(2);
 }
 
+Scenario patch_scenario(const Scenario& s, const json& patch, const std::string& source) {
+  if (!patch.is_object()) throw InputError(source + ": expected a JSON object, got " + patch.dump());
+  if (patch.empty()) return s;
+  json doc = json::parse(scenario_to_json(s));
+  doc.merge_patch(patch);
+  return parse_scenario(doc.dump(), source + " (over " + s.name + ")");
+}
+
 std::string uncertainty_to_json(const Uncertainty& u) {
   json j;
   j["position_sigma_nm"] = level_json(u.position_sigma_nm);

@@ -117,6 +117,9 @@ Scenario load_scenario_file(const std::string& path);
 Scenario load_scenario(const std::string& name_or_path);
 std::vector<std::string> builtin_scenario_names();
 std::string scenario_to_json(const Scenario& s);
+// the scenario with a JSON merge patch (RFC 7386) over its file form: {"reward": {"los_nm": 4}};
+// the result is validated as a scenario file is, errors naming `source`
+Scenario patch_scenario(const Scenario& s, const nlohmann::json& patch, const std::string& source);
 // the scenario with an `uncertainty` block (JSON text, or a named level: "exact", "realistic")
 // patched over its own: keys given replace the scenario's, the others stay; `source` names it in errors
 Scenario patch_uncertainty(Scenario s, const std::string& json_or_name, const std::string& source);

@@ -59,7 +59,7 @@ using bench::kUpdateFlop;
 
 void add_bench(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", preset = "default", experiment;
+    std::string scenario = "case1", preset, experiment;
     int envs = 4096, threads = 2, steps = 400, reps = 3, batch = 4096;
     uint64_t seed = 1;
     bool json = false, no_learner = false, contend = false;
@@ -75,8 +75,8 @@ void add_bench(CLI::App& app) {
   c->add_option("--batch", o->batch, "learner batch size")->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_flag("--no-learner", o->no_learner, "skip the network and training benchmarks");
-  c->add_option("--preset", o->preset, "the training configuration whose network and training are measured")
-      ->capture_default_str();
+  c->add_option("--preset", o->preset, "the training configuration whose network and training are measured (default: "
+                                       "default, or the experiment file's)");
   c->add_option("--experiment", o->experiment, "... or an experiment file's (its preset key, then its keys)");
   c->add_option("--train-iterations", o->train_iterations,
                 "iterations of the short default-preset training timed end to end (0: skip)")
@@ -92,12 +92,10 @@ void add_bench(CLI::App& app) {
     core::Sector sec = core::build_sector(core::load_scenario(o->scenario));
     // a short default-preset training, evaluations (every 20 iterations) included, whole wall time
     // the configuration measured end to end and whose network is benchmarked beside the paper MLP
-    train::TrainConfig run_cfg = train::preset_config(o->preset);
-    if (!o->experiment.empty()) {
-      nlohmann::json file = core::parse_json(core::read_file(o->experiment), o->experiment);
-      if (file.contains("preset") && file["preset"].is_string()) run_cfg = train::preset_config(file["preset"]);
-      train::apply_config(run_cfg, file, o->experiment);
-    }
+    nlohmann::json file = nlohmann::json::object();
+    if (!o->experiment.empty()) file = core::parse_json(core::read_file(o->experiment), o->experiment);
+    if (o->experiment.empty() || !o->preset.empty()) file["preset"] = o->preset.empty() ? "default" : o->preset;
+    train::TrainConfig run_cfg = train::experiment_config(file, o->experiment.empty() ? "--preset" : o->experiment);
     run_cfg.scenario = o->scenario;
     auto train_rate = [&](int threads) {
       train::TrainConfig cfg = run_cfg;
@@ -158,7 +156,7 @@ void add_bench(CLI::App& app) {
         if (impl == train::NetImpl::kBf16 && !train::cpu_has_bf16()) impl = train::NetImpl::kFp32;
         bench::LearnerRates lr = bench::measure_learner(shape, o->batch, o->threads, o->seed, impl);
         j["config"] = {{"preset", run_cfg.preset}, {"encoder", run_cfg.encoder}, {"precision", train::net_impl_name(impl)},
-                       {"observation", run_cfg.observation}, {"neighbours", csec.scenario.neighbours},
+                       {"observation", core::observation_name(csec.scenario.observation)}, {"neighbours", csec.scenario.neighbours},
                        {"inference_samples_per_s", lr.inference_samples_per_s},
                        {"update_samples_per_s", lr.update_samples_per_s}};
       }

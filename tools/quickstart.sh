@@ -2,8 +2,9 @@
 # The README's two commands:
 #   tools/quickstart.sh run    install what is missing, build, train case1 for 3 minutes, evaluate (the main job)
 #   tools/quickstart.sh test   install what is missing, build, run the whole test suite (CTest),
-#                              then the ASan+UBSan build of the tests, the fuzz corpus replay
-#                              (clang, libFuzzer) and the ThreadSanitizer tests
+#                              the golden hashes and parity on the portable and scalar builds, the
+#                              unit tests and the fuzz corpus replay under ASan+UBSan (clang,
+#                              libFuzzer) and the ThreadSanitizer tests
 # Options through the environment: JOBS (build parallelism), BUILD_DIR (default build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -61,17 +62,13 @@ for preset in portable scalar; do
   (cd "build-$preset" && ctest --output-on-failure -R "^(test_golden|test_parity)$")
 done
 
-echo "== ASan + UBSan build of the tests"
-cmake -S . -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_SANITIZE=ON \
-  -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_PYTHON=OFF -DAIRLANE_WERROR=$werror > /dev/null
-cmake --build "$build-asan" -j "$jobs"
-(cd "$build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --output-on-failure -j "$jobs" -LE "slow|bench-smoke|cli|learning")
-echo "== fuzz harnesses (clang, libFuzzer, ASan + UBSan): replay of the committed corpus"
+# one sanitizer build (clang, ASan + UBSan, libFuzzer coverage): the unit tests and the fuzz harnesses
+echo "== ASan + UBSan (clang): the unit tests and the replay of the committed fuzz corpus"
 CC=clang CXX=clang++ cmake -S . -B "$build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_FUZZ=ON \
   -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_PYTHON=OFF -DAIRLANE_WERROR=$werror > /dev/null
-cmake --build "$build-fuzz" -j "$jobs" --target fuzz_all
-(cd "$build-fuzz" && ctest --output-on-failure -L fuzz)
+cmake --build "$build-fuzz" -j "$jobs" --target fuzz_all test_core test_kernels test_parity test_golden test_extremes test_train
+(cd "$build-fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --output-on-failure -j "$jobs" -L "unit|parity|train|fuzz")
 
 echo "== ThreadSanitizer (clang + libomp): kernels, parity, learner"
 JOBS=$jobs bash tools/tsan.sh "$build-tsan"

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Reproduces the README's results (issue 4): three seeds per case study with the default preset,
-# the paper preset in the same time, the harder scenarios, and the generalisation check.
+# the paper preset in the same time, the harder scenarios, and the generalisation check (the "all" set:
+# made with the mlp preset, the default until issue 27).
 # Each training is followed by a 200-episode greedy evaluation beside the baselines.
 # Writes runs/<name>/ (full logs) and docs/results/<name>/{eval.json,summary.txt}.
 # Usage: tools/reproduce.sh [BUILD_DIR]      (about 80 minutes on the 2-core machine)
+#        tools/reproduce.sh BUILD_DIR default     (issue 27: the default preset, 3 seeds of each experiments/default-*.json)
 #        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
 #        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)
 #        tools/reproduce.sh BUILD_DIR uncertainty (issues 28 and 30: exact- and robust-trained policies, the
@@ -29,6 +31,20 @@ run() {  # run NAME MINUTES -- train args...   (SKIP_EXISTING=1 keeps finished r
 }
 
 mkdir -p runs docs/results
+if [ "$set_name" = default ]; then
+  # the default preset, three seeds per experiment file (issue 27): each file names its sector, budget and evaluation
+  for f in experiments/default-*.json; do
+    x=$(basename "$f" .json)
+    for seed in 1 2 3; do
+      if [ "${SKIP_EXISTING:-0}" = 1 ] && [ -f "docs/results/$x-seed$seed/eval.json" ]; then continue; fi
+      "$bin" train --experiment "$f" --seed "$seed" --out "runs/$x-seed$seed" > "runs/$x-seed$seed.log"
+      mkdir -p "docs/results/$x-seed$seed"
+      cp "runs/$x-seed$seed/eval.json" "runs/$x-seed$seed/config.json" "runs/$x-seed$seed/version.txt" "docs/results/$x-seed$seed/"
+      grep -E "^done:|^evaluation" "runs/$x-seed$seed.log" > "docs/results/$x-seed$seed/summary.txt"
+    done
+  done
+  exit 0
+fi
 if [ "$set_name" = fleet ]; then
   R=docs/results/fleet
   mkdir -p "$R"
@@ -75,7 +91,7 @@ if [ "$set_name" = uncertainty ]; then
   exit 0
 fi
 if [ "$set_name" = timing ]; then
-  tim=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001 --observation timing)
+  tim=(--preset timing)  # experiments/default.json
   for seed in 1 2 3; do run "tim-case1-dense-seed$seed" 15 -- --scenario case1-dense --seed "$seed" "${tim[@]}"; done
   # capacity: trained across densities, three seeds each; seed 1 beside both baselines
   for seed in 1 2 3; do
@@ -96,7 +112,7 @@ if [ "$set_name" = timing ]; then
   # case2 with a smaller delay weight (0.0003), its capacity on a held-out seed (7) and on 2024
   for seed in 1 2 3; do
     run "tim-case2-rates-d3-seed$seed" 8 -- --scenario case2 --arrival-scales 1,0.7,0.5,0.4 --seed "$seed" \
-      --encoder attention --neighbours 8 --precision bf16 --reward-delay 0.0003 --observation timing
+      --preset timing --reward-delay 0.0003
     for s in 7 2024; do
       "$bin" capacity --scenario case2 --policy "runs/tim-case2-rates-d3-seed$seed/ckpt_best.bin" --episodes 200 \
         --seed "$s" --json -o "docs/results/capacity-case2-d3-seed$seed-s$s.svg" > "docs/results/capacity-case2-d3-seed$seed-s$s.json"
@@ -142,7 +158,7 @@ if [ "$set_name" = timing ]; then
   exit 0
 fi
 if [ "$set_name" = attention ]; then
-  att=(--encoder attention --neighbours 8 --precision bf16 --reward-delay 0.001)
+  att=(--preset default --observation paper)  # the default without the timing observation
   run att-case3-seed1 15 -- --scenario case3 --seed 1 "${att[@]}"
   run att-case3-seed2 15 -- --scenario case3 --seed 2 "${att[@]}"
   run att-case3-seed3 15 -- --scenario case3 --seed 3 "${att[@]}"
@@ -162,20 +178,20 @@ if [ "$set_name" = attention ]; then
   exit 0
 fi
 for seed in 1 2 3; do
-  run "case1-seed$seed" "$CASE1_MIN" -- --scenario case1 --seed "$seed"
-  run "case2-seed$seed" "$CASE2_MIN" -- --scenario case2 --seed "$seed"
+  run "case1-seed$seed" "$CASE1_MIN" -- --scenario case1 --seed "$seed" --preset mlp
+  run "case2-seed$seed" "$CASE2_MIN" -- --scenario case2 --seed "$seed" --preset mlp
 done
 # time to the paper's score (issue 10): case1 in 2.5 minutes, case2 in 1.5, fp32 and bf16
 for seed in 1 2 3; do
   for prec in fp32 bf16; do
-    run "tts-case1-2.5min-$prec-seed$seed" 2.5 -- --scenario case1 --seed "$seed" --precision "$prec"
-    run "tts-case2-1.5min-$prec-seed$seed" 1.5 -- --scenario case2 --seed "$seed" --precision "$prec"
+    run "tts-case1-2.5min-$prec-seed$seed" 2.5 -- --scenario case1 --seed "$seed" --precision "$prec" --preset mlp
+    run "tts-case2-1.5min-$prec-seed$seed" 1.5 -- --scenario case2 --seed "$seed" --precision "$prec" --preset mlp
   done
 done
 run case1-paper "$CASE1_MIN" -- --scenario case1 --preset paper --seed 1
 run case2-paper "$CASE2_MIN" -- --scenario case2 --preset paper --seed 1
-run case1-dense "$HARD_MIN" -- --scenario case1-dense --seed 1
-run case3 "$HARD_MIN" -- --scenario case3 --seed 1
+run case1-dense "$HARD_MIN" -- --scenario case1-dense --seed 1 --preset mlp
+run case3 "$HARD_MIN" -- --scenario case3 --seed 1 --preset mlp
 # generalisation: the case1 policy on sectors it never saw
 "$bin" eval --policy runs/case1-seed1/ckpt_best.bin --scenario scenarios/case1-rotated.json --episodes 200 --json \
   > docs/results/generalisation-case1-rotated.json

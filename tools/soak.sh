@@ -13,7 +13,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 args=(train --scenario case2 --envs 8 --seed 5 --threads 2 --iterations $iters)
 # a checkpoint every iteration, so that kills often land in the middle of one
-echo '{"save_every": 1, "eval_every": 15, "eval_episodes": 16, "confirm_episodes": 16}' > "$tmp/cfg.json"
+echo '{"save_every": 1, "select_every": 15, "select_episodes": 16, "confirm_episodes": 16}' > "$tmp/cfg.json"
 
 "$bin" "${args[@]}" --config "$tmp/cfg.json" --out "$tmp/straight" > /dev/null
 

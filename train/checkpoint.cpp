@@ -85,7 +85,7 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
   CheckpointMeta m;
   const char* field = "config";
   try {
-    m.config = preset_config("default");
+    m.config = TrainConfig{};  // the saved config is complete: every key, the whole scenario patch
     apply_config(m.config, j.at("config"), path + ": configuration section: config");
     field = "scenario";
     m.scenario = j.at("scenario");

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -13,48 +14,47 @@ namespace airlane::train {
 
 using nlohmann::json;
 
+const char* preset_text(const char* name);  // presets.cpp, generated from experiments/NAME.json
+
 TrainConfig preset_config(const std::string& name) {
+  // "timing" is the default's name in the issue-11 results
+  const char* text = preset_text(name == "timing" ? "default" : name.c_str());
+  if (!text) throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, timing, mlp or paper)");
+  // a preset is applied on the struct's defaults (the paper's network, airlane's hyperparameters)
   TrainConfig c;
+  std::string file = "experiments/" + (name == "timing" ? std::string("default") : name) + ".json";
+  apply_config(c, core::parse_json(text, file), file);
   c.preset = name;
-  // "mlp": the paper's network and observation with airlane's wall-clock hyperparameters (the
-  // default until issue 27; the Table 1 rows of docs/results were made with it)
-  if (name == "mlp") return c;
-  if (name == "paper") {
-    // Brittain & Wei 2019 / the authors' code: lr 1e-4, gamma 0.99, clip 0.2, Monte-Carlo returns
-    // (lambda = 1), advantages normalised, 8 epochs over all transitions of ~5 episodes, entropy 1e-4
-    c.envs = 5;
-    c.horizon = 400;
-    c.update.epochs = 8;
-    c.update.minibatch = 1 << 30;  // one minibatch: all transitions
-    c.update.lambda = 1.0f;
-    c.update.max_grad_norm = 1e9;
-    c.update.adam.eps = 1e-7f;  // Keras' default
-    c.lr = c.lr_final = 1e-4f;
-    c.ent_coef = c.ent_final = 1e-4f;
-    c.param_ema = 0;  // the weights as trained
-    c.update.ppo.vf_coef = 0.5f;
-    return c;
+  return c;
+}
+
+TrainConfig experiment_config(const json& file, const std::string& source) {
+  if (!file.is_object()) throw core::InputError(source + ": (top level): expected a JSON object");
+  std::string preset = "default";
+  if (file.contains("preset")) {
+    if (!file["preset"].is_string()) throw core::InputError(source + ": preset: expected a string, got " + file["preset"].dump());
+    preset = file["preset"];
   }
-  if (name == "timing" || name == "default") {
-    // the best configuration measured across the built-in sectors, and so the default (issue 27):
-    // attention over 8 neighbours, the timing observation, the delay term, bf16 products (fp32
-    // where the CPU lacks bf16). "timing" is its name in the issue-11 results.
-    c.encoder = "attention";
-    c.neighbours = 8;
-    c.observation = "timing";
-    c.reward_delay_per_s = 0.001;
-    c.precision = "bf16";
-    return c;
-  }
-  throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, timing, mlp or paper)");
+  TrainConfig c = preset_config(preset);
+  apply_config(c, file, source);
+  return c;
 }
 
 json config_to_json(const TrainConfig& c) {
   json j;
-#define AIRLANE_PUT(key, member) j[#key] = c.member;
+#define AIRLANE_PUT(key, member, help) j[#key] = c.member;
   AIRLANE_TRAIN_CONFIG_FIELDS(AIRLANE_PUT)
 #undef AIRLANE_PUT
   return j;
+}
+
+const std::vector<ConfigKey>& config_keys() {
+  static const std::vector<ConfigKey> keys = {
+#define AIRLANE_KEY(key, member, help) {#key, help},
+      AIRLANE_TRAIN_CONFIG_FIELDS(AIRLANE_KEY)
+#undef AIRLANE_KEY
+  };
+  return keys;
 }
 
 namespace {
@@ -65,7 +65,10 @@ void read_field(F& field, const json& v, const std::string& source, const char* 
   auto bad = [&](const char* want) {
     return core::InputError(fmt::format("{}: {}: expected {}, got {}", source, key, want, v.dump()));
   };
-  if constexpr (std::is_same_v<F, std::string>) {
+  if constexpr (std::is_same_v<F, json>) {
+    if (!v.is_object()) throw bad("a JSON object");
+    field.merge_patch(v);  // RFC 7386: keys given replace, null removes, the others stay
+  } else if constexpr (std::is_same_v<F, std::string>) {
     if (!v.is_string()) throw bad("a string");
     field = v.get<std::string>();
   } else if constexpr (std::is_same_v<F, bool>) {
@@ -91,12 +94,50 @@ void read_field(F& field, const json& v, const std::string& source, const char* 
 
 }  // namespace
 
-void apply_config(TrainConfig& c, const json& j, const std::string& source) {
-  if (!j.is_object()) throw core::InputError(source + ": (top level): expected a JSON object");
+namespace {
+
+// the keys of files written before issue 27 in today's terms: the selection's eval_every and
+// eval_episodes (eval_episodes is the evaluation after training now), and the scenario overrides
+// whose 0 meant "the scenario's" (now keys of scenario_patch; 0 removes the key from it)
+json migrate_legacy(json j) {
+  if (j.contains("eval_every")) {
+    j["select_every"] = j["eval_every"];
+    j.erase("eval_every");
+    if (j.contains("eval_episodes")) {
+      j["select_episodes"] = j["eval_episodes"];
+      j.erase("eval_episodes");
+    }
+  }
+  static const std::pair<const char*, json::json_pointer> overrides[] = {
+      {"reward_delay_per_s", json::json_pointer("/reward/delay_per_s")},
+      {"reward_los_nm", json::json_pointer("/reward/los_nm")},
+      {"reward_fuel_per_kg", json::json_pointer("/reward/fuel_per_kg")},
+      {"reward_per_advisory", json::json_pointer("/reward/per_advisory")},
+      {"neighbours", json::json_pointer("/neighbours")},
+      {"observation", json::json_pointer("/observation")}};
+  for (const auto& [key, at] : overrides) {
+    if (!j.contains(key)) continue;
+    json v = j[key];
+    j.erase(key);
+    // 0 or "" meant the scenario's own value: the patch's key removed (null in a merge patch)
+    if ((v.is_number() && v.get<double>() == 0) || (v.is_string() && v.get<std::string>().empty())) v = nullptr;
+    json patch = json::object();
+    patch[at] = v;
+    if (j.contains("scenario_patch") && j["scenario_patch"].is_object()) patch.merge_patch(j["scenario_patch"]);
+    j["scenario_patch"] = patch;
+  }
+  return j;
+}
+
+}  // namespace
+
+void apply_config(TrainConfig& c, const json& given, const std::string& source) {
+  if (!given.is_object()) throw core::InputError(source + ": (top level): expected a JSON object");
+  const json j = migrate_legacy(given);
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& k = it.key();
     bool known = false;
-#define AIRLANE_GET(key, member)                       \
+#define AIRLANE_GET(key, member, help)                 \
   if (k == #key) {                                     \
     read_field(c.member, *it, source, #key);           \
     known = true;                                      \
@@ -106,10 +147,10 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
     if (!known) throw core::InputError(fmt::format("{}: {}: unknown field", source, k));
   }
   const auto& u = c.update;
-  if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.eval_episodes < 1 || c.eval_every < 1 ||
-      c.save_every < 1) {
+  if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.select_episodes < 1 ||
+      c.select_every < 1 || c.save_every < 1) {
     throw core::InputError(source +
-                           ": envs, horizon, epochs, minibatch, eval_episodes, eval_every, save_every: expected at least 1");
+                           ": envs, horizon, epochs, minibatch, select_episodes, select_every, save_every: expected at least 1");
   }
   if (c.precision != "fp32" && c.precision != "bf16" && c.precision != "eigen") {
     throw core::InputError(fmt::format("{}: precision: expected fp32, bf16 or eigen, got \"{}\"", source, c.precision));
@@ -134,22 +175,33 @@ void apply_config(TrainConfig& c, const json& j, const std::string& source) {
     throw core::InputError(fmt::format("{}: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got {}, {}, {}", source,
                                        c.enc_dim, c.heads, c.head_dim));
   }
-  if (c.neighbours > core::Sector::kMaxNeighbours) {
-    throw core::InputError(fmt::format("{}: neighbours: expected 0 (the scenario's) to {}, got {}", source,
-                                       core::Sector::kMaxNeighbours, c.neighbours));
-  }
-  if (!c.observation.empty()) core::parse_observation(c.observation, source + ": observation");
   if (!c.arrival_scales.empty()) core::parse_arrival_scales(c.arrival_scales, source + ": arrival_scales");
   if (!c.uncertainty.empty()) core::patch_uncertainty(core::Scenario{}, c.uncertainty, source + ": uncertainty");
-  if (c.reward_los_nm < 0 || c.reward_los_nm > 1000) {
-    throw core::InputError(fmt::format("{}: reward_los_nm: expected 0 (the scenario's) to 1000, got {}", source, c.reward_los_nm));
-  }
-  for (auto [key, v] : {std::pair{"reward_fuel_per_kg", c.reward_fuel_per_kg}, std::pair{"reward_per_advisory", c.reward_per_advisory}}) {
-    if (!(v >= 0) || v > 10) throw core::InputError(fmt::format("{}: {}: expected 0 (the scenario's) to 10, got {}", source, key, v));
-  }
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }
+}
+
+void apply_setting(TrainConfig& c, const std::string& key, const std::string& text, const std::string& source) {
+  json v = json::parse(text, nullptr, false);
+  if (v.is_discarded()) v = text;  // a bare word is a string
+  json one;
+  const std::string patch_prefix = "scenario_patch.";
+  if (key.rfind(patch_prefix, 0) == 0 && key.size() > patch_prefix.size()) {
+    // scenario_patch.reward.los_nm=4: one key of the patch
+    std::string path = "/" + key.substr(patch_prefix.size());
+    std::replace(path.begin(), path.end(), '.', '/');
+    one["scenario_patch"] = json::object();
+    one["scenario_patch"][json::json_pointer(path)] = v;
+  } else {
+    one[key] = v;
+  }
+  // a string key given a number-looking value (e.g. scenario=3) stays a string
+  const json current = config_to_json(c);
+  if (!v.is_string() && current.contains(key) && current[key].is_string()) one[key] = text;
+  TrainConfig probe = c;
+  apply_config(probe, one, source);
+  c = std::move(probe);
 }
 
 void apply_config_json(TrainConfig& c, const std::string& text, const std::string& source) {

@@ -41,7 +41,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
                                double best_so_far) {
   // per sector, then the mean over sectors or the worst sector (each sector's episodes split evenly)
   const int n_sec = int(sectors.size());
-  const int screen = std::max(16, cfg.eval_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
+  const int screen = std::max(16, cfg.select_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
   auto score_of = [](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
     SelectionScore s;
     for (const auto& r : eps) {
@@ -78,7 +78,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   std::vector<std::vector<kernels::EpisodeRecord>> eps(sectors.size());
   std::vector<SelectionScore> per(sectors.size());
   for (int k = 0; k < n_sec; ++k) {
-    eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.eval_episodes : screen, cfg.seed + kScreenSeed, true, cfg.threads);
+    eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.select_episodes : screen, cfg.seed + kScreenSeed, true, cfg.threads);
     per[k] = score_of(eps[k], false);
   }
   SelectionScore s = combine(per, false);
@@ -109,41 +109,29 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// the scenario as trained: the config's reward.delay_per_s and reward.los_nm when it sets them
-core::Scenario with_config(core::Scenario s, const TrainConfig& cfg) {
-  if (cfg.reward_delay_per_s > 0) s.reward_delay_per_s = cfg.reward_delay_per_s;
-  if (cfg.reward_fuel_per_kg > 0) s.reward_fuel_per_kg = cfg.reward_fuel_per_kg;
-  if (cfg.reward_per_advisory > 0) s.reward_per_advisory = cfg.reward_per_advisory;
-  if (cfg.reward_los_nm > 0) {
-    if (cfg.reward_los_nm > s.reward_outer_nm) {
-      throw core::InputError(fmt::format("reward_los_nm: expected at most {}'s reward.outer_nm ({} nm), got {}", s.name,
-                                         s.reward_outer_nm, cfg.reward_los_nm));
-    }
-    s.reward_los_nm = cfg.reward_los_nm;
-  }
-  if (cfg.neighbours > 0) s.neighbours = cfg.neighbours;
-  if (!cfg.observation.empty()) s.observation = core::parse_observation(cfg.observation, "observation");
-  if (!cfg.uncertainty.empty()) s = core::patch_uncertainty(std::move(s), cfg.uncertainty, "uncertainty");
-  return s;
-}
-
 core::Family family_of(const TrainConfig& cfg) {
   return cfg.family_file.empty() ? core::Family{} : core::load_family(cfg.family_file);
 }
 
 }  // namespace
 
+core::Scenario as_trained(core::Scenario s, const TrainConfig& cfg) {
+  s = core::patch_scenario(s, cfg.scenario_patch, "scenario_patch");
+  if (!cfg.uncertainty.empty()) s = core::patch_uncertainty(std::move(s), cfg.uncertainty, "uncertainty");
+  return s;
+}
+
 std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t draw) {
   std::vector<core::Scenario> out;
   if (cfg.family == "generated") {
     core::Family f = family_of(cfg);
     for (int j = 0; j < cfg.family_sectors; ++j) {
-      out.push_back(with_config(core::generate_scenario(f, core::family_train_seed(cfg.seed, draw, j)), cfg));
+      out.push_back(as_trained(core::generate_scenario(f, core::family_train_seed(cfg.seed, draw, j)), cfg));
     }
   } else {
     std::stringstream ss(cfg.scenario);
     std::string name;
-    while (std::getline(ss, name, ',')) out.push_back(with_config(core::load_scenario(name), cfg));
+    while (std::getline(ss, name, ',')) out.push_back(as_trained(core::load_scenario(name), cfg));
     if (out.empty()) throw core::InputError("scenario: expected a built-in name or a file");
   }
   if (cfg.arrival_scales.empty()) return out;
@@ -233,7 +221,7 @@ class Trainer {
     if (cfg.family == "generated") {
       core::Family f = family_of(cfg);
       for (int j = 0; j < cfg.family_eval_sectors; ++j) {
-        select_.push_back(core::build_sector(with_config(core::generate_scenario(f, core::kFamilySelectSeed + uint64_t(j)), cfg)));
+        select_.push_back(core::build_sector(as_trained(core::generate_scenario(f, core::kFamilySelectSeed + uint64_t(j)), cfg)));
       }
     }
     init_params(shape_, pol_.params.data(), cfg.seed);
@@ -525,7 +513,7 @@ bool Trainer::iterate(MetricsRow& row) {
 // best one is kept
 void Trainer::evaluate(MetricsRow& row) {
   row.eval_goals = row.eval_los_pairs = row.eval_delay_s = NAN;
-  if (iteration_ % cfg_.eval_every != 0 && !out_of_budget()) return;
+  if (iteration_ % cfg_.select_every != 0 && !out_of_budget()) return;
   auto t0 = std::chrono::steady_clock::now();
   std::vector<const core::Sector*> sectors;
   if (!select_.empty()) {

@@ -20,12 +20,12 @@ struct SelectionScore {
   int episodes = 0;
   bool confirmed = false;  // the confirmation episodes are included
 };
-// screening over cfg.eval_episodes held-out episodes (seed cfg.seed + kScreenSeed); when that is a
+// screening over cfg.select_episodes held-out episodes (seed cfg.seed + kScreenSeed); when that is a
 // candidate (score >= best_so_far) and cfg.confirm_episodes > 0, scored again over all of those plus
 // cfg.confirm_episodes more (seed cfg.seed + kConfirmSeed): one lucky screening cannot win
 inline constexpr uint64_t kScreenSeed = 1000003, kConfirmSeed = 2000003;
 SelectionScore selection_score(const core::Sector& sec, Policy& pol, const TrainConfig& cfg, double best_so_far);
-// the same over several sectors: each gets eval_episodes / n (confirm_episodes / n) episodes, at least
+// the same over several sectors: each gets select_episodes / n (confirm_episodes / n) episodes, at least
 // 16; the scores are the means over sectors, or (cfg.select "worst") the lowest-scoring sector's
 SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, Policy& pol, const TrainConfig& cfg,
                                double best_so_far);
@@ -37,6 +37,9 @@ struct TrainResult {
   double seconds_to_best = 0;
   double agent_steps = 0, elapsed_s = 0;  // over the whole run (a resumed run: since its start)
 };
+
+// a sector as the config trains (and evaluates) it: the scenario patch, then the uncertainty
+core::Scenario as_trained(core::Scenario s, const TrainConfig& cfg);
 
 // the sectors trained on during family draw `draw` (0 when not a family run): the listed or drawn
 // ones, with the config's reward and observation, each at every arrival scale when there are any

@@ -103,8 +103,8 @@ echo '{"encoder": "transformer"}' > "$tmp/enc.json"
 expect 2 "$tmp/enc.json: encoder: expected paper or attention, got \"transformer\"" -- "$bin" train --config "$tmp/enc.json" --out "$tmp/x"
 echo '{"heads": 0}' > "$tmp/heads.json"
 expect 2 "$tmp/heads.json: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got 32, 0, 16" -- "$bin" train --config "$tmp/heads.json" --out "$tmp/x"
-expect 2 "--neighbours" -- "$bin" train --neighbours 17 --out "$tmp/x"
-expect 2 "--arrival-scales: expected comma-separated numbers in (0, 100], got \"fast\"" -- "$bin" train --arrival-scales 1,fast --out "$tmp/x"
+expect 2 "scenario_patch (over case1): neighbours: expected" -- "$bin" train --neighbours 17 --out "$tmp/x"
+expect 2 "--arrival-scales: arrival_scales: expected comma-separated numbers in (0, 100], got \"fast\"" -- "$bin" train --arrival-scales 1,fast --out "$tmp/x"
 echo '{"arrival_scales": "1,-2"}' > "$tmp/scales.json"
 expect 2 "$tmp/scales.json: arrival_scales: expected comma-separated numbers in (0, 100], got \"-2\"" -- "$bin" train --config "$tmp/scales.json" --out "$tmp/x"
 "$bin" train --scenario case2 --envs 16 --iterations 1 --arrival-scales 1,0.5 --out "$tmp/scaled" > "$tmp/scaled.log" \
@@ -122,7 +122,7 @@ head -1 "$tmp/att_pol.csv" | grep -q ",in_45,p_0," || { echo "FAIL: the attentio
   || { echo "FAIL: capacity of an attention policy"; fail=1; }
 # the timing observation: named in the banner; sim flies the policy with it (block 0's last input,
 # in_13, is the paper's constant 0.15 or padding 0 otherwise)
-expect 2 "--observation" -- "$bin" train --observation eta --out "$tmp/x"
+expect 2 "scenario_patch (over case1): observation: expected \"paper\" or \"timing\", got \"eta\"" -- "$bin" train --observation eta --out "$tmp/x"
 "$bin" train --preset mlp --scenario case2 --envs 16 --iterations 1 --observation timing --out "$tmp/tim" > "$tmp/tim.log" \
   || { echo "FAIL: training with the timing observation"; fail=1; }
 grep -q "3 neighbours, timing observation" "$tmp/tim.log" || { echo "FAIL: the banner names the observation"; fail=1; }
@@ -132,10 +132,26 @@ awk -F, 'NR > 1 && $18 != 0 && $18 != 0.15 { n++ } END { exit !(n > 0) }' "$tmp/
   || { echo "FAIL: sim did not observe with the policy's timing observation"; fail=1; }
 # --select: a bad value is refused; the choice is kept in the run's config
 expect 2 "--select" -- "$bin" train --select best --out "$tmp/x"
-expect 2 "reward_los_nm: expected at most case2's reward.outer_nm (10 nm), got 11" -- "$bin" train --scenario case2 --reward-los-nm 11 --out "$tmp/los"
+expect 2 "scenario_patch (over case2): reward.outer_nm: expected" -- "$bin" train --scenario case2 --reward-los-nm 11 --out "$tmp/los"
 [ -e "$tmp/los" ] && { echo "FAIL: a refused training left its run directory behind"; fail=1; }
-printf '{"reward_los_nm": 2000}' > "$tmp/los.json"
-expect 2 "$tmp/los.json: reward_los_nm: expected 0 (the scenario's) to 1000, got 2000" -- "$bin" train --config "$tmp/los.json" --out "$tmp/x"
+printf '{"scenario_patch": {"reward": {"los_nm": 2000}}}' > "$tmp/los.json"
+expect 2 "scenario_patch (over case1): reward.los_nm: expected" -- "$bin" train --config "$tmp/los.json" --out "$tmp/x"
+printf '{"scenario_patch": 4}' > "$tmp/los.json"
+expect 2 "$tmp/los.json: scenario_patch: expected a JSON object, got 4" -- "$bin" train --config "$tmp/los.json" --out "$tmp/x"
+# a pre-issue-27 file: its overrides land in the patch (0 = the scenario's: the preset's key removed)
+printf '{"reward_los_nm": 4, "neighbours": 0}' > "$tmp/old.json"
+"$bin" train --config "$tmp/old.json" --dry-run | python3 -c "import json,sys; c=json.load(sys.stdin); assert c['scenario_patch']['reward'] == {'delay_per_s': 0.001, 'los_nm': 4} and 'neighbours' not in c['scenario_patch'], c" \
+  || { echo "FAIL: an old config's override did not land in the patch"; fail=1; }
+# every setting has a flag, listed in --help with its help text
+"$bin" train --help > "$tmp/train_help.txt"
+for key in $("$bin" train --dry-run | python3 -c "import json,sys; print(' '.join(json.load(sys.stdin)))"); do
+  grep -qE -- "--${key//_/-}[ ,]" "$tmp/train_help.txt" || { echo "FAIL: train --help lacks --${key//_/-}"; fail=1; }
+done
+"$bin" train --dry-run --max-grad-norm 2 --normalize-adv false --scenario-patch '{"aircraft_per_episode": 20}' --set scenario_patch.reward.los_nm=4 \
+  | python3 -c "import json,sys; c=json.load(sys.stdin); assert c['max_grad_norm'] == 2 and c['normalize_adv'] is False and c['scenario_patch']['aircraft_per_episode'] == 20 and c['scenario_patch']['reward']['los_nm'] == 4, c" \
+  || { echo "FAIL: the generated flags"; fail=1; }
+expect 2 "--seed: At Most 1 required but received 2" -- "$bin" train --seed 1 --seed 2 --dry-run
+"$bin" train --scenario case1 --scenario case2 --dry-run | grep -q '"scenario": "case1,case2"' || { echo "FAIL: --scenario repeated"; fail=1; }
 "$bin" train --scenario case2 --arrival-scales 1,0.5 --select worst --envs 16 --iterations 1 --out "$tmp/sel" > /dev/null \
   || { echo "FAIL: training with --select worst"; fail=1; }
 grep -q '"select": "worst"' "$tmp/sel/config.json" || { echo "FAIL: config.json keeps select"; fail=1; }
@@ -261,7 +277,7 @@ cmp -s "$tmp/u1.csv" "$tmp/u2.csv" || { echo "FAIL: uncertain world: same seed, 
 expect 0 "world: uncertainty {" -- "$bin" capacity --scenario case2 --baseline hold --scales 1 --episodes 4 --uncertainty realistic
 
 # a training config's seed is the seed trained (a --seed flag given overrides it)
-printf '{"seed": 5, "envs": 16, "iterations": 1, "eval_every": 1, "eval_episodes": 4, "confirm_episodes": 0}' > "$tmp/seed5.json"
+printf '{"seed": 5, "envs": 16, "iterations": 1, "select_every": 1, "select_episodes": 4, "confirm_episodes": 0}' > "$tmp/seed5.json"
 "$bin" train --scenario case2 --config "$tmp/seed5.json" --out "$tmp/seed5" > /dev/null 2>&1 || { echo "FAIL: train seed 5"; fail=1; }
 grep -q '"seed": 5' "$tmp/seed5/config.json" || { echo "FAIL: a config with seed 5 did not train seed 5"; fail=1; }
 "$bin" train --scenario case2 --config "$tmp/seed5.json" --seed 6 --out "$tmp/seed6" > /dev/null 2>&1 || { echo "FAIL: train seed 6"; fail=1; }
@@ -308,23 +324,23 @@ python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert not j['compl
 expect 0 "shield interventions" -- "$bin" sim --scenario case1 --policy rule --envs 4 --episodes 1 --shield rule
 
 # precedence: preset < experiment file < --set < flags; unknown keys refused naming them; both limits kept
-printf '{"preset": "timing", "envs": 16, "iterations": 1, "eval_every": 1, "eval_episodes": 4, "confirm_episodes": 0}' > "$tmp/exp.json"
+printf '{"preset": "timing", "envs": 16, "iterations": 1, "select_every": 1, "select_episodes": 4, "confirm_episodes": 0}' > "$tmp/exp.json"
 "$bin" train --scenario case2 --experiment "$tmp/exp.json" --set envs=32 --set encoder=paper --out "$tmp/exp1" > /dev/null 2>&1 \
   || { echo "FAIL: train --experiment --set"; fail=1; }
 python3 - "$tmp/exp1/config.json" "$tmp/exp1/version.txt" <<'PY' || { echo "FAIL: experiment precedence"; fail=1; }
 import json, sys
 c = json.load(open(sys.argv[1]))
 # the file's preset (timing) set observation and precision; --set overrode envs and the encoder
-assert c["preset"] == "timing" and c["observation"] == "timing" and c["neighbours"] == 8, c
+assert c["preset"] == "timing" and c["scenario_patch"]["observation"] == "timing" and c["scenario_patch"]["neighbours"] == 8, c
 assert c["envs"] == 32 and c["encoder"] == "paper", c
 assert c["iterations"] == 1 and c["max_minutes"] == 15, c  # the file gave iterations, the preset's clock stays
 assert open(sys.argv[2]).read().strip() != ""
 PY
 "$bin" train --scenario case2 --experiment "$tmp/exp.json" --set envs=32 --envs 48 --preset mlp --out "$tmp/exp2" > /dev/null 2>&1 \
   || { echo "FAIL: train flags over --set"; fail=1; }
-python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['envs'] == 48 and c['preset'] == 'mlp' and c['observation'] == '', c" \
+python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['envs'] == 48 and c['preset'] == 'mlp' and c['scenario_patch'] == {}, c" \
   "$tmp/exp2/config.json" || { echo "FAIL: a flag given must override --set and the file's preset"; fail=1; }
-"$bin" train --scenario case2 --envs 16 --iterations 1 --set eval_every=1 --set eval_episodes=4 --set confirm_episodes=0 --out "$tmp/exp3" > /dev/null 2>&1 \
+"$bin" train --scenario case2 --envs 16 --iterations 1 --set select_every=1 --set select_episodes=4 --set confirm_episodes=0 --out "$tmp/exp3" > /dev/null 2>&1 \
   || { echo "FAIL: train --iterations alone"; fail=1; }
 python3 -c "import json,sys; c=json.load(open(sys.argv[1])); assert c['iterations'] == 1 and c['max_minutes'] == 0, c" \
   "$tmp/exp3/config.json" || { echo "FAIL: --iterations alone must lift the preset's clock"; fail=1; }

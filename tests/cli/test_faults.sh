@@ -16,7 +16,7 @@ no_temporaries() {  # no_temporaries DIR WHAT
   if ls -A "$1" | grep -q '\.tmp\.'; then echo "FAIL: $2: a temporary file was left in $1: $(ls -A "$1")"; fail=1; fi
 }
 
-echo '{"save_every": 1, "eval_every": 1, "eval_episodes": 2, "confirm_episodes": 0}' > "$tmp/cfg.json"
+echo '{"save_every": 1, "select_every": 1, "select_episodes": 2, "confirm_episodes": 0}' > "$tmp/cfg.json"
 "$bin" train --preset mlp --scenario case2 --envs 8 --iterations 2 --config "$tmp/cfg.json" --out "$tmp/run" > /dev/null \
   || { echo "FAIL: training the checkpoint the faults use"; exit 1; }
 ck="$tmp/run/ckpt_last.bin"

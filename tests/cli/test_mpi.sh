@@ -12,8 +12,8 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as r
 # loopback only; a container has no high-speed network to probe
 export OMPI_MCA_btl=self,vader,tcp OMPI_MCA_btl_tcp_if_include=lo OMPI_MCA_oob_tcp_if_include=lo
 M=(mpirun --oversubscribe --bind-to none -np 2)
-echo '{"horizon": 32, "eval_every": 3, "eval_episodes": 32, "confirm_episodes": 32}' >"$d/c.json"
-echo '{"horizon": 32, "eval_every": 1000, "save_every": 1}' >"$d/every.json"
+echo '{"horizon": 32, "select_every": 3, "select_episodes": 32, "confirm_episodes": 32}' >"$d/c.json"
+echo '{"horizon": 32, "select_every": 1000, "save_every": 1}' >"$d/every.json"
 T=(train --scenario case2 --envs 48 --seed 5 --config "$d/c.json")
 # the weights, as exported (no run metadata), and the logged columns that are not clocks
 weights() { "$B" export "$1/ckpt_last.bin" -o "$1/w.safetensors" >/dev/null && md5sum <"$1/w.safetensors"; }

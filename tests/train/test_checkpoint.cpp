@@ -33,8 +33,8 @@ train::TrainConfig small_config(int64_t iterations) {
   c.horizon = 16;
   c.iterations = iterations;
   c.threads = 2;
-  c.eval_every = 2;
-  c.eval_episodes = 4;
+  c.select_every = 2;
+  c.select_episodes = 4;
   c.save_every = 1;
   c.update.minibatch = 512;
   c.param_ema = 0.9f;
@@ -199,7 +199,7 @@ TEST_CASE("several sectors and a generated family: one policy, every sector's si
 TEST_CASE("arrival scales: every sector at every traffic density, named after its multiplier") {
   train::TrainConfig c;
   c.scenario = "case1,case2";
-  c.reward_delay_per_s = 0.001;
+  c.scenario_patch["reward"] = {{"delay_per_s", 0.001}};
   c.arrival_scales = "0.5,1,0.5";  // sorted lightest first, the repeat dropped
   std::vector<core::Scenario> s = train::training_scenarios(c, 0);
   REQUIRE(s.size() == 4);
@@ -212,16 +212,16 @@ TEST_CASE("arrival scales: every sector at every traffic density, named after it
   CHECK(core::arrivals_per_hour(s[2]) == doctest::Approx(24.0));
   CHECK(s[3].reward_delay_per_s == 0.001);  // the config applies to the scaled copies too
   CHECK(s[3].reward_los_nm == 3.0);
-  c.reward_los_nm = 4;  // a training buffer: the reward's LOS distance moves, the separation does not
+  c.scenario_patch["reward"]["los_nm"] = 4;  // a training buffer: the reward's LOS distance moves, the separation does not
   s = train::training_scenarios(c, 0);
   for (const core::Scenario& x : s) {
     CHECK(x.reward_los_nm == 4.0);
     CHECK(x.separation_nm == 3.0);
   }
-  c.reward_los_nm = 11;
-  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), "reward_los_nm: expected at most case1's reward.outer_nm (10 nm), got 11",
+  c.scenario_patch["reward"]["los_nm"] = 11;
+  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), doctest::Contains("scenario_patch (over case1): reward.outer_nm"),
                        core::InputError);
-  c.reward_los_nm = 0;
+  c.scenario_patch = nlohmann::json::object();
   c.arrival_scales = "1,0";
   CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), "arrival_scales: expected comma-separated numbers in (0, 100], got \"0\"",
                        core::InputError);
@@ -284,10 +284,10 @@ TEST_CASE("the best checkpoint's score is over the screening and the confirmatio
   // the selection function the trainer uses gives the saved score for this policy
   train::SelectionScore sel = train::selection_score(sec, *lp.policy, cfg, -1e300);
   CHECK(sel.confirmed);
-  CHECK(sel.episodes == cfg.eval_episodes + cfg.confirm_episodes);
+  CHECK(sel.episodes == cfg.select_episodes + cfg.confirm_episodes);
   CHECK(sel.score == saved);
   // and that score is the one of the screening and confirmation episodes together, recomputed here
-  auto eps = train::evaluate_policy(sec, *lp.policy, cfg.eval_episodes, cfg.seed + train::kScreenSeed, true, 2);
+  auto eps = train::evaluate_policy(sec, *lp.policy, cfg.select_episodes, cfg.seed + train::kScreenSeed, true, 2);
   auto more = train::evaluate_policy(sec, *lp.policy, cfg.confirm_episodes, cfg.seed + train::kConfirmSeed, true, 2);
   eps.insert(eps.end(), more.begin(), more.end());
   double goals = 0, delay = 0;
@@ -300,8 +300,8 @@ TEST_CASE("the best checkpoint's score is over the screening and the confirmatio
   CHECK(saved == doctest::Approx(goals - 1e-4 * std::max(0.0, delay)).epsilon(1e-12));
   // and it differs from the screening score alone (a short training still loses aircraft)
   double screen = 0;
-  for (int k = 0; k < cfg.eval_episodes; ++k) screen += eps[k].m.goals;
-  CHECK(screen / cfg.eval_episodes != doctest::Approx(goals));
+  for (int k = 0; k < cfg.select_episodes; ++k) screen += eps[k].m.goals;
+  CHECK(screen / cfg.select_episodes != doctest::Approx(goals));
   fs::remove_all(d);
 }
 
@@ -317,7 +317,7 @@ TEST_CASE("select worst scores several sectors by the lowest-scoring one, select
   // one sector on its own, with the episodes each of the two gets: max(16, n / 2)
   auto alone = [&](const core::Sector& s) {
     auto c = cfg;
-    c.eval_episodes = std::max(16, cfg.eval_episodes / 2), c.confirm_episodes = std::max(16, cfg.confirm_episodes / 2);
+    c.select_episodes = std::max(16, cfg.select_episodes / 2), c.confirm_episodes = std::max(16, cfg.confirm_episodes / 2);
     return train::selection_score(s, *lp.policy, c, -1e300);
   };
   train::SelectionScore a = alone(easy), b = alone(dense);
@@ -425,7 +425,7 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
   auto config = [](int threads) {
     auto c = small_config(2);
     c.encoder = "attention";
-    c.neighbours = 6;
+    c.scenario_patch["neighbours"] = 6;
     c.heads = 2;
     c.head_dim = 8;
     c.enc_dim = 16;
@@ -513,7 +513,7 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
 
 TEST_CASE("timing observation: the checkpoint and the export record it, evaluation observes with it, init refuses a mix") {
   auto c = small_config(2);
-  c.observation = "timing";
+  c.scenario_patch["observation"] = "timing";
   std::string a = tmpdir("tim1");
   REQUIRE(train::run_training(c, a, false, true).exit_code == 0);
   auto ck = train::load_checkpoint(a + "/ckpt_last.bin");
@@ -536,29 +536,85 @@ TEST_CASE("timing observation: the checkpoint and the export record it, evaluati
   CHECK(msg.find("(timing observation)") != std::string::npos);
   CHECK(msg.find("(paper observation)") != std::string::npos);
 
-  // a bad value names the field
+  // a bad value names the patch and the field
   train::TrainConfig bad = train::preset_config("mlp");
-  CHECK_THROWS_WITH_AS(train::apply_config(bad, nlohmann::json{{"observation", "eta"}}, "cfg.json"),
-                       doctest::Contains("cfg.json: observation: expected paper or timing, got \"eta\""), core::InputError);
+  train::apply_config(bad, nlohmann::json{{"observation", "eta"}}, "cfg.json");  // a pre-issue-27 key: into the patch
+  CHECK(bad.scenario_patch == nlohmann::json{{"observation", "eta"}});
+  CHECK_THROWS_WITH_AS(train::training_scenarios(bad, 0),
+                       doctest::Contains("scenario_patch (over case1): observation: expected \"paper\" or \"timing\", got \"eta\""),
+                       core::InputError);
   fs::remove_all(a);
 }
 
-TEST_CASE("the default preset is the timing configuration: the mlp preset plus the issue-11 configuration") {
+TEST_CASE("presets are the experiment files: default = timing = the mlp preset plus attention, the timing patch, bf16") {
   train::TrainConfig d = train::preset_config("mlp"), t = train::preset_config("timing");
   train::TrainConfig def = train::preset_config("default");
   CHECK(def.preset == "default");
   def.preset = "timing";
   CHECK(train::config_to_json(def) == train::config_to_json(t));
+  CHECK(train::config_to_json(d) == train::config_to_json(train::TrainConfig{}));  // mlp: the struct's defaults
   CHECK(d.encoder == "paper");
-  CHECK(d.observation.empty());
+  CHECK(d.scenario_patch.empty());
   CHECK(t.preset == "timing");
   CHECK(t.encoder == "attention");
-  CHECK(t.neighbours == 8);
-  CHECK(t.observation == "timing");
-  CHECK(t.reward_delay_per_s == 0.001);
+  CHECK(t.scenario_patch == nlohmann::json::parse(R"({"neighbours": 8, "observation": "timing", "reward": {"delay_per_s": 0.001}})"));
   CHECK(t.precision == "bf16");
   CHECK(t.lr == d.lr);
   CHECK(t.envs == d.envs);
+  train::TrainConfig p = train::preset_config("paper");
+  CHECK(p.envs == 5);
+  CHECK(p.horizon == 400);
+  CHECK(p.update.lambda == 1.0f);
+  CHECK(p.lr == 1e-4f);
+  CHECK(p.param_ema == 0.0f);
+  CHECK(p.encoder == "paper");
+  // what the sectors train on: the patch over the scenario
+  core::Scenario s = train::training_scenarios(t, 0)[0];
+  CHECK(s.neighbours == 8);
+  CHECK(s.observation == core::Observation::kTiming);
+  CHECK(s.reward_delay_per_s == 0.001);
   CHECK_THROWS_WITH_AS(train::preset_config("fastest"), "--preset: unknown preset \"fastest\" (expected default, timing, mlp or paper)",
                        core::InputError);
+}
+
+TEST_CASE("settings: the patch merges, 0 means 0, --set reaches one key of it, old files read in today's terms") {
+  train::TrainConfig c = train::preset_config("default");
+  // a file's patch merges into the preset's; null removes a key; 0 is a value like any other
+  train::apply_config(c, nlohmann::json::parse(R"({"scenario_patch": {"reward": {"delay_per_s": 0, "los_nm": 4}, "neighbours": null}})"),
+                      "exp.json");
+  CHECK(c.scenario_patch ==
+        nlohmann::json::parse(R"({"observation": "timing", "reward": {"delay_per_s": 0, "los_nm": 4}})"));
+  core::Scenario s = train::training_scenarios(c, 0)[0];
+  CHECK(s.reward_delay_per_s == 0);
+  CHECK(s.reward_los_nm == 4);
+  CHECK(s.neighbours == 3);  // case1's own
+  train::apply_setting(c, "scenario_patch.reward.los_nm", "5", "--set scenario_patch.reward.los_nm");
+  CHECK(c.scenario_patch["reward"]["los_nm"] == 5);
+  CHECK(c.scenario_patch["reward"]["delay_per_s"] == 0);
+  // a number-looking value of a string key stays a string; a bad one names the flag and the key
+  train::apply_setting(c, "init", "7", "--init");
+  CHECK(c.init == "7");
+  CHECK_THROWS_WITH_AS(train::apply_setting(c, "envs", "-4", "--envs"), "--envs: envs: expected a non-negative number, got -4",
+                       core::InputError);
+  CHECK_THROWS_WITH_AS(train::apply_setting(c, "envz", "4", "--set envz"), "--set envz: envz: unknown field", core::InputError);
+  CHECK_THROWS_WITH_AS(train::apply_setting(c, "scenario_patch", "3", "--scenario-patch"),
+                       "--scenario-patch: scenario_patch: expected a JSON object, got 3", core::InputError);
+  // a patch the scenario refuses names the patch, the sector and the field
+  train::TrainConfig far = train::preset_config("mlp");
+  far.scenario_patch["reward"] = {{"los_nm", 12}};
+  CHECK_THROWS_WITH_AS(train::training_scenarios(far, 0), doctest::Contains("scenario_patch (over case1): reward.outer_nm"),
+                       core::InputError);
+  // RUN/config.json of a run before issue 27: the selection keys renamed, the overrides (0 = the
+  // scenario's) into the patch
+  train::TrainConfig old;
+  train::apply_config(old, nlohmann::json::parse(R"({"eval_every": 7, "eval_episodes": 33, "reward_delay_per_s": 0.001,
+      "reward_los_nm": 0, "neighbours": 8, "observation": "", "reward_fuel_per_kg": 0, "reward_per_advisory": 0})"), "old.json");
+  CHECK(old.select_every == 7);
+  CHECK(old.select_episodes == 33);
+  CHECK(old.eval_episodes == 0);
+  CHECK(old.scenario_patch == nlohmann::json::parse(R"({"neighbours": 8, "reward": {"delay_per_s": 0.001}})"));
+  // the saved form reads back to the same settings
+  train::TrainConfig back;
+  train::apply_config(back, train::config_to_json(c), "config.json");
+  CHECK(train::config_to_json(back) == train::config_to_json(c));
 }

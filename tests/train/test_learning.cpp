@@ -15,8 +15,8 @@ TEST_CASE("a short case2 training improves mean goals over the untrained policy"
   c.scenario = "case2";
   c.iterations = 40;
   c.threads = 2;
-  c.eval_every = 40;
-  c.eval_episodes = 32;
+  c.select_every = 40;
+  c.select_episodes = 32;
   train::TrainResult r = train::run_training(c, d, false, true);
   REQUIRE(r.exit_code == 0);
   core::Sector sec = core::build_sector(core::load_scenario("case2"));

@@ -95,7 +95,11 @@ struct Sector {
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
   int n_obs = 0;                         // observation width: 6 + 8 * neighbours
   static constexpr int kOwnFeatures = 6;
+  // own features I, in order: to exit, speed, acceleration, to the next conflict point, route code, half LOS
+  enum OwnFeature { kToExit, kSpeed, kAccel, kToConflict, kRouteCode, kHalfLos };
+  // a neighbour block: distance, the pair's separation, then the neighbour's own features I
   static constexpr int kNeighbourFeatures = 8;
+  enum NeighbourFeature { kNbDistance, kNbSeparation, kNbOwn };
   static constexpr int kMaxNeighbours = 16;  // N observed (scenario "neighbours", at most)
   // observation scales (README, "Observation")
   static constexpr double kDistScaleNm = 20;  // neighbour distance: min(d / 20, 2) - 1

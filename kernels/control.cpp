@@ -16,26 +16,21 @@ Baseline parse_baseline(const std::string& name) {
   throw core::InputError("unknown baseline \"" + name + "\" (expected hold, random or rule)");
 }
 
-const char* baseline_name(Baseline b) {
-  switch (b) {
-    case Baseline::kHold: return "hold";
-    case Baseline::kRandom: return "random";
-    case Baseline::kRule: return "rule";
-  }
-  return "?";
-}
-
 void random_actions(const BatchState& b, const Sector& sec, int32_t* actions) {
+  // one Philox draw (4 words) gives 80 actions: a 32-bit word holds 20 base-3 digits (3^20 < 2^32);
+  // a step's draws are counted from step x 64 (1024 slots need 13)
+  constexpr int kActions = 3, kDigitsPerWord = 20, kPerDraw = 4 * kDigitsPerWord;
   for (int e = 0; e < b.n_env_pad; ++e) {
     uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
     core::Philox4x32 bits{};
     for (int s = 0; s < b.n_slot; ++s) {
-      if (s % 80 == 0) {
-        bits = core::draw_bits({b.seed, core::Stream::kRandomPolicy}, b.key(e), uint32_t(b.episode[e]), step * 64 + s / 80);
+      if (s % kPerDraw == 0) {
+        bits = core::draw_bits({b.seed, core::Stream::kRandomPolicy}, b.key(e), uint32_t(b.episode[e]),
+                               step * 64 + s / kPerDraw);
       }
-      uint32_t& w = bits[(s % 80) / 20];
-      actions[b.slot_index(s, e)] = int32_t(w % 3);
-      w /= 3;
+      uint32_t& w = bits[(s % kPerDraw) / kDigitsPerWord];
+      actions[b.slot_index(s, e)] = int32_t(w % kActions);
+      w /= kActions;
     }
   }
 }

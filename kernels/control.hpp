@@ -17,7 +17,6 @@ enum class Action : int32_t { kSlow = 0, kHold = 1, kFast = 2 };
 
 enum class Baseline { kHold, kRandom, kRule };
 Baseline parse_baseline(const std::string& name);  // "hold" | "random" | "rule"; throws core::InputError
-const char* baseline_name(Baseline b);
 
 struct RuleParams {
   // the gap the rule keeps: the pair's minimum + margin_nm x (that minimum / 3 nm), so 5 nm for

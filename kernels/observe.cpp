@@ -76,12 +76,12 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         for (int k = int(g.f_cp_along.size()) - 1; k >= 0; --k) {
           next = select(along < T(g.f_cp_along[k]), T(g.f_cp_along[k]), next);
         }
-        f[0] = (T(g.f_length) - along) * inv_len;
-        f[1] = (tas - T(mid)) * T(inv_half);
-        f[2] = ld<T>(b.accel, i) * inv_amax;
-        f[3] = select(next == inf, one, (next - along) * inv_len);
-        f[4] = T(g.f_code);
-        f[5] = mixed ? ld<T>(b.k_sep, i) * half_per_nm : half_sep;
+        f[Sector::kToExit] = (T(g.f_length) - along) * inv_len;
+        f[Sector::kSpeed] = (tas - T(mid)) * T(inv_half);
+        f[Sector::kAccel] = ld<T>(b.accel, i) * inv_amax;
+        f[Sector::kToConflict] = select(next == inf, one, (next - along) * inv_len);
+        f[Sector::kRouteCode] = T(g.f_code);
+        f[Sector::kHalfLos] = mixed ? ld<T>(b.k_sep, i) * half_per_nm : half_sep;
       };
       T f[Sector::kOwnFeatures], q[Sector::kOwnFeatures];
       features(ld<T>(own_along, i), ld<T>(own_tas, i), f);
@@ -182,20 +182,20 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         auto valid = mask_and(own_active, nd[k] < inf);
         std::size_t base = std::size_t(Sector::kOwnFeatures + Sector::kNeighbourFeatures * k) * SP + io;
         T dfeat = vmin(vsqrt(nd[k]) * inv_dist, two) - one;
-        st<T>(b.obs, base, select(valid, dfeat, zero));
+        st<T>(b.obs, base + Sector::kNbDistance * SP, select(valid, dfeat, zero));
         T slot = select(valid, nj[k], T(-1.0f));
         T sep_k = sep_feat;
         if (mixed) {
           T kj = gather_slot(b.kind.data(), slot, P, e);
           sep_k = gather_table(sec.pair_sep_feat.data(), ld<T>(b.kind, io) * n_kind + kj);
         }
-        st<T>(b.obs, base + SP, select(valid, sep_k, zero));
+        st<T>(b.obs, base + Sector::kNbSeparation * SP, select(valid, sep_k, zero));
         for (int f = 0; f < Sector::kOwnFeatures; ++f) {
-          st<T>(b.obs, base + (2 + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
+          st<T>(b.obs, base + (Sector::kNbOwn + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
         }
         if (timing) {  // in place of the neighbour's distance to its next conflict point and half LOS
-          st<T>(b.obs, base + (2 + 3) * SP, select(valid, nt[k], zero));
-          st<T>(b.obs, base + (2 + 5) * SP, select(valid, ng[k], zero));
+          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kToConflict) * SP, select(valid, nt[k], zero));
+          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kHalfLos) * SP, select(valid, ng[k], zero));
         }
         st<T>(b.nb_mask, k * SP + io, select(valid, one, zero));
       }

@@ -50,13 +50,11 @@ inline double select(bool m, double a, double b) { return m ? a : b; }
 inline bool any(bool m) { return m; }
 inline bool mask_and(bool a, bool b) { return a && b; }
 inline bool mask_or(bool a, bool b) { return a || b; }
-inline bool mask_not(bool a) { return !a; }
 #ifndef AIRLANE_NO_SIMD
 inline VF select(VM m, VF a, VF b) { return xsimd::select(m, a, b); }
 inline bool any(VM m) { return xsimd::any(m); }
 inline VM mask_and(VM a, VM b) { return a & b; }
 inline VM mask_or(VM a, VM b) { return a | b; }
-inline VM mask_not(VM a) { return !a; }
 #endif
 
 // min/max as a compare and a select, identical in both variants (no NaN-handling differences)

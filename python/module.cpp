@@ -249,7 +249,7 @@ class VecEnv {
 class PyPolicy {
  public:
   PyPolicy(const std::string& path, const std::string& precision, int threads)
-      : lp_(train::load_policy(path, threads, train::parse_net_impl(precision))) {}
+      : lp_(train::load_policy(path, threads, train::runnable(train::parse_net_impl(precision)))) {}
   int obs_dim() const { return lp_.policy->shape().inputs(); }
   std::string precision() const { return train::net_impl_name(lp_.policy->impl()); }
   std::string scenario_json() const { return lp_.scenario_json; }

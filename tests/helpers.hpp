@@ -15,6 +15,21 @@
 
 namespace airlane::test {
 
+// under a sanitizer (ASan, TSan) the long randomised checks fly a quarter of their seeds: that build
+// looks for memory errors and races, which the first seeds find as well as the last
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+#else
+inline constexpr bool kSanitized = false;
+#endif
+inline int sanitized_seeds(int seeds) { return kSanitized ? (seeds + 3) / 4 : seeds; }
+
 // routes given as waypoint lists; every route spawns one aircraft at t = 0 and then none for a
 // long time, so a test owns the traffic
 inline core::Scenario make_scenario(const std::vector<std::vector<core::Point>>& routes, int aircraft = -1,

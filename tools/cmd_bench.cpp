@@ -152,8 +152,7 @@ void add_bench(CLI::App& app) {
         // the configuration's own network (the keys above are the paper MLP's)
         core::Sector csec = core::build_sector(train::training_scenarios(run_cfg, 0)[0]);
         train::NetShape shape = train::shape_for(csec, run_cfg);
-        train::NetImpl impl = train::parse_net_impl(run_cfg.precision);
-        if (impl == train::NetImpl::kBf16 && !train::cpu_has_bf16()) impl = train::NetImpl::kFp32;
+        train::NetImpl impl = train::runnable(train::parse_net_impl(run_cfg.precision));
         bench::LearnerRates lr = bench::measure_learner(shape, o->batch, o->threads, o->seed, impl);
         j["config"] = {{"preset", run_cfg.preset}, {"encoder", run_cfg.encoder}, {"precision", train::net_impl_name(impl)},
                        {"observation", core::observation_name(csec.scenario.observation)}, {"neighbours", csec.scenario.neighbours},

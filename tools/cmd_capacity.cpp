@@ -48,7 +48,7 @@ double capacity_of(const std::vector<Point>& pts) {
 
 Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
   core::Scenario sc = core::scale_arrivals(base, scale);
-  PointStats p = measure_point(controller, sc, o.episodes, o.seed, o.threads, train::parse_net_impl(o.precision));
+  PointStats p = measure_point(controller, sc, o.episodes, o.seed, o.threads, train::runnable(train::parse_net_impl(o.precision, "--precision")));
   return {scale, core::arrivals_per_hour(sc), p};
 }
 

@@ -104,7 +104,7 @@ void add_eval(CLI::App& app) {
                 "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
       ->check(CLI::Range(1, 10000));
   c->callback([o] {
-    auto lp = train::load_policy(o->policy, o->threads, train::parse_net_impl(o->precision));
+    auto lp = train::load_policy(o->policy, o->threads, train::runnable(train::parse_net_impl(o->precision, "--precision")));
     if (o->generated > 0) {
       eval_generated(*lp.policy, o->generated, o->episodes, o->seed, o->threads, o->json);
       return;
@@ -120,7 +120,7 @@ void add_eval(CLI::App& app) {
     std::vector<ControllerResult> res = {
         {"learned (" + mode + ")", train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};
     if (!o->shield.empty()) {
-      auto [ssec, sctl] = make_flight(o->policy, sc, !o->sample, o->seed, train::parse_net_impl(o->precision), o->shield);
+      auto [ssec, sctl] = make_flight(o->policy, sc, !o->sample, o->seed, train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
       kernels::RunOptions ro;
       ro.envs = o->episodes;
       ro.episodes = 1;

@@ -98,7 +98,7 @@ void add_robustness(CLI::App& app) {
       worlds.emplace_back();
       for (const auto& v : sw.values) worlds.back().push_back(core::set_uncertainty(base, sw.key, v, "--sweep " + sw.key));
     }
-    const train::NetImpl impl = train::parse_net_impl(o->precision);
+    const train::NetImpl impl = train::runnable(train::parse_net_impl(o->precision, "--precision"));
     std::vector<Row> rows;
     for (const auto& name : controllers) {
       for (std::size_t f = 0; f < sweeps.size(); ++f) {

@@ -197,7 +197,7 @@ void add_safety(CLI::App& app) {
           fmt::format("--nmac-nm: expected 0 to the separation minimum ({} nm), got {}", sc.separation_nm, o->nmac_nm));
     }
     std::string name = !o->policy.empty() ? o->policy : (o->baseline.empty() ? "rule" : o->baseline);
-    auto [sec, ctl] = make_flight(name, sc, true, o->seed, train::parse_net_impl(o->precision), o->shield);
+    auto [sec, ctl] = make_flight(name, sc, true, o->seed, train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
     if (!o->shield.empty()) name += " + shield " + o->shield;
     sec.watch_nm = sec.scenario.separation_nm + 2.0;  // pairs within the separation + 2 nm are watched
     sec.nmac_nm = o->nmac_nm;

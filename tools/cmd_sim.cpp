@@ -34,7 +34,7 @@ void add_sim(CLI::App& app) {
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
     auto [sec, ctl] = make_flight(o->policy, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed,
-                                  train::parse_net_impl(o->precision), o->shield);
+                                  train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
     kernels::RunOptions ro;
     ro.envs = o->envs;
     ro.episodes = o->episodes;

@@ -152,9 +152,7 @@ void apply_config(TrainConfig& c, const json& given, const std::string& source) 
     throw core::InputError(source +
                            ": envs, horizon, epochs, minibatch, select_episodes, select_every, save_every: expected at least 1");
   }
-  if (c.precision != "fp32" && c.precision != "bf16" && c.precision != "eigen") {
-    throw core::InputError(fmt::format("{}: precision: expected fp32, bf16 or eigen, got \"{}\"", source, c.precision));
-  }
+  parse_net_impl(c.precision, source + ": precision");
   if (c.select != "mean" && c.select != "worst") {
     throw core::InputError(fmt::format("{}: select: expected mean or worst, got \"{}\"", source, c.select));
   }

@@ -19,8 +19,6 @@
 namespace airlane::train {
 
 enum class Precision { kFp32, kBf16 };
-Precision parse_precision(const std::string& name);  // "fp32" | "bf16"; throws core::InputError
-const char* precision_name(Precision p);
 // whether this CPU has native bf16 dot products (AVX512_BF16); oneDNN emulates them otherwise
 bool cpu_has_bf16();
 

@@ -170,6 +170,4 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
   return out;
 }
 
-SafetensorsPolicy load_safetensors(const std::string& path) { return parse_safetensors(core::read_file(path), path); }
-
 }  // namespace airlane::train

@@ -20,6 +20,5 @@ struct SafetensorsPolicy {
 };
 // throws core::InputError naming `path` and what is wrong (header, a tensor, a value)
 SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string& path);
-SafetensorsPolicy load_safetensors(const std::string& path);
 
 }  // namespace airlane::train

@@ -10,14 +10,17 @@
 
 namespace airlane::train {
 
-NetImpl parse_net_impl(const std::string& name) {
+NetImpl parse_net_impl(const std::string& name, const std::string& field) {
   if (name == "eigen") return NetImpl::kEigen;
-  if (parse_precision(name) == Precision::kFp32) return NetImpl::kFp32;
-  if (!cpu_has_bf16()) {
-    std::fprintf(stderr, "note: this CPU has no AVX512_BF16; running fp32 instead of bf16\n");
-    return NetImpl::kFp32;
-  }
-  return NetImpl::kBf16;
+  if (name == "fp32") return NetImpl::kFp32;
+  if (name == "bf16") return NetImpl::kBf16;
+  throw core::InputError(field + ": expected fp32, bf16 or eigen, got \"" + name + "\"");
+}
+
+NetImpl runnable(NetImpl i) {
+  if (i != NetImpl::kBf16 || cpu_has_bf16()) return i;
+  std::fprintf(stderr, "note: this CPU has no AVX512_BF16; running fp32 instead of bf16\n");
+  return NetImpl::kFp32;
 }
 
 const char* net_impl_name(NetImpl i) {

@@ -16,7 +16,10 @@ inline constexpr int kChunk = kDnnlRows;  // rows per network call: activations 
 // what runs the network's products: oneDNN in fp32 (the default) or bf16, or the Eigen reference
 enum class NetImpl { kFp32, kBf16, kEigen };
 // "fp32" | "bf16" | "eigen"; bf16 on a CPU without AVX512_BF16 runs fp32 (with a note on stderr)
-NetImpl parse_net_impl(const std::string& name);
+// "fp32" | "bf16" | "eigen"; throws core::InputError naming `field`
+NetImpl parse_net_impl(const std::string& name, const std::string& field = "precision");
+// what runs here: bf16 becomes fp32 (with a note on stderr) on a CPU without AVX512_BF16
+NetImpl runnable(NetImpl i);
 const char* net_impl_name(NetImpl i);
 
 class Policy {

@@ -214,7 +214,7 @@ class Trainer {
         scenarios_(training_scenarios(cfg, 0)),
         shards_(std::min(cfg.shards, track_envs(cfg, scenarios_.size()))),
         shape_(shape_for(core::build_sector(scenarios_[0]), cfg)),
-        pol_(shape_, cfg.threads, parse_net_impl(cfg.precision)),
+        pol_(shape_, cfg.threads, runnable(parse_net_impl(cfg.precision))),
         avg_(shape_, cfg.threads, pol_.impl()),
         learner_(pol_, cfg.seed, check_shards(shards_)) {
     build_tracks(0);

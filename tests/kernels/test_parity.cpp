@@ -13,6 +13,7 @@ namespace {
 void check_parity(const core::Scenario& s, int seeds, int envs, int steps) {
   const std::string scenario = s.name + (s.observation == core::Observation::kTiming ? " (timing)" : "");
   core::Sector sec = core::build_sector(s);
+  seeds = test::sanitized_seeds(seeds);
   for (int seed = 0; seed < seeds; ++seed) {
     core::BatchState sc, vc;
     kernels::init_batch(sc, sec, envs, uint64_t(seed));

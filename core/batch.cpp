@@ -4,10 +4,18 @@
 
 #include <algorithm>
 #include <cstring>
+#include <thread>
 
 #include "core/error.hpp"
 
 namespace airlane::core {
+
+void reserve_scratch(BatchState& b, const Sector& sec, int threads) {
+  const std::size_t pairs = sec.prune_pairs ? sec.los_pairs.size() * 3 : 0;
+  while (int(b.scratch.size()) < threads) {
+    b.scratch.push_back({std::vector<int32_t>(pairs), std::vector<uint8_t>(std::size_t(sec.n_slot), 0)});
+  }
+}
 
 void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, int first_env) {
   b.n_env = n_env;
@@ -37,6 +45,8 @@ void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, 
 #undef AIRLANE_ALLOC
   (void)n_slot, (void)n_route, (void)n_cp, (void)n_obs, (void)n_nb, (void)kOwnFeat;
   (void)n_surv, (void)n_pilot, (void)n_wind, (void)n_unc, (void)n_watch, (void)n_watch_pairs, (void)n_kind_rows;
+  b.scratch.clear();
+  reserve_scratch(b, sec, int(std::max(1u, std::thread::hardware_concurrency())));
   b.current.assign(P, EpisodeMetrics{});
   b.finished.assign(P, EpisodeMetrics{});
 }

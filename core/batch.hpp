@@ -177,6 +177,14 @@ struct BatchState {
 #undef AIRLANE_DECLARE
   // per instance (n_env_pad): metrics of the episode running now, and of the one that just ended
   std::vector<EpisodeMetrics> current, finished;
+  // a step's working memory per thread (pair pruning, kernels/step.cpp): not state (never hashed,
+  // compared or saved); allocate_batch sizes it for the machine's threads, a step that runs more
+  // grows it before its parallel region
+  struct StepScratch {
+    std::vector<int32_t> pairs;       // the pairs near enough to meet this decision, 3 ints each
+    std::vector<uint8_t> slot_added;  // per slot
+  };
+  std::vector<StepScratch> scratch;
 
   std::size_t slot_index(int s, int e) const { return std::size_t(s) * n_env_pad + e; }
   std::size_t n_lanes() const { return std::size_t(n_slot) * n_env_pad; }
@@ -184,6 +192,8 @@ struct BatchState {
   double time_s(const Sector& sec, int e) const { return double(sub_index[e]) * sec.scenario.substep_s; }
 };
 
+// a step's scratch for `threads` threads (grown, never shrunk)
+void reserve_scratch(BatchState& b, const Sector& sec, int threads);
 // allocates every array for n_env instances, zeroed to the list's initial values (no aircraft:
 // kernels::init_batch then starts the episodes)
 void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, int first_env = 0);

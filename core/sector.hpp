@@ -96,10 +96,10 @@ struct Sector {
   int n_obs = 0;                         // observation width: 6 + 8 * neighbours
   static constexpr int kOwnFeatures = 6;
   // own features I, in order: to exit, speed, acceleration, to the next conflict point, route code, half LOS
-  enum OwnFeature { kToExit, kSpeed, kAccel, kToConflict, kRouteCode, kHalfLos };
+  static constexpr int kToExit = 0, kSpeed = 1, kAccel = 2, kToConflict = 3, kRouteCode = 4, kHalfLos = 5;
   // a neighbour block: distance, the pair's separation, then the neighbour's own features I
   static constexpr int kNeighbourFeatures = 8;
-  enum NeighbourFeature { kNbDistance, kNbSeparation, kNbOwn };
+  static constexpr int kNbDistance = 0, kNbSeparation = 1, kNbOwn = 2;
   static constexpr int kMaxNeighbours = 16;  // N observed (scenario "neighbours", at most)
   // observation scales (README, "Observation")
   static constexpr double kDistScaleNm = 20;  // neighbour distance: min(d / 20, 2) - 1

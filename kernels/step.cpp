@@ -33,19 +33,14 @@ struct StageClock {
 };
 
 template <class T, class Clock>
-void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block blk, Clock& clk) {
-  // per-thread scratch, sized once
-  thread_local std::vector<int32_t> pairs;
-  thread_local std::vector<uint8_t> slot_added;
-  std::size_t cap = sec.los_pairs.size() * 3;
-  if (pairs.size() < cap) pairs.resize(cap);
-  if (slot_added.size() < std::size_t(sec.n_slot)) slot_added.resize(sec.n_slot);
+void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block blk, int thread, Clock& clk) {
+  BatchState::StepScratch& scratch = b.scratch[std::size_t(thread)];  // this thread's, sized by reserve_scratch
   Stages<T>::begin_step(b, sec, actions, blk);
   clk.lap(&StageSeconds::begin_step);
-  PairList list{pairs.data(), slot_added.data(), 0, int(cap)};
+  PairList list{scratch.pairs.data(), scratch.slot_added.data(), 0, int(scratch.pairs.size())};
   if (sec.prune_pairs) {
     list.n = Stages<T>::near_pairs(b, sec, blk, list.pairs);
-    std::fill(slot_added.begin(), slot_added.end(), 0);
+    std::fill(scratch.slot_added.begin(), scratch.slot_added.end(), 0);
   }
   clk.lap(&StageSeconds::near_pairs);
   for (int sub = 0; sub < sec.n_sub; ++sub) {
@@ -70,33 +65,35 @@ void for_blocks(const BatchState& b, int threads, F&& f) {
   const int n_threads = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(static) num_threads(n_threads)
   for (int k = 0; k < n_block; ++k) {
-    f(Block{k * kBlockEnvs, std::min(b.n_env_pad, (k + 1) * kBlockEnvs)});
+    f(Block{k * kBlockEnvs, std::min(b.n_env_pad, (k + 1) * kBlockEnvs)}, omp_get_thread_num());
   }
 }
 
 }  // namespace
 
 void step(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, int threads) {
-  for_blocks(b, threads, [&](Block blk) {
+  reserve_scratch(b, sec, threads > 0 ? threads : omp_get_max_threads());  // allocates only past the machine's threads
+  for_blocks(b, threads, [&](Block blk, int thread) {
     NoClock clk;
-    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, clk);
-    else run_block<float>(b, sec, actions, blk, clk);
+    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, thread, clk);
+    else run_block<float>(b, sec, actions, blk, thread, clk);
   });
 }
 
 void step_timed(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, int threads, StageSeconds& out) {
   std::mutex m;
-  for_blocks(b, threads, [&](Block blk) {
+  reserve_scratch(b, sec, threads > 0 ? threads : omp_get_max_threads());
+  for_blocks(b, threads, [&](Block blk, int thread) {
     StageClock clk;
-    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, clk);
-    else run_block<float>(b, sec, actions, blk, clk);
+    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, thread, clk);
+    else run_block<float>(b, sec, actions, blk, thread, clk);
     std::lock_guard<std::mutex> lock(m);
     out.add(clk.acc);
   });
 }
 
 void observe_all(BatchState& b, const Sector& sec, Impl impl) {
-  for_blocks(b, 0, [&](Block blk) {
+  for_blocks(b, 0, [&](Block blk, int) {
     if (impl == Impl::kSimd) observe_simd(b, sec, blk);
     else observe_scalar(b, sec, blk);
   });

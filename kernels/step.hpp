@@ -2,7 +2,7 @@
 // reference and an xsimd variant with the same signature, both instantiated from one template
 // body in the stage's own file (kinematics, spawn_exit, separation, observe, reward); step.cpp
 // runs the stages of one block of instances back to back and splits blocks over OpenMP threads.
-// Nothing here allocates.
+// Nothing here allocates: a step's scratch is the batch's (core::reserve_scratch, sized at allocation).
 #pragma once
 #include <cstdint>
 

@@ -274,6 +274,7 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
     for (int mb = 0; mb < n_mb; ++mb) {
 #pragma omp parallel num_threads(T)
       {
+        omp_set_num_threads(1);  // this thread's oneDNN calls run on it alone (Policy::infer)
         if (DnnlNet* net = pol_.net(omp_get_thread_num())) {
           net->set_params(pol_.params.data());
           for (int k = 0; k < kTails; ++k)

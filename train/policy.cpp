@@ -34,10 +34,6 @@ const char* net_impl_name(NetImpl i) {
 
 Policy::Policy(const NetShape& shape, int threads, NetImpl impl)
     : shape_(shape), threads_(threads > 0 ? threads : omp_get_max_threads()), impl_(impl) {
-  // a oneDNN primitive called outside an active parallel region (a team of one thread is not
-  // active) runs on omp_get_max_threads() threads: the process's count must be the policy's, or
-  // --threads 1 (an MPI rank on each core) would oversubscribe the cores
-  if (threads > 0) omp_set_num_threads(threads);
   params.assign(ParamLayout(shape).total, 0.0f);
   ws_.resize(threads_);
   for (auto& w : ws_) w.resize(shape_, kChunk);
@@ -53,6 +49,9 @@ void Policy::infer(const MatX<float>& x, int rows, MatX<float>& out) {
   const int F = shape_.inputs(), O = shape_.outputs();
 #pragma omp parallel num_threads(threads_)
   {
+    // each thread runs its own net: the oneDNN primitives it calls must not start a team of their
+    // own (in a team of one, which is not an active region, they would take omp_get_max_threads())
+    omp_set_num_threads(1);
     const int t = omp_get_thread_num();
     if (!nets_.empty()) nets_[t].set_params(params.data());
 #pragma omp for schedule(static)

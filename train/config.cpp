@@ -187,7 +187,7 @@ void apply_setting(TrainConfig& c, const std::string& key, const std::string& te
   const std::string patch_prefix = "scenario_patch.";
   if (key.rfind(patch_prefix, 0) == 0 && key.size() > patch_prefix.size()) {
     // scenario_patch.reward.los_nm=4: one key of the patch
-    std::string path = "/" + key.substr(patch_prefix.size());
+    std::string path = key.substr(patch_prefix.size() - 1);  // ".reward.los_nm"
     std::replace(path.begin(), path.end(), '.', '/');
     one["scenario_patch"] = json::object();
     one["scenario_patch"][json::json_pointer(path)] = v;

@@ -137,6 +137,8 @@ nlohmann::json config_to_json(const TrainConfig& cfg);
 // Keys of files written before issue 27 (eval_every, reward_delay_per_s, neighbours, ...) are read
 // in today's terms.
 void apply_config(TrainConfig& cfg, const nlohmann::json& j, const std::string& source);
+// the same from a file's text (parse errors name the file, line and column)
+void apply_config_json(TrainConfig& cfg, const std::string& json_text, const std::string& source);
 // one setting from text, as --set KEY=VALUE and the flags give it: VALUE is JSON, or text for a
 // string key; KEY may be scenario_patch.a.b (one key of the patch)
 void apply_setting(TrainConfig& cfg, const std::string& key, const std::string& value, const std::string& source);

@@ -7,12 +7,26 @@
 namespace airlane::train {
 
 void Rollout::reserve(std::size_t cap, int inputs) {
+  if (inputs != n_in) n = 0;  // another observation width: nothing stored stays meaningful
   n_in = inputs;
-  obs.resize(cap * inputs);
-  for (auto* v : {&action, &next, &lane, &shard}) v->resize(cap);
-  aircraft.resize(cap);
-  terminal.resize(cap);
-  for (auto* v : {&logp, &value, &reward, &boot, &adv, &ret}) v->resize(cap);
+  const std::size_t w = std::size_t(inputs);
+  (void)w;
+#define AIRLANE_ROLLOUT_RESIZE(type, name, width) name.resize(cap * (width));
+  AIRLANE_ROLLOUT_FIELDS(AIRLANE_ROLLOUT_RESIZE)
+#undef AIRLANE_ROLLOUT_RESIZE
+}
+
+void append_rollout(Rollout& dst, const Rollout& src) {
+  const std::size_t n = src.n, w = std::size_t(src.n_in);
+  if (dst.capacity() < dst.n + n || dst.n_in != src.n_in) dst.reserve(std::max(dst.n + n, dst.capacity() * 2), src.n_in);
+  const std::size_t at = dst.n;  // 0 when the width changed
+#define AIRLANE_ROLLOUT_APPEND(type, name, width) \
+  std::copy(src.name.begin(), src.name.begin() + n * (width), dst.name.begin() + at * (width));
+  AIRLANE_ROLLOUT_FIELDS(AIRLANE_ROLLOUT_APPEND)
+#undef AIRLANE_ROLLOUT_APPEND
+  (void)w;
+  for (std::size_t q = 0; q < n; ++q) dst.next[at + q] = src.next[q] < 0 ? -1 : int32_t(at) + src.next[q];
+  dst.n = at + n;
 }
 
 int Placement::shard_of(int g) const {

@@ -12,18 +12,29 @@
 
 namespace airlane::train {
 
+// every per-transition array once: type, name, values per transition (w = n_in for the observation)
+#define AIRLANE_ROLLOUT_FIELDS(X)                                                                      \
+  X(float, obs, w)             /* (n x n_in) row-major */                                              \
+  X(int32_t, action, 1)        /* kernels::Action */                                                   \
+  X(int32_t, next, 1)          /* the same aircraft's next transition, -1: none in this rollout */     \
+  X(int32_t, lane, 1)          /* slot x instance lane it acted in */                                  \
+  X(int32_t, shard, 1)         /* the learner's shard of the instance it came from */                  \
+  X(uint64_t, aircraft, 1)     /* (instance, episode, aircraft id): who acted, for checks */           \
+  X(uint8_t, terminal, 1)      /* the aircraft departed after it */                                    \
+  X(float, logp, 1) X(float, value, 1) X(float, reward, 1) X(float, boot, 1) X(float, adv, 1) X(float, ret, 1)
+
 struct Rollout {
   int n_in = 0;
-  std::size_t n = 0;               // transitions stored, in time order
-  std::vector<float> obs;          // (n x n_in) row-major
-  std::vector<int32_t> action, next, lane;
-  std::vector<int32_t> shard;      // the learner's shard of the instance it came from
-  std::vector<uint64_t> aircraft;  // (instance, episode, aircraft id): who acted, for checks
-  std::vector<uint8_t> terminal;
-  std::vector<float> logp, value, reward, boot, adv, ret;
-  void reserve(std::size_t cap, int inputs);
+  std::size_t n = 0;  // transitions stored, in time order
+#define AIRLANE_ROLLOUT_DECLARE(type, name, w) std::vector<type> name;
+  AIRLANE_ROLLOUT_FIELDS(AIRLANE_ROLLOUT_DECLARE)
+#undef AIRLANE_ROLLOUT_DECLARE
+  std::size_t capacity() const { return action.size(); }
+  void reserve(std::size_t cap, int inputs);  // room for cap transitions (the stored ones kept)
   void clear() { n = 0; }
 };
+// appends src's transitions to dst (growing it, doubling); chains stay within their own rollout
+void append_rollout(Rollout& dst, const Rollout& src);
 
 // episodes that finished during a rollout
 struct FinishedEpisode {

@@ -172,38 +172,6 @@ struct Track {
 // FinishedEpisode records travel between ranks as bytes
 static_assert(std::is_trivially_copyable_v<FinishedEpisode>);
 
-// appends src's transitions to dst; chains stay within their own rollout
-void append_rollout(Rollout& dst, const Rollout& src) {
-  std::size_t off = dst.n, n = src.n, F = std::size_t(src.n_in);
-  if (dst.action.size() < off + n || dst.n_in != src.n_in) {
-    Rollout grown;
-    grown.reserve(std::max(off + n, dst.action.size() * 2), src.n_in);
-    if (off > 0) {
-      std::copy(dst.obs.begin(), dst.obs.begin() + off * F, grown.obs.begin());
-      for (auto [d, s] : {std::pair{&grown.action, &dst.action}, {&grown.next, &dst.next}, {&grown.lane, &dst.lane},
-                          {&grown.shard, &dst.shard}})
-        std::copy(s->begin(), s->begin() + off, d->begin());
-      std::copy(dst.aircraft.begin(), dst.aircraft.begin() + off, grown.aircraft.begin());
-      std::copy(dst.terminal.begin(), dst.terminal.begin() + off, grown.terminal.begin());
-      for (auto [d, s] : {std::pair{&grown.logp, &dst.logp}, {&grown.value, &dst.value}, {&grown.reward, &dst.reward},
-                          {&grown.boot, &dst.boot}})
-        std::copy(s->begin(), s->begin() + off, d->begin());
-    }
-    grown.n = off;
-    dst = std::move(grown);
-  }
-  std::copy(src.obs.begin(), src.obs.begin() + n * F, dst.obs.begin() + off * F);
-  for (std::size_t q = 0; q < n; ++q) dst.next[off + q] = src.next[q] < 0 ? -1 : int32_t(off) + src.next[q];
-  std::copy(src.action.begin(), src.action.begin() + n, dst.action.begin() + off);
-  std::copy(src.lane.begin(), src.lane.begin() + n, dst.lane.begin() + off);
-  std::copy(src.shard.begin(), src.shard.begin() + n, dst.shard.begin() + off);
-  std::copy(src.aircraft.begin(), src.aircraft.begin() + n, dst.aircraft.begin() + off);
-  std::copy(src.terminal.begin(), src.terminal.begin() + n, dst.terminal.begin() + off);
-  for (auto [d, s] : {std::pair{&dst.logp, &src.logp}, {&dst.value, &src.value}, {&dst.reward, &src.reward},
-                      {&dst.boot, &src.boot}})
-    std::copy(s->begin(), s->begin() + n, d->begin() + off);
-  dst.n = off + n;
-}
 
 class Trainer {
  public:

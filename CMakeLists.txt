@@ -89,17 +89,18 @@ foreach(name default mlp paper)
 endforeach()
 configure_file(train/presets.cpp.in ${PROJECT_BINARY_DIR}/presets.cpp @ONLY)
 # the replay viewer's page, embedded into the command
-file(READ ${PROJECT_SOURCE_DIR}/tools/assets/render.html AIRLANE_RENDER_HTML)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/assets/render.html)
-configure_file(tools/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_template.cpp @ONLY)
+file(READ ${PROJECT_SOURCE_DIR}/output/assets/render.html AIRLANE_RENDER_HTML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/output/assets/render.html)
+configure_file(output/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_template.cpp @ONLY)
 
 add_library(airlane_core STATIC
   core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp core/fleet.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
 
-# output formats (SVG plots) that the trainer and the command write
-add_library(airlane_output STATIC tools/svg.cpp tools/tables.cpp tools/replay.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)
+# output formats that the trainer, the command and the Python module write (output/: SVG plots,
+# tables, the HTML replay)
+add_library(airlane_output STATIC output/svg.cpp output/tables.cpp output/replay.cpp ${PROJECT_BINARY_DIR}/render_template.cpp)
 target_link_libraries(airlane_output PUBLIC airlane_flags airlane_kernels nlohmann_json::nlohmann_json fmt::fmt)
 
 add_library(airlane_kernels STATIC kernels/events.cpp kernels/kinematics.cpp kernels/spawn_exit.cpp
@@ -109,7 +110,7 @@ target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/evaluate.cpp train/comm.cpp
+  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/selection.cpp train/sectors.cpp train/evaluate.cpp train/comm.cpp
   ${PROJECT_BINARY_DIR}/presets.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
 # the version a run directory records (RUN/version.txt): git describe at build time (every build

@@ -14,8 +14,8 @@
 #include "kernels/events.hpp"
 #include "kernels/runner.hpp"
 #include "kernels/step.hpp"
-#include "tools/replay.hpp"
-#include "tools/tables.hpp"
+#include "output/replay.hpp"
+#include "output/tables.hpp"
 #include "train/evaluate.hpp"
 #include "train/policy.hpp"
 #include "train/ppo.hpp"
@@ -67,7 +67,7 @@ class VecEnv {
   // the HTML replay of instance 0: recorded from now (or from the first reset) and from every
   // reset on, one frame per step, until its episode ends
   void record_replay() {
-    if (!rec_) rec_ = std::make_unique<tools::ReplayRecorder>(sec_);
+    if (!rec_) rec_ = std::make_unique<output::ReplayRecorder>(sec_);
     if (started_) rec_->start(b_);
   }
   std::string replay_html(const std::string& controller) const {
@@ -242,7 +242,7 @@ class VecEnv {
   int num_envs_ = 0, threads_ = 0;
   kernels::Impl impl_;
   bool started_ = false, closed_ = false;
-  std::unique_ptr<tools::ReplayRecorder> rec_;
+  std::unique_ptr<output::ReplayRecorder> rec_;
 };
 
 // a trained policy (checkpoint) with the C++ batched inference
@@ -323,7 +323,7 @@ py::object evaluate(py::object policy, const std::string& scenario, int episodes
   core::Scenario sc = scenario_of(scenario, uncertainty);
   if (py::isinstance<PyPolicy>(policy)) sc = train::observed_by(sc, policy.cast<PyPolicy&>().policy().shape());
   core::Sector sec = core::build_sector(sc);
-  std::vector<tools::ControllerResult> res;
+  std::vector<output::ControllerResult> res;
   kernels::RunOptions ro;
   ro.envs = episodes, ro.episodes = 1, ro.seed = seed, ro.threads = threads;
   if (py::isinstance<PyPolicy>(policy)) {
@@ -341,7 +341,7 @@ py::object evaluate(py::object policy, const std::string& scenario, int episodes
     res.push_back({"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, episodes, seed, threads)});
     res.push_back({"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, episodes, seed, threads)});
   }
-  return py::module_::import("json").attr("loads")(tools::episode_json(sec, res));
+  return py::module_::import("json").attr("loads")(output::episode_json(sec, res));
 }
 
 // the native vectorized step on `envs` instances, pre-drawn random actions, agent-steps per second

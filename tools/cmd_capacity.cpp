@@ -9,7 +9,7 @@
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
 #include "tools/commands.hpp"
-#include "tools/svg.hpp"
+#include "output/svg.hpp"
 #include "train/evaluate.hpp"
 #include "train/policy.hpp"
 

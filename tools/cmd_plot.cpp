@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "core/io.hpp"
-#include "tools/svg.hpp"
+#include "output/svg.hpp"
 #include "tools/commands.hpp"
 
 namespace airlane::tools {

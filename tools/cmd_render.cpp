@@ -4,7 +4,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
-#include "tools/replay.hpp"
+#include "output/replay.hpp"
 
 namespace airlane::tools {
 

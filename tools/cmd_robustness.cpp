@@ -9,7 +9,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "tools/commands.hpp"
-#include "tools/svg.hpp"
+#include "output/svg.hpp"
 
 namespace airlane::tools {
 

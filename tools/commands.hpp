@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "kernels/runner.hpp"
-#include "tools/tables.hpp"
+#include "output/tables.hpp"
 #include "train/policy.hpp"
 
 namespace airlane::train {
@@ -15,6 +15,8 @@ class PolicyController;
 }
 
 namespace airlane::tools {
+
+using namespace airlane::output;  // the tables, plots and replays the commands print and write
 
 // set by a subcommand's callback; main returns it
 extern int g_exit_code;

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "core/io.hpp"
-#include "tools/svg.hpp"
+#include "output/svg.hpp"
 
 namespace airlane::train {
 
@@ -44,9 +44,9 @@ void read_rows(const std::string& path, const std::string& want_header, F&& row)
 std::string learning_curve(const std::string& scenario, const std::vector<double>& goals, int total) {
   std::vector<double> x(goals.size());
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = double(i + 1);
-  tools::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
-  tools::Series mean{"30-episode rolling mean", x, tools::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
-  return tools::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
+  output::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
+  output::Series mean{"30-episode rolling mean", x, output::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
+  return output::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
                                "goals (aircraft exited without LOS)", {raw, mean});
 }
 

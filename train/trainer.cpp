@@ -33,68 +33,6 @@ void average_params(std::vector<float>& avg, const std::vector<float>& live, flo
   for (std::size_t k = 0; k < avg.size(); ++k) avg[k] = d * avg[k] + (1.0f - d) * live[k];
 }
 
-SelectionScore selection_score(const core::Sector& sec, Policy& pol, const TrainConfig& cfg, double best_so_far) {
-  return selection_score(std::vector<const core::Sector*>{&sec}, pol, cfg, best_so_far);
-}
-
-SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, Policy& pol, const TrainConfig& cfg,
-                               double best_so_far) {
-  // per sector, then the mean over sectors or the worst sector (each sector's episodes split evenly)
-  const int n_sec = int(sectors.size());
-  const int screen = std::max(16, cfg.select_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
-  auto score_of = [](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
-    SelectionScore s;
-    for (const auto& r : eps) {
-      s.goals += r.m.goals;
-      s.los_pairs += r.m.los_pairs;
-      s.delay_s += r.m.mean_delay_s();
-    }
-    s.episodes = int(eps.size());
-    s.goals /= s.episodes;
-    s.los_pairs /= s.episodes;
-    s.delay_s /= s.episodes;
-    s.score = s.goals - 1e-4 * std::max(0.0, s.delay_s);
-    s.confirmed = confirmed;
-    return s;
-  };
-  const bool worst = cfg.select == "worst";
-  auto combine = [&](const std::vector<SelectionScore>& v, bool confirmed) {
-    SelectionScore m;
-    if (worst) {
-      // the lowest-scoring sector's figures (the first of equals), over all sectors' episodes
-      m = *std::min_element(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.score < b.score; });
-      m.episodes = 0;
-      for (const auto& s : v) m.episodes += s.episodes;
-    } else {
-      for (const auto& s : v) {
-        m.goals += s.goals / n_sec, m.los_pairs += s.los_pairs / n_sec, m.delay_s += s.delay_s / n_sec;
-        m.score += s.score / n_sec, m.episodes += s.episodes;
-      }
-    }
-    m.confirmed = confirmed;
-    return m;
-  };
-  const bool one = n_sec == 1;
-  std::vector<std::vector<kernels::EpisodeRecord>> eps(sectors.size());
-  std::vector<SelectionScore> per(sectors.size());
-  for (int k = 0; k < n_sec; ++k) {
-    eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.select_episodes : screen, cfg.seed + kScreenSeed, true, cfg.threads);
-    per[k] = score_of(eps[k], false);
-  }
-  SelectionScore s = combine(per, false);
-  if (s.score < best_so_far || cfg.confirm_episodes <= 0) return s;
-  for (int k = 0; k < n_sec; ++k) {
-    auto more = evaluate_policy(*sectors[k], pol, one ? cfg.confirm_episodes : confirm, cfg.seed + kConfirmSeed, true,
-                                cfg.threads);
-    eps[k].insert(eps[k].end(), more.begin(), more.end());
-    per[k] = score_of(eps[k], true);
-  }
-  SelectionScore c = combine(per, true);
-  // the logged evaluation stays the screening's, comparable across iterations
-  c.goals = s.goals, c.los_pairs = s.los_pairs, c.delay_s = s.delay_s;
-  return c;
-}
-
 const char* build_version();  // `git describe --always --dirty --tags` at build time (cmake/version.cmake)
 
 namespace {
@@ -109,43 +47,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-core::Family family_of(const TrainConfig& cfg) {
-  return cfg.family_file.empty() ? core::Family{} : core::load_family(cfg.family_file);
-}
-
 }  // namespace
 
-core::Scenario as_trained(core::Scenario s, const TrainConfig& cfg) {
-  s = core::patch_scenario(s, cfg.scenario_patch, "scenario_patch");
-  if (!cfg.uncertainty.empty()) s = core::patch_uncertainty(std::move(s), cfg.uncertainty, "uncertainty");
-  return s;
-}
-
-std::vector<core::Scenario> training_scenarios(const TrainConfig& cfg, int64_t draw) {
-  std::vector<core::Scenario> out;
-  if (cfg.family == "generated") {
-    core::Family f = family_of(cfg);
-    for (int j = 0; j < cfg.family_sectors; ++j) {
-      out.push_back(as_trained(core::generate_scenario(f, core::family_train_seed(cfg.seed, draw, j)), cfg));
-    }
-  } else {
-    std::stringstream ss(cfg.scenario);
-    std::string name;
-    while (std::getline(ss, name, ',')) out.push_back(as_trained(core::load_scenario(name), cfg));
-    if (out.empty()) throw core::InputError("scenario: expected a built-in name or a file");
-  }
-  if (cfg.arrival_scales.empty()) return out;
-  // each sector at each traffic density, named after its multiplier (case1@x0.6)
-  const std::vector<double> scales = core::parse_arrival_scales(cfg.arrival_scales, "arrival_scales");
-  std::vector<core::Scenario> scaled;
-  for (const auto& s : out) {
-    for (double k : scales) {
-      scaled.push_back(core::scale_arrivals(s, k));
-      scaled.back().name = fmt::format("{}@x{}", s.name, k);
-    }
-  }
-  return scaled;
-}
 
 namespace {
 
@@ -187,7 +90,7 @@ class Trainer {
         learner_(pol_, cfg.seed, check_shards(shards_)) {
     build_tracks(0);
     if (cfg.family == "generated") {
-      core::Family f = family_of(cfg);
+      core::Family f = training_family(cfg);
       for (int j = 0; j < cfg.family_eval_sectors; ++j) {
         select_.push_back(core::build_sector(as_trained(core::generate_scenario(f, core::kFamilySelectSeed + uint64_t(j)), cfg)));
       }

@@ -1,4 +1,4 @@
-#include "tools/svg.hpp"
+#include "output/svg.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-namespace airlane::tools {
+namespace airlane::output {
 
 namespace {
 
@@ -126,4 +126,4 @@ std::string chart_group(const Chart& chart, int width, int height) {
   return o;
 }
 
-}  // namespace airlane::tools
+}  // namespace airlane::output

@@ -10,7 +10,7 @@
 #include "core/batch.hpp"
 #include "core/sector.hpp"
 
-namespace airlane::tools {
+namespace airlane::output {
 
 class ReplayRecorder {
  public:
@@ -23,7 +23,7 @@ class ReplayRecorder {
   const nlohmann::json& frames() const { return frames_; }
   bool finished() const { return finished_; }
   double end_s() const;
-  // the self-contained page (tools/assets/render.html with the data filled in)
+  // the self-contained page (output/assets/render.html with the data filled in)
   std::string html(const std::string& controller, uint64_t seed) const;
 
  private:
@@ -33,4 +33,4 @@ class ReplayRecorder {
   bool finished_ = false;
 };
 
-}  // namespace airlane::tools
+}  // namespace airlane::output

@@ -6,7 +6,7 @@
 #include "core/sector.hpp"
 #include "kernels/runner.hpp"
 
-namespace airlane::tools {
+namespace airlane::output {
 
 struct ControllerResult {
   std::string name;
@@ -19,4 +19,4 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
 // the same as JSON: {"scenario", "controllers": {name: {"metrics": {...}, "mean_goals", ...}}}
 std::string episode_json(const core::Sector& sec, const std::vector<ControllerResult>& results);
 
-}  // namespace airlane::tools
+}  // namespace airlane::output

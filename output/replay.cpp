@@ -1,13 +1,13 @@
-#include "tools/replay.hpp"
+#include "output/replay.hpp"
 
 #include <cmath>
 #include <string_view>
 
 #include "core/atmosphere.hpp"
 
-namespace airlane::tools {
+namespace airlane::output {
 
-std::string_view render_template();  // tools/assets/render.html, embedded by CMake
+std::string_view render_template();  // output/assets/render.html, embedded by CMake
 
 namespace {
 
@@ -82,4 +82,4 @@ std::string ReplayRecorder::html(const std::string& controller, uint64_t seed) c
   return page;
 }
 
-}  // namespace airlane::tools
+}  // namespace airlane::output

@@ -1,6 +1,6 @@
 // Tables of episode metrics (mean ± std, median) for one or more controllers, as text and JSON:
 // what `airlane eval`, `train --eval-episodes` and the Python module's evaluate() print.
-#include "tools/tables.hpp"
+#include "output/tables.hpp"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-namespace airlane::tools {
+namespace airlane::output {
 
 namespace {
 
@@ -138,4 +138,4 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
   return doc.dump(2);
 }
 
-}  // namespace airlane::tools
+}  // namespace airlane::output

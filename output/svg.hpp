@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace airlane::tools {
+namespace airlane::output {
 
 struct Series {
   std::string name;
@@ -32,4 +32,4 @@ inline const char* series_color(std::size_t k) {
   return kColors[k % 6];
 }
 
-}  // namespace airlane::tools
+}  // namespace airlane::output

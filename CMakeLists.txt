@@ -110,7 +110,7 @@ target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
 add_library(airlane_train STATIC
   train/mlp.cpp train/adam.cpp train/ppo.cpp train/policy.cpp train/rollout.cpp train/learner.cpp
-  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/selection.cpp train/sectors.cpp train/evaluate.cpp train/comm.cpp
+  train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/run_state.cpp train/selection.cpp train/sectors.cpp train/evaluate.cpp train/comm.cpp
   ${PROJECT_BINARY_DIR}/presets.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
 # the version a run directory records (RUN/version.txt): git describe at build time (every build

@@ -32,18 +32,9 @@ void sync_parent_dir(const std::string& path) {
   if (rc != 0 && err != EINVAL) throw io_error(dir, "cannot sync directory", err);
 }
 
-bool g_writes_files = true;
-
 }  // namespace
 
-void set_writes_files(bool on) { g_writes_files = on; }
-
 OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
-  if (!g_writes_files) {  // a rank other than 0: the same work, nothing on disk
-    f_ = std::fopen("/dev/null", "wb");
-    if (!f_) throw io_error("/dev/null", "cannot open for writing", errno);
-    return;
-  }
   if (path_ == "-") {
     f_ = stdout;
     is_stdout_ = true;

@@ -31,9 +31,6 @@ class OutputFile {
 };
 
 void write_file_atomic(const std::string& path, const std::string& content);
-// off: every OutputFile of this process writes to /dev/null (the ranks other than 0 of an MPI run,
-// which compute the same files as rank 0)
-void set_writes_files(bool on);
 // removes the temporaries ("NAME.tmp.PID") that a process killed mid-write (SIGKILL, power loss)
 // left in `dir`, when that process is gone; returns how many
 int remove_stale_temporaries(const std::string& dir);

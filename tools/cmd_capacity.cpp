@@ -111,7 +111,7 @@ void add_capacity(CLI::App& app) {
         delay.series.push_back({cv.controller, x, d, color, 2.0, 1.0});
         los.series.push_back({cv.controller, x, l, color, 2.0, 1.0});
       }
-      core::write_file_atomic(o->svg, svg_document({res, delay, los}));
+      write_output(o->svg, svg_document({res, delay, los}));
     }
     if (o->json) {
       nlohmann::json doc = curves.size() == 1 ? to_json(curves[0]) : nlohmann::json::array();

@@ -12,7 +12,7 @@ void add_export(CLI::App& app) {
   c->add_option("CKPT", *ckpt, "checkpoint file")->required();
   c->add_option("-o,--out", *out, "output .safetensors file")->required();
   c->callback([ckpt, out] {
-    train::export_safetensors(*ckpt, *out);
+    if (writes_files()) train::export_safetensors(*ckpt, *out);
     fmt::print("wrote {}\n", *out);
   });
 }

@@ -90,7 +90,7 @@ void add_plot(CLI::App& app) {
       los.series.push_back({name, it, lr, color, 1.5, 1.0});
       speed.series.push_back({name, it, sp, color, 1.5, 1.0});
     }
-    core::write_file_atomic(*out, tools::svg_document({goals, los, speed}));
+    write_output(*out, tools::svg_document({goals, los, speed}));
     fmt::print("wrote {}\n", *out);
   });
 }

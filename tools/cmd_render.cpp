@@ -53,7 +53,7 @@ void add_render(CLI::App& app) {
       before = b.episode[0];
     });
     std::string html = rec.html(name, o->seed);
-    core::write_file_atomic(o->out, html);
+    write_output(o->out, html);
     fmt::print("wrote {} ({} frames, {} s)\n", o->out, rec.frames().size(), rec.end_s());
   });
 }

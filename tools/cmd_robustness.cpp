@@ -125,7 +125,7 @@ void add_robustness(CLI::App& app) {
         }
         charts.push_back(std::move(ch));
       }
-      core::write_file_atomic(o->svg, svg_document(charts));
+      write_output(o->svg, svg_document(charts));
     }
     if (o->json) {
       nlohmann::json doc = nlohmann::json::array();

@@ -247,7 +247,7 @@ void add_safety(CLI::App& app) {
     nlohmann::json j = to_json(t, name, o->scenario, flags, sec.scenario, o->seed, o->nmac_nm, sec.watch_nm, complete, elapsed());
     if (!o->out.empty()) {
       bool as_json = o->out.size() >= 5 && o->out.compare(o->out.size() - 5, 5, ".json") == 0;
-      core::write_file_atomic(o->out, as_json ? j.dump(2) + "\n" : html_page(j));
+      write_output(o->out, as_json ? j.dump(2) + "\n" : html_page(j));
     }
     if (o->json) {
       fmt::print("{}\n", j.dump(2));

@@ -70,7 +70,7 @@ void add_scenario(CLI::App& app) {
     }
     std::string text = core::scenario_to_json(core::generate_scenario(fam, g->seed)) + "\n";
     if (g->out.empty()) fmt::print("{}", text);
-    else core::write_file_atomic(g->out, text);
+    else write_output(g->out, text);
   });
 }
 

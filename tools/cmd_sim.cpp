@@ -42,9 +42,9 @@ void add_sim(CLI::App& app) {
     ro.threads = o->threads;
     ro.impl = o->impl == "scalar" ? kernels::Impl::kScalar : kernels::Impl::kSimd;
     std::unique_ptr<TrajectoryDump> dump;
-    if (!o->dump.empty()) dump = std::make_unique<TrajectoryDump>(o->dump, sec, o->episodes);
+    if (!o->dump.empty() && writes_files()) dump = std::make_unique<TrajectoryDump>(o->dump, sec, o->episodes);
     std::unique_ptr<PolicyDump> pdump;
-    if (!o->dump_policy.empty()) {
+    if (!o->dump_policy.empty() && writes_files()) {
       train::PolicyController* pc = policy_controller(ctl.get());
       if (!pc) throw core::InputError("--dump-policy needs --policy CHECKPOINT");
       pdump = std::make_unique<PolicyDump>(o->dump_policy, sec, o->episodes, *pc);

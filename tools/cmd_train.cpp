@@ -148,7 +148,7 @@ void add_train(CLI::App& app) {
     }
     // one sector: its table as before; several: keyed by sector
     std::string text = names.size() == 1 ? all.begin()->dump(2) : all.dump(2);
-    core::write_file_atomic(o->out + "/eval.json", text + "\n");
+    write_output(o->out + "/eval.json", text + "\n");
   });
 }
 

@@ -49,6 +49,10 @@ struct PointStats {
   double mean_fuel_kg = 0, mean_advisories = 0, mean_early_s = 0, mean_late_s = 0;
   double shield_rate = 0;  // actions the shield replaced per aircraft-decision (0 without one)
 };
+// under mpirun every rank computes a command's results and rank 0 writes its files (the others'
+// stdout is /dev/null, see main.cpp): the output file, atomically, on rank 0
+bool writes_files();
+void write_output(const std::string& path, const std::string& content);
 // "case1 | case2 | ..." : the built-in scenarios, for help texts
 std::string builtin_list();
 // {"fuel_kg", "advisories", "early_s", "late_s"} per aircraft (fuel null without a model)

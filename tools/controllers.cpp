@@ -3,14 +3,20 @@
 #include <cmath>
 #include <limits>
 
-#include "kernels/control.hpp"
+#include "core/io.hpp"
 #include "core/scenario.hpp"
+#include "kernels/control.hpp"
 #include "tools/commands.hpp"
-
-#include <limits>
+#include "train/comm.hpp"
 #include "train/evaluate.hpp"
 
 namespace airlane::tools {
+
+bool writes_files() { return train::Comm::world().root(); }
+
+void write_output(const std::string& path, const std::string& content) {
+  if (writes_files()) core::write_file_atomic(path, content);
+}
 
 namespace {
 

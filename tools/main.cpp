@@ -30,7 +30,6 @@ void start_ranks(int* argc, char*** argv) {
   }
   if (airlane::train::Comm::world().rank() > 0) {
     if (!std::freopen("/dev/null", "w", stdout)) std::perror("/dev/null");
-    airlane::core::set_writes_files(false);
   }
 }
 

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "core/io.hpp"
@@ -98,6 +100,18 @@ void RunLog::write(const std::string& dir, const std::string& scenario, int airc
   core::write_file_atomic(dir + "/metrics.csv", m);
   core::write_file_atomic(dir + "/episodes.csv", e);
   core::write_file_atomic(dir + "/curve.svg", learning_curve(scenario, goals, aircraft_per_episode));
+}
+
+std::string progress_line(const MetricsRow& r, std::size_t episodes, double remaining_s) {
+  // whole seconds first, so that 239.6 s reads 4:00, not 3:60
+  const long eta_s = std::isfinite(remaining_s) ? std::lround(std::max(0.0, remaining_s)) : -1;
+  return fmt::format(
+      "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | ETA {:>7}",
+      int64_t(r.iteration), episodes, r.agent_steps_per_s / 1e6,
+      std::isnan(r.mean_goals) ? std::string("-") : fmt::format("{:.2f}", r.mean_goals),
+      r.episodes > 0 ? fmt::format("{:.2f}%", 100 * r.los_rate) : std::string("-"),
+      std::isnan(r.eval_goals) ? std::string("-") : fmt::format("{:.2f}", r.eval_goals),
+      eta_s < 0 ? std::string("-") : fmt::format("{}:{:02}", eta_s / 60, eta_s % 60));
 }
 
 }  // namespace airlane::train

@@ -46,4 +46,8 @@ class RunLog {
   static std::string metrics_line(const MetricsRow& r);
 };
 
+// the console line of one iteration: rate, the rollout's episodes, the last evaluation, the time
+// left (`remaining_s`, infinite: no limit); `episodes` is the run's total so far
+std::string progress_line(const MetricsRow& r, std::size_t episodes, double remaining_s);
+
 }  // namespace airlane::train

@@ -3,17 +3,15 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <algorithm>
 #include <chrono>
-#include <cstring>
-#include <type_traits>
 #include <cmath>
-#include <limits>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
-#include <sstream>
+#include <type_traits>
 
 #include "core/generate.hpp"
 #include "core/io.hpp"
@@ -24,6 +22,7 @@
 #include "train/evaluate.hpp"
 #include "train/learner.hpp"
 #include "train/rollout.hpp"
+#include "train/run_state.hpp"
 #include "train/runlog.hpp"
 
 namespace airlane::train {
@@ -47,11 +46,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-}  // namespace
-
-
-namespace {
-
 // sector instances per sector when n sectors train together
 int track_envs(const TrainConfig& cfg, std::size_t n) { return n == 1 ? cfg.envs : std::max(8, cfg.envs / int(n)); }
 
@@ -60,16 +54,14 @@ int track_envs(const TrainConfig& cfg, std::size_t n) { return n == 1 ? cfg.envs
 struct Track {
   core::Scenario scenario;
   core::Sector sec;
-  int total, first, count;
+  BatchBlock block;
   Collector col;
   Rollout ro;
   Track(core::Scenario s, int envs, uint64_t seed, int shards, int s0, int ns)
       : scenario(std::move(s)),
         sec(core::build_sector(scenario)),
-        total(envs),
-        first(block_lo(envs, shards, s0)),
-        count(block_lo(envs, shards, s0 + ns) - first),
-        col(sec, count, seed, kernels::Impl::kSimd, Placement{first, envs, shards}) {}
+        block{envs, block_lo(envs, shards, s0), block_lo(envs, shards, s0 + ns) - block_lo(envs, shards, s0)},
+        col(sec, block.count, seed, kernels::Impl::kSimd, Placement{block.first, envs, shards}) {}
 };
 
 // FinishedEpisode records travel between ranks as bytes
@@ -218,30 +210,9 @@ void Trainer::resume() {
   const CheckpointMeta& m = ck.meta;
   // the simulators saved belong to the draw of the last iteration run
   build_tracks(draw_for(std::max<int64_t>(0, m.iteration - 1)));
-  const nlohmann::json now = nlohmann::json::parse(core::scenario_to_json(scenario()));
-  if (m.scenario != now) {
-    // name the first field that differs (the sector, or what the settings patch into it: the
-    // observation, neighbours, reward, uncertainty)
-    std::string field;
-    for (auto it = now.begin(); it != now.end() && field.empty(); ++it) {
-      if (!m.scenario.contains(it.key()) || m.scenario[it.key()] != it.value()) field = it.key();
-    }
-    if (field.empty()) field = "(a field this run does not have)";
-    throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\" ({} differs: the "
-                                      "preset or settings must be those of the run)",
-                                      last, m.scenario_name(), scenario().name, field));
-  }
-  if (m.config.envs != cfg_.envs || m.config.seed != cfg_.seed || m.config.shards != cfg_.shards) {
-    throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {} --shards {}; resume with the same", last,
-                                      m.config.envs, m.config.seed, m.config.shards));
-  }
-  if (!m.shape.same_weights(shape_) || m.shape.nb != shape_.nb || ck.params.size() != pol_.params.size()) {
-    throw CheckpointError(fmt::format("{}: its network is {}; this run asks for {}", last, m.shape.describe(), shape_.describe()));
-  }
-  if (ck.env_states.size() != tracks_.size()) {
-    throw CheckpointError(fmt::format("{}: holds {} sectors' simulators, this run trains on {}", last,
-                                      ck.env_states.size(), tracks_.size()));
-  }
+  check_resumable(ck, RunIdentity{nlohmann::json::parse(core::scenario_to_json(scenario())), scenario().name, cfg_.envs,
+                                  cfg_.shards, cfg_.seed, shape_, pol_.params.size(), tracks_.size()},
+                  last);
   pol_.params = ck.live_params;
   avg_.params = ck.params;
   learner_.adam = ck.adam;
@@ -249,14 +220,7 @@ void Trainer::resume() {
     // every sector's whole batch; this process takes its block (any number of ranks, same shards)
     for (std::size_t j = 0; j < tracks_.size(); ++j) {
       Track& t = *tracks_[j];
-      if (comm_.size() == 1) {  // the whole batch is this process's (padding lanes included, as saved)
-        core::deserialize_batch(t.col.env(), ck.env_states[j]);
-        continue;
-      }
-      core::BatchState whole;
-      core::allocate_batch(whole, t.sec, t.total, t.col.env().seed);
-      core::deserialize_batch(whole, ck.env_states[j]);
-      core::copy_instances(whole, t.first, t.col.env(), 0, t.count);
+      scatter_batch(ck.env_states[j], t.col.env(), t.sec, t.block, comm_.size());
     }
   } catch (const std::runtime_error& e) {
     throw CheckpointError(last + ": " + e.what());
@@ -284,26 +248,7 @@ void Trainer::save(const std::string& file) {
   ck.params = avg_.params;
   ck.live_params = pol_.params;
   ck.adam = learner_.adam;
-  for (const auto& t : tracks_) {
-    std::string mine = core::serialize_batch(t->col.env());
-    if (comm_.size() == 1) {
-      ck.env_states.push_back(std::move(mine));
-      continue;
-    }
-    // the ranks' blocks joined into the sector's whole batch, as one process would save it
-    std::vector<std::string> blocks = comm_.allgather_bytes(mine);
-    if (!comm_.root()) continue;
-    core::BatchState whole, part;
-    core::allocate_batch(whole, t->sec, t->total, t->col.env().seed);
-    for (int r = 0; r < comm_.size(); ++r) {
-      int s0 = block_lo(shards_, comm_.size(), r), s1 = block_lo(shards_, comm_.size(), r + 1);
-      int first = block_lo(t->total, shards_, s0), count = block_lo(t->total, shards_, s1) - first;
-      core::allocate_batch(part, t->sec, count, t->col.env().seed, first);
-      core::deserialize_batch(part, blocks[std::size_t(r)]);
-      core::copy_instances(part, 0, whole, first, count);
-    }
-    ck.env_states.push_back(core::serialize_batch(whole));
-  }
+  for (const auto& t : tracks_) ck.env_states.push_back(gather_batch(comm_, t->col.env(), t->sec, t->block, shards_));
   if (comm_.root()) save_checkpoint(file, ck);
 }
 
@@ -408,14 +353,7 @@ void Trainer::progress(const MetricsRow& r, double secs) const {
   double remaining = std::numeric_limits<double>::infinity();
   if (cfg_.iterations > 0) remaining = double(cfg_.iterations - iteration_) * secs;
   if (cfg_.max_minutes > 0) remaining = std::min(remaining, cfg_.max_minutes * 60 - elapsed());
-  // whole seconds first, so that 239.6 s reads 4:00, not 3:60
-  const long eta_s = std::lround(std::max(0.0, remaining));
-  std::string line = fmt::format(
-      "iter {:>5} | episodes {:>6} | {:>6.2f} M agent-steps/s | goals {:>6} | LOS rate {:>6} | eval {:>6} | ETA {:>4}:{:02}",
-      iteration_, log_.episodes.size(), r.agent_steps_per_s / 1e6,
-      std::isnan(r.mean_goals) ? std::string("-") : fmt::format("{:.2f}", r.mean_goals),
-      r.episodes > 0 ? fmt::format("{:.2f}%", 100 * r.los_rate) : std::string("-"),
-      std::isnan(r.eval_goals) ? std::string("-") : fmt::format("{:.2f}", r.eval_goals), eta_s / 60, eta_s % 60);
+  std::string line = progress_line(r, log_.episodes.size(), remaining);
   if (::isatty(STDOUT_FILENO)) fmt::print("\r{}", line);
   else fmt::print("{}\n", line);
   std::fflush(stdout);
@@ -423,9 +361,11 @@ void Trainer::progress(const MetricsRow& r, double secs) const {
 
 TrainResult Trainer::run() {
   TrainResult result;
-  core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
-  core::write_file_atomic(path("version.txt"), std::string(build_version()) + "\n");  // the binary that trained it
-  core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
+  if (comm_.root()) {  // every rank trains; rank 0 writes the run directory
+    core::write_file_atomic(path("config.json"), config_to_json(cfg_).dump(2) + "\n");
+    core::write_file_atomic(path("version.txt"), std::string(build_version()) + "\n");  // the binary that trained it
+    core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
+  }
   if (!quiet_) {
     fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "
                "{} neighbours, {} observation, seed {}{}\n", out_,

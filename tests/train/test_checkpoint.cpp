@@ -12,6 +12,7 @@
 #include "train/checkpoint.hpp"
 #include "train/evaluate.hpp"
 #include "train/export.hpp"
+#include "train/runlog.hpp"
 #include "train/trainer.hpp"
 
 using namespace airlane;
@@ -106,6 +107,17 @@ std::vector<double> relu(std::vector<double> v) {
 }  // namespace
 
 TEST_CASE("CRC-32 of the standard check string") { CHECK(train::crc32("123456789", 9) == 0xCBF43926u); }
+
+TEST_CASE("the progress line: whole seconds left (239.6 s reads 4:00), '-' for what is not known yet") {
+  train::MetricsRow r;
+  r.iteration = 12, r.agent_steps_per_s = 125000, r.mean_goals = NAN, r.eval_goals = 29.5, r.episodes = 0;
+  const std::string line = train::progress_line(r, 40, 239.6);
+  CHECK(line == "iter    12 | episodes     40 |   0.12 M agent-steps/s | goals      - | LOS rate      - | eval  29.50 | ETA    4:00");
+  r.mean_goals = 29.875, r.episodes = 8, r.los_rate = 0.0125;
+  CHECK(train::progress_line(r, 48, INFINITY).find("goals  29.88 | LOS rate  1.25% | eval  29.50 | ETA       -") !=
+        std::string::npos);
+  CHECK(train::progress_line(r, 48, -3).find("ETA    0:00") != std::string::npos);  // past the budget: 0, not negative
+}
 
 TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + K = 2K") {
   std::string a = tmpdir("a"), b = tmpdir("b");

@@ -48,7 +48,8 @@ void run(benchmark::State& st, Precision p, bool backward) {
   }
   st.SetItemsProcessed(int64_t(rows) * st.iterations());
   const double flop = backward ? kUpdateFlop : kForwardFlop;
-  st.counters["GFLOP/s"] = benchmark::Counter(double(rows) * flop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["GFLOP/s"] =
+      benchmark::Counter(double(rows) * flop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_Forward(benchmark::State& st, Precision p) { run(st, p, false); }
@@ -56,9 +57,21 @@ void BM_ForwardBackward(benchmark::State& st, Precision p) { run(st, p, true); }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Forward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Forward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ForwardBackward, fp32, Precision::kFp32)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)->RangeMultiplier(2)->Range(16, 1024)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Forward, fp32, Precision::kFp32)
+    ->RangeMultiplier(2)
+    ->Range(16, 1024)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Forward, bf16, Precision::kBf16)
+    ->RangeMultiplier(2)
+    ->Range(16, 1024)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ForwardBackward, fp32, Precision::kFp32)
+    ->RangeMultiplier(2)
+    ->Range(16, 1024)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)
+    ->RangeMultiplier(2)
+    ->Range(16, 1024)
+    ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -4,8 +4,8 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
-#include "kernels/control.hpp"
 #include "core/scenario.hpp"
+#include "kernels/control.hpp"
 #include "kernels/step.hpp"
 
 using namespace airlane;
@@ -69,13 +69,21 @@ void BM_Kernel(benchmark::State& st, K kernel) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Step, scalar, kernels::Impl::kScalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Step, scalar, kernels::Impl::kScalar)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Step, simd, kernels::Impl::kSimd)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 // one kernel over every block of the 4096 instances, on one thread (kinematics keeps moving the world on)
 BENCHMARK_CAPTURE(BM_Kernel, kinematics_scalar, kernels::kinematics_scalar)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, kinematics_simd, kernels::kinematics_simd)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, [](auto& b, auto& s, auto blk) { kernels::separation_scalar(b, s, blk, nullptr); })->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) { kernels::separation_simd(b, s, blk, nullptr); })->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, [](auto& b, auto& s, auto blk) {
+  kernels::separation_scalar(b, s, blk, nullptr);
+}) -> Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) {
+  kernels::separation_simd(b, s, blk, nullptr);
+}) -> Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, kernels::observe_scalar)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, observe_simd, kernels::observe_simd)->Unit(benchmark::kMicrosecond);
 

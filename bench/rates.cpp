@@ -16,7 +16,6 @@ namespace airlane::bench {
 
 using namespace train;
 
-
 // agent-steps/s over whole episodes: every run starts all instances from reset and steps them
 // `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
 // over `reps` runs is reported. Actions come from the random policy, outside the timed region.
@@ -73,7 +72,8 @@ LearnerRates measure_learner(const NetShape& shape, int batch, int threads, uint
   ro.n = std::size_t(batch);
   for (std::size_t q = 0; q < ro.n; ++q) {
     for (int f = 0; f < shape.inputs(); ++f) {
-      ro.obs[q * shape.inputs() + f] = float(2 * core::draw_uniform({seed, core::Stream::kBenchInputs}, 0, 0, q * 64 + f) - 1);
+      ro.obs[q * shape.inputs() + f] =
+          float(2 * core::draw_uniform({seed, core::Stream::kBenchInputs}, 0, 0, q * 64 + f) - 1);
     }
     ro.action[q] = int32_t(q % 3);
     ro.logp[q] = -1.0986f;
@@ -96,8 +96,8 @@ LearnerRates measure_learner(const NetShape& shape, int batch, int threads, uint
   pol.infer(x, batch, out);  // warm-up
   for (int r = 0; r < reps; ++r) {
     inf.push_back(double(batch) * 10 / time([&] {
-      for (int k = 0; k < 10; ++k) pol.infer(x, batch, out);
-    }));
+                    for (int k = 0; k < 10; ++k) pol.infer(x, batch, out);
+                  }));
   }
   Learner learner(pol, seed, kDefaultShards);
   UpdateConfig cfg;
@@ -106,8 +106,8 @@ LearnerRates measure_learner(const NetShape& shape, int batch, int threads, uint
   learner.update(ro, cfg, 1e-5f, 0.01f, 0);  // warm-up
   for (int r = 0; r < reps; ++r) {
     upd.push_back(double(batch) * 4 / time([&] {
-      for (int k = 0; k < 4; ++k) learner.update(ro, cfg, 1e-5f, 0.01f, k + 1);
-    }));
+                    for (int k = 0; k < 4; ++k) learner.update(ro, cfg, 1e-5f, 0.01f, k + 1);
+                  }));
   }
   std::sort(inf.begin(), inf.end());
   std::sort(upd.begin(), upd.end());

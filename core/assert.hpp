@@ -5,12 +5,12 @@
 #include <cstdlib>
 
 #if !defined(NDEBUG) || defined(AIRLANE_CHECKS)
-#define AIRLANE_ASSERT(cond)                                                                    \
-  do {                                                                                          \
-    if (!(cond)) {                                                                              \
+#define AIRLANE_ASSERT(cond)                                                                       \
+  do {                                                                                             \
+    if (!(cond)) {                                                                                 \
       std::fprintf(stderr, "%s:%d: internal invariant violated: %s\n", __FILE__, __LINE__, #cond); \
-      std::abort();                                                                             \
-    }                                                                                           \
+      std::abort();                                                                                \
+    }                                                                                              \
   } while (0)
 #else
 #define AIRLANE_ASSERT(cond) ((void)0)

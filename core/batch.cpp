@@ -97,8 +97,8 @@ void deserialize_batch(BatchState& b, const std::string& bytes) {
   };
   int32_t head[7];
   get(head, sizeof head);
-  if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route || head[4] != b.n_cp ||
-      head[5] != b.n_obs || head[6] != b.n_nb) {
+  if (head[0] != b.n_env || head[1] != b.n_env_pad || head[2] != b.n_slot || head[3] != b.n_route ||
+      head[4] != b.n_cp || head[5] != b.n_obs || head[6] != b.n_nb) {
     throw InputError(fmt::format("environment state: {} instances x {} slots, expected {} x {}", head[0], head[2],
                                  b.n_env, b.n_slot));
   }
@@ -136,14 +136,15 @@ uint64_t hash_state(const BatchState& b) {
     for (std::size_t row = 0; row < v.size() / P; ++row) fnv(h, v.data() + row * P, E);
   });
   for (const auto* ms : {&b.current, &b.finished})
-    for (std::size_t e = 0; e < E; ++e) for_each_metric((*ms)[e], (*ms)[e], [&](const char*, auto& x, auto&) { fnv(h, &x, 1); });
+    for (std::size_t e = 0; e < E; ++e)
+      for_each_metric((*ms)[e], (*ms)[e], [&](const char*, auto& x, auto&) { fnv(h, &x, 1); });
   return h;
 }
 
 void copy_instances(const BatchState& src, int src_off, BatchState& dst, int dst_off, int n) {
   if (src.n_slot != dst.n_slot || src.n_surv != dst.n_surv || src.n_pilot != dst.n_pilot || src.n_wind != dst.n_wind ||
-      src.n_unc != dst.n_unc || src.n_watch != dst.n_watch || src.n_obs != dst.n_obs || src.n_route != dst.n_route || src.n_cp != dst.n_cp ||
-      src_off + n > src.n_env || dst_off + n > dst.n_env || src_off < 0 || dst_off < 0) {
+      src.n_unc != dst.n_unc || src.n_watch != dst.n_watch || src.n_obs != dst.n_obs || src.n_route != dst.n_route ||
+      src.n_cp != dst.n_cp || src_off + n > src.n_env || dst_off + n > dst.n_env || src_off < 0 || dst_off < 0) {
     throw InputError("environment state: instance blocks of different shapes");
   }
   auto copy = [&](const auto& vs, auto& vd) {
@@ -160,7 +161,8 @@ void copy_instances(const BatchState& src, int src_off, BatchState& dst, int dst
 
 std::string first_difference(const BatchState& a, const BatchState& b, int n, int off) {
   if (n < 0) n = a.n_env;
-  if (a.n_slot != b.n_slot || a.n_obs != b.n_obs || a.n_nb != b.n_nb || n > a.n_env || off + n > b.n_env) return "shape";
+  if (a.n_slot != b.n_slot || a.n_obs != b.n_obs || a.n_nb != b.n_nb || n > a.n_env || off + n > b.n_env)
+    return "shape";
   std::string diff;
   auto cmp_arrays = [&](const char* name, const auto& va, const auto& vb) {
     if (!diff.empty()) return;
@@ -186,7 +188,8 @@ std::string first_difference(const BatchState& a, const BatchState& b, int n, in
     for (int e = 0; e < n && diff.empty(); ++e) {
       for_each_metric(ma[e], mb[e + off], [&](const char* name, auto& x, auto& y) {
         if (diff.empty() && std::memcmp(&x, &y, sizeof x) != 0)
-          diff = fmt::format("{}.{}[env {}]: {} vs {}", side == 0 ? "current" : "finished", name, e, double(x), double(y));
+          diff =
+              fmt::format("{}.{}[env {}]: {} vs {}", side == 0 ? "current" : "finished", name, e, double(x), double(y));
       });
     }
   }

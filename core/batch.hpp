@@ -31,15 +31,15 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
 // checkpoint I/O, hashing and comparison. Each array is `rows` rows of n_env_pad lanes, element
 // [row * n_env_pad + env]; per-slot arrays have row = slot (index slot * n_env_pad + env).
 #define AIRLANE_SLOT_ARRAYS(X)                                                                           \
-  X(float, along, n_slot, 0.0f)          /* distance flown along the route [nm] */                      \
-  X(float, tas, n_slot, 0.0f)            /* true airspeed [kt] */                                        \
-  X(float, tas_cmd, n_slot, 0.0f)        /* commanded TAS [kt] */                                        \
-  X(float, x, n_slot, 0.0f)              /* position east [nm] */                                        \
-  X(float, y, n_slot, 0.0f)              /* position north [nm] */                                       \
-  X(float, accel, n_slot, 0.0f)          /* TAS change over the last sub-step [kt/s] */                  \
-  X(float, active, n_slot, 0.0f)         /* 1 = occupied */                                              \
-  X(float, conflicted, n_slot, 0.0f)     /* 1 = this aircraft was ever in LOS */                         \
-  X(float, acted, n_slot, 0.0f)          /* step output, see above */                                    \
+  X(float, along, n_slot, 0.0f)      /* distance flown along the route [nm] */                           \
+  X(float, tas, n_slot, 0.0f)        /* true airspeed [kt] */                                            \
+  X(float, tas_cmd, n_slot, 0.0f)    /* commanded TAS [kt] */                                            \
+  X(float, x, n_slot, 0.0f)          /* position east [nm] */                                            \
+  X(float, y, n_slot, 0.0f)          /* position north [nm] */                                           \
+  X(float, accel, n_slot, 0.0f)      /* TAS change over the last sub-step [kt/s] */                      \
+  X(float, active, n_slot, 0.0f)     /* 1 = occupied */                                                  \
+  X(float, conflicted, n_slot, 0.0f) /* 1 = this aircraft was ever in LOS */                             \
+  X(float, acted, n_slot, 0.0f)      /* step output, see above */                                        \
   X(float, departed, n_slot, 0.0f)                                                                       \
   X(float, fresh, n_slot, 0.0f)                                                                          \
   X(float, reward, n_slot, 0.0f)                                                                         \
@@ -54,102 +54,102 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
   X(float, dep_y, n_slot, 0.0f)                                                                          \
   X(float, dep_tas, n_slot, 0.0f)                                                                        \
   X(float, dep_conflicted, n_slot, 0.0f)                                                                 \
-  X(int32_t, ac_id, n_slot, 0)           /* id unique within the episode, in spawn order */             \
+  X(int32_t, ac_id, n_slot, 0) /* id unique within the episode, in spawn order */                        \
   X(int32_t, dep_ac_id, n_slot, 0)                                                                       \
-  X(float, fuel_kg, n_slot, 0.0f)        /* fuel burnt so far this flight [kg] */                        \
-  X(float, n_adv, n_slot, 0.0f)          /* advisories so far this flight (changes of the command) */    \
-  X(float, dep_fuel, n_slot, 0.0f)       /* the departed aircraft's fuel [kg], advisories, delay [s] */  \
+  X(float, fuel_kg, n_slot, 0.0f)  /* fuel burnt so far this flight [kg] */                              \
+  X(float, n_adv, n_slot, 0.0f)    /* advisories so far this flight (changes of the command) */          \
+  X(float, dep_fuel, n_slot, 0.0f) /* the departed aircraft's fuel [kg], advisories, delay [s] */        \
   X(float, dep_adv, n_slot, 0.0f)                                                                        \
-  X(float, dep_delay, n_slot, 0.0f)      /* flight time - nominal [s]; NaN when removed */               \
+  X(float, dep_delay, n_slot, 0.0f) /* flight time - nominal [s]; NaN when removed */                    \
   AIRLANE_KIND_ARRAYS(X)
 
 // a mixed fleet's per-slot type fields (Sector::kinds), set at spawn: empty (0 rows) unless the sector
 // flies more than one kind, so a one-type sector runs on the kind's constants. n_kind_rows = n_slot
 // when mixed
-#define AIRLANE_KIND_ARRAYS(X)                                                                          \
-  X(float, kind, n_kind_rows, 0.0f)      /* index into Sector::kinds */                                 \
-  X(float, k_tas_min, n_kind_rows, 0.0f) /* the type's minimum cruise TAS [kt] */                     \
-  X(float, k_tas_max, n_kind_rows, 0.0f) /* maximum cruise TAS [kt] */                                \
-  X(float, k_dv, n_kind_rows, 0.0f)      /* the most TAS changes in one sub-step [kt] */              \
-  X(float, k_sep, n_kind_rows, 0.0f)     /* its class's separation minimum [nm] */                    \
-  X(float, k_f_lo, n_kind_rows, 0.0f)    /* fuel fit (Kind::f_*): TAS range [kt], centre, 1/scale */  \
-  X(float, k_f_hi, n_kind_rows, 0.0f)                                                                  \
-  X(float, k_f_center, n_kind_rows, 0.0f)                                                              \
-  X(float, k_f_inv, n_kind_rows, 0.0f)                                                                 \
-  X(float, k_f_c0, n_kind_rows, 0.0f)    /* coefficients [kg/s] */                                     \
-  X(float, k_f_c1, n_kind_rows, 0.0f)                                                                  \
-  X(float, k_f_c2, n_kind_rows, 0.0f)                                                                  \
-  X(float, k_f_c3, n_kind_rows, 0.0f)                                                                  \
+#define AIRLANE_KIND_ARRAYS(X)                                                                       \
+  X(float, kind, n_kind_rows, 0.0f)      /* index into Sector::kinds */                              \
+  X(float, k_tas_min, n_kind_rows, 0.0f) /* the type's minimum cruise TAS [kt] */                    \
+  X(float, k_tas_max, n_kind_rows, 0.0f) /* maximum cruise TAS [kt] */                               \
+  X(float, k_dv, n_kind_rows, 0.0f)      /* the most TAS changes in one sub-step [kt] */             \
+  X(float, k_sep, n_kind_rows, 0.0f)     /* its class's separation minimum [nm] */                   \
+  X(float, k_f_lo, n_kind_rows, 0.0f)    /* fuel fit (Kind::f_*): TAS range [kt], centre, 1/scale */ \
+  X(float, k_f_hi, n_kind_rows, 0.0f)                                                                \
+  X(float, k_f_center, n_kind_rows, 0.0f)                                                            \
+  X(float, k_f_inv, n_kind_rows, 0.0f)                                                               \
+  X(float, k_f_c0, n_kind_rows, 0.0f) /* coefficients [kg/s] */                                      \
+  X(float, k_f_c1, n_kind_rows, 0.0f)                                                                \
+  X(float, k_f_c2, n_kind_rows, 0.0f)                                                                \
+  X(float, k_f_c3, n_kind_rows, 0.0f)                                                                \
   X(float, k_f_c4, n_kind_rows, 0.0f)
 
 #define AIRLANE_BATCH_ARRAYS(X)                                                                              \
   AIRLANE_SLOT_ARRAYS(X)                                                                                     \
   /* observations, feature-major: obs[f * n_slot * n_env_pad + i] (a column-major (lanes x n_obs) matrix) */ \
-  X(float, obs, n_obs * n_slot, 0.0f)                                                                        \
-  X(float, nb_mask, n_nb * n_slot, 0.0f)        /* 1 = neighbour k is real */                                \
-  X(float, feat, kOwnFeat * n_slot, 0.0f)       /* scratch: own features of every slot */                    \
-  X(float, sub_index, 1, 0.0f)                  /* physics sub-steps elapsed in this episode */              \
-  X(int32_t, episode, 1, 0)                     /* episode counter of this instance */                       \
+  X(float, obs, n_obs* n_slot, 0.0f)                                                                         \
+  X(float, nb_mask, n_nb* n_slot, 0.0f)  /* 1 = neighbour k is real */                                       \
+  X(float, feat, kOwnFeat* n_slot, 0.0f) /* scratch: own features of every slot */                           \
+  X(float, sub_index, 1, 0.0f)           /* physics sub-steps elapsed in this episode */                     \
+  X(int32_t, episode, 1, 0)              /* episode counter of this instance */                              \
   X(int32_t, n_active, 1, 0)                                                                                 \
-  X(int32_t, next_ac_id, 1, 0)                  /* = aircraft spawned so far this episode */                 \
-  X(uint8_t, episode_done, 1, 0)                /* step output */                                            \
-  X(double, t_end_s, 1, 0.0)                    /* step output: time at the end of the step [s] */           \
-  X(int32_t, los_cp_current, n_cp + 1, 0)       /* LOS pairs per conflict point, last = along route */       \
+  X(int32_t, next_ac_id, 1, 0)            /* = aircraft spawned so far this episode */                       \
+  X(uint8_t, episode_done, 1, 0)          /* step output */                                                  \
+  X(double, t_end_s, 1, 0.0)              /* step output: time at the end of the step [s] */                 \
+  X(int32_t, los_cp_current, n_cp + 1, 0) /* LOS pairs per conflict point, last = along route */             \
   X(int32_t, los_cp_finished, n_cp + 1, 0)                                                                   \
-  X(float, next_spawn_sub, n_route, kInfF)      /* next arrival as a sub-step index (+inf = none left) */    \
-  X(double, next_spawn_t, n_route, 0.0)         /* its exact time [s] */                                     \
+  X(float, next_spawn_sub, n_route, kInfF) /* next arrival as a sub-step index (+inf = none left) */         \
+  X(double, next_spawn_t, n_route, 0.0)    /* its exact time [s] */                                          \
   X(int32_t, route_spawned, n_route, 0)                                                                      \
-  X(uint8_t, pair_los, n_slot* n_slot, 0)       /* LOS pairs already counted this episode, i < j */       \
+  X(uint8_t, pair_los, n_slot* n_slot, 0) /* LOS pairs already counted this episode, i < j */                \
   AIRLANE_UNCERTAINTY_ARRAYS(X)
 
 // the uncertain world's arrays: empty (0 rows) unless the scenario switches that part on, so a
 // scenario without uncertainty keeps its state, hashes and checkpoints as they were.
 // n_surv = n_slot with surveillance error, n_pilot = n_slot with pilot uncertainty, n_wind = 1
 // with wind, n_unc = 1 with any part (else 0)
-#define AIRLANE_UNCERTAINTY_ARRAYS(X)                                                                      \
-  X(float, rep_x, n_surv, 0.0f)          /* reported position east [nm] (what observers see) */         \
-  X(float, rep_y, n_surv, 0.0f)          /* reported position north [nm] */                             \
-  X(float, rep_along, n_surv, 0.0f)      /* reported distance along the route [nm] */                   \
-  X(float, rep_tas, n_surv, 0.0f)        /* reported TAS [kt] */                                        \
-  X(float, rep_seen, n_surv, 0.0f)       /* 1 = the report reached this observation (no dropout) */     \
-  X(float, bias_along, n_surv, 0.0f)     /* held errors of the flight (uncertainty.bias) [nm] */        \
-  X(float, bias_cross, n_surv, 0.0f)     /* [nm] */                                                     \
-  X(float, bias_tas, n_surv, 0.0f)       /* [kt] */                                                     \
-  X(float, adv_tas, n_pilot, 0.0f)       /* the advisory not yet applied, as TAS [kt] */                \
-  X(float, adv_due, n_pilot, kInfF)      /* the sub-step index it takes effect at (+inf: none) */      \
-  X(float, uncoop, n_pilot, 0.0f)        /* 1 = this aircraft follows no advisory */                    \
-  X(float, wind_x, n_wind, 0.0f)         /* wind now, east component [kt] */                           \
-  X(float, wind_y, n_wind, 0.0f)         /* north component [kt] */                                     \
-  X(float, wind_next_x, n_wind, 0.0f)    /* the wind after the change [kt] */                           \
-  X(float, wind_next_y, n_wind, 0.0f)                                                                    \
-  X(float, wind_change_sub, n_wind, kInfF) /* sub-step index of the change (+inf: none) */              \
-  X(float, lvl_position_sigma_nm, n_unc, 0.0f) /* this episode's levels (drawn from the ranges) */     \
-  X(float, lvl_speed_sigma_kt, n_unc, 0.0f)                                                            \
-  X(float, lvl_dropout, n_unc, 0.0f)                                                                   \
-  X(float, lvl_ignore, n_unc, 0.0f)                                                                    \
-  X(float, lvl_uncooperative, n_unc, 0.0f)                                                             \
-  X(float, lvl_wind_max_kt, n_unc, 0.0f)                                                               \
+#define AIRLANE_UNCERTAINTY_ARRAYS(X)                                                              \
+  X(float, rep_x, n_surv, 0.0f)       /* reported position east [nm] (what observers see) */       \
+  X(float, rep_y, n_surv, 0.0f)       /* reported position north [nm] */                           \
+  X(float, rep_along, n_surv, 0.0f)   /* reported distance along the route [nm] */                 \
+  X(float, rep_tas, n_surv, 0.0f)     /* reported TAS [kt] */                                      \
+  X(float, rep_seen, n_surv, 0.0f)    /* 1 = the report reached this observation (no dropout) */   \
+  X(float, bias_along, n_surv, 0.0f)  /* held errors of the flight (uncertainty.bias) [nm] */      \
+  X(float, bias_cross, n_surv, 0.0f)  /* [nm] */                                                   \
+  X(float, bias_tas, n_surv, 0.0f)    /* [kt] */                                                   \
+  X(float, adv_tas, n_pilot, 0.0f)    /* the advisory not yet applied, as TAS [kt] */              \
+  X(float, adv_due, n_pilot, kInfF)   /* the sub-step index it takes effect at (+inf: none) */     \
+  X(float, uncoop, n_pilot, 0.0f)     /* 1 = this aircraft follows no advisory */                  \
+  X(float, wind_x, n_wind, 0.0f)      /* wind now, east component [kt] */                          \
+  X(float, wind_y, n_wind, 0.0f)      /* north component [kt] */                                   \
+  X(float, wind_next_x, n_wind, 0.0f) /* the wind after the change [kt] */                         \
+  X(float, wind_next_y, n_wind, 0.0f)                                                              \
+  X(float, wind_change_sub, n_wind, kInfF)     /* sub-step index of the change (+inf: none) */     \
+  X(float, lvl_position_sigma_nm, n_unc, 0.0f) /* this episode's levels (drawn from the ranges) */ \
+  X(float, lvl_speed_sigma_kt, n_unc, 0.0f)                                                        \
+  X(float, lvl_dropout, n_unc, 0.0f)                                                               \
+  X(float, lvl_ignore, n_unc, 0.0f)                                                                \
+  X(float, lvl_uncooperative, n_unc, 0.0f)                                                         \
+  X(float, lvl_wind_max_kt, n_unc, 0.0f)                                                           \
   AIRLANE_WATCH_ARRAYS(X)
 
 // the safety watch (Sector::watch_nm > 0, airlane safety): every pair's closest approach within
 // watch_nm, folded into per-episode tallies when either aircraft leaves. n_watch = 1 when on (else
 // 0), n_watch_pairs = n_slot * n_slot; "cur" is the episode running, "fin" the one that just ended
-#define AIRLANE_WATCH_ARRAYS(X)                                                                            \
-  X(float, pair_min_d2, n_watch_pairs, kInfF)  /* closest squared distance of pair i < j so far [nm^2] */ \
-  X(float, pair_min_t, n_watch_pairs, 0.0f)    /* when it was [s] */                                     \
-  X(int32_t, watch_hist_cur, kWatchBins * n_watch, 0) /* pairs by closest approach, bins of watch_nm / kWatchBins */ \
-  X(int32_t, watch_hist_fin, kWatchBins * n_watch, 0)                                                    \
-  X(int32_t, nmac_cur, n_watch, 0)             /* pairs closer than Sector::nmac_nm */                   \
-  X(int32_t, nmac_fin, n_watch, 0)                                                                       \
-  X(double, flight_s_cur, n_watch, 0.0)        /* flight time of the aircraft that left [s] */           \
-  X(double, flight_s_fin, n_watch, 0.0)                                                                  \
-  X(float, worst_cur_d2, n_watch, kInfF)       /* the episode's closest pair [nm^2], when, its ids */    \
-  X(float, worst_cur_t, n_watch, 0.0f)                                                                   \
-  X(int32_t, worst_cur_a, n_watch, -1)                                                                   \
-  X(int32_t, worst_cur_b, n_watch, -1)                                                                   \
-  X(float, worst_fin_d2, n_watch, kInfF)                                                                 \
-  X(float, worst_fin_t, n_watch, 0.0f)                                                                   \
-  X(int32_t, worst_fin_a, n_watch, -1)                                                                   \
+#define AIRLANE_WATCH_ARRAYS(X)                                                                                     \
+  X(float, pair_min_d2, n_watch_pairs, kInfF)        /* closest squared distance of pair i < j so far [nm^2] */     \
+  X(float, pair_min_t, n_watch_pairs, 0.0f)          /* when it was [s] */                                          \
+  X(int32_t, watch_hist_cur, kWatchBins* n_watch, 0) /* pairs by closest approach, bins of watch_nm / kWatchBins */ \
+  X(int32_t, watch_hist_fin, kWatchBins* n_watch, 0)                                                                \
+  X(int32_t, nmac_cur, n_watch, 0) /* pairs closer than Sector::nmac_nm */                                          \
+  X(int32_t, nmac_fin, n_watch, 0)                                                                                  \
+  X(double, flight_s_cur, n_watch, 0.0) /* flight time of the aircraft that left [s] */                             \
+  X(double, flight_s_fin, n_watch, 0.0)                                                                             \
+  X(float, worst_cur_d2, n_watch, kInfF) /* the episode's closest pair [nm^2], when, its ids */                     \
+  X(float, worst_cur_t, n_watch, 0.0f)                                                                              \
+  X(int32_t, worst_cur_a, n_watch, -1)                                                                              \
+  X(int32_t, worst_cur_b, n_watch, -1)                                                                              \
+  X(float, worst_fin_d2, n_watch, kInfF)                                                                            \
+  X(float, worst_fin_t, n_watch, 0.0f)                                                                              \
+  X(int32_t, worst_fin_a, n_watch, -1)                                                                              \
   X(int32_t, worst_fin_b, n_watch, -1)
 
 inline constexpr float kInfF = std::numeric_limits<float>::infinity();
@@ -161,11 +161,11 @@ struct BatchState {
   int n_slot = 0;
   int n_route = 0;
   int n_cp = 0;
-  int n_obs = 0;  // observation width
-  int n_nb = 0;   // neighbours observed
+  int n_obs = 0;                                       // observation width
+  int n_nb = 0;                                        // neighbours observed
   int n_surv = 0, n_pilot = 0, n_wind = 0, n_unc = 0;  // rows of the uncertainty arrays (above)
-  int n_watch = 0, n_watch_pairs = 0;                   // rows of the safety watch's arrays
-  int n_kind_rows = 0;                                  // rows of the mixed fleet's arrays
+  int n_watch = 0, n_watch_pairs = 0;                  // rows of the safety watch's arrays
+  int n_kind_rows = 0;                                 // rows of the mixed fleet's arrays
   static constexpr int kOwnFeat = Sector::kOwnFeatures;
   uint64_t seed = 0;
   // the global index of instance 0: random draws are keyed by first_env + e, so an instance does

@@ -69,12 +69,14 @@ void read_fuel(const Reader& r, const json& v, const std::string& field, FuelMod
   for (std::size_t i = 0; i < ta.size(); ++i) {
     double t = r.number(ta[i], fmt::format("{}.tas_kt[{}]", field, i), 0, 2000, true);
     if (!f.tas_kt.empty() && t <= f.tas_kt.back()) {
-      r.fail(fmt::format("{}.tas_kt[{}]", field, i), fmt::format("expected ascending speeds, got {} after {}", t, f.tas_kt.back()));
+      r.fail(fmt::format("{}.tas_kt[{}]", field, i),
+             fmt::format("expected ascending speeds, got {} after {}", t, f.tas_kt.back()));
     }
     f.tas_kt.push_back(t);
     const json& k = ka[i];
     if (k.is_number() && k.get<double>() < 0) {
-      r.fail(fmt::format("{}.kg_s[{}]", field, i), fmt::format("expected a fuel flow >= 0 kg/s, got {}", k.get<double>()));
+      r.fail(fmt::format("{}.kg_s[{}]", field, i),
+             fmt::format("expected a fuel flow >= 0 kg/s, got {}", k.get<double>()));
     }
     f.kg_s.push_back(r.number(k, fmt::format("{}.kg_s[{}]", field, i), 0, 100));
   }
@@ -133,14 +135,17 @@ void read_fleet(const Reader& r, const json& doc, Fleet& fleet) {
     const std::string f = "types." + it.key();
     const json& v = *it;
     if (!v.is_object()) r.fail(f, "expected an object");
-    r.only_keys(v, f, {"class", "category", "source", "cas_min_kt", "cas_max_kt", "cruise_cas_kt", "accel_kt_s", "fuel"});
+    r.only_keys(v, f,
+                {"class", "category", "source", "cas_min_kt", "cas_max_kt", "cruise_cas_kt", "accel_kt_s", "fuel"});
     auto found = fleet.types.find(it.key());
     const bool is_new = found == fleet.types.end();
     AircraftType a = is_new ? AircraftType{} : found->second;
     a.name = it.key();
     if (is_new) {
       for (const char* key : {"class", "cas_min_kt", "cas_max_kt", "cruise_cas_kt", "accel_kt_s", "fuel"}) {
-        if (!v.contains(key)) r.fail(f + "." + key, "missing: a new type must give class, cas_min_kt, cas_max_kt, cruise_cas_kt, accel_kt_s and fuel");
+        if (!v.contains(key))
+          r.fail(f + "." + key,
+                 "missing: a new type must give class, cas_min_kt, cas_max_kt, cruise_cas_kt, accel_kt_s and fuel");
       }
     }
     if (v.contains("class")) a.cls = r.string(v["class"], f + ".class");
@@ -156,10 +161,11 @@ void read_fleet(const Reader& r, const json& doc, Fleet& fleet) {
     if (a.cas_min_kt >= a.cas_max_kt) {
       r.fail(f + ".cas_max_kt", fmt::format("expected more than cas_min_kt ({}), got {}", a.cas_min_kt, a.cas_max_kt));
     }
-    if (v.contains("cruise_cas_kt")) a.cruise_cas_kt = r.number(v["cruise_cas_kt"], f + ".cruise_cas_kt", 0, 1000, true);
+    if (v.contains("cruise_cas_kt"))
+      a.cruise_cas_kt = r.number(v["cruise_cas_kt"], f + ".cruise_cas_kt", 0, 1000, true);
     if (a.cruise_cas_kt < a.cas_min_kt || a.cruise_cas_kt > a.cas_max_kt) {
-      r.fail(f + ".cruise_cas_kt",
-             fmt::format("expected a speed in the envelope [{}, {}] kt, got {}", a.cas_min_kt, a.cas_max_kt, a.cruise_cas_kt));
+      r.fail(f + ".cruise_cas_kt", fmt::format("expected a speed in the envelope [{}, {}] kt, got {}", a.cas_min_kt,
+                                               a.cas_max_kt, a.cruise_cas_kt));
     }
     if (v.contains("accel_kt_s")) a.accel_kt_s = r.number(v["accel_kt_s"], f + ".accel_kt_s", 0, 100, true);
     if (v.contains("fuel")) read_fuel(r, v["fuel"], f + ".fuel", a.fuel);
@@ -171,11 +177,16 @@ json fleet_to_json(const Fleet& fleet, const std::vector<std::string>& names) {
   json types = json::object(), classes = json::object(), pairs = json::array();
   for (const std::string& n : names) {
     const AircraftType& a = fleet.types.at(n);
-    json t = {{"class", a.cls},         {"category", a.category},         {"source", a.source},
-              {"cas_min_kt", a.cas_min_kt}, {"cas_max_kt", a.cas_max_kt}, {"cruise_cas_kt", a.cruise_cas_kt},
+    json t = {{"class", a.cls},
+              {"category", a.category},
+              {"source", a.source},
+              {"cas_min_kt", a.cas_min_kt},
+              {"cas_max_kt", a.cas_max_kt},
+              {"cruise_cas_kt", a.cruise_cas_kt},
               {"accel_kt_s", a.accel_kt_s}};
     if (a.fuel.known) {
-      t["fuel"] = {{"source", a.fuel.source}, {"mass_kg", a.fuel.mass_kg}, {"tas_kt", a.fuel.tas_kt}, {"kg_s", a.fuel.kg_s}};
+      t["fuel"] = {
+          {"source", a.fuel.source}, {"mass_kg", a.fuel.mass_kg}, {"tas_kt", a.fuel.tas_kt}, {"kg_s", a.fuel.kg_s}};
       if (a.fuel.substitute) t["fuel"]["substitute"] = true;
     } else {
       t["fuel"] = nullptr;
@@ -184,7 +195,8 @@ json fleet_to_json(const Fleet& fleet, const std::vector<std::string>& names) {
     classes[a.cls] = {{"separation_nm", fleet.class_nm.at(a.cls)}};
   }
   for (const auto& [k, nm] : fleet.pair_nm) {
-    if (classes.contains(k.first) && classes.contains(k.second)) pairs.push_back({{"classes", {k.first, k.second}}, {"separation_nm", nm}});
+    if (classes.contains(k.first) && classes.contains(k.second))
+      pairs.push_back({{"classes", {k.first, k.second}}, {"separation_nm", nm}});
   }
   return {{"classes", classes}, {"class_pairs", pairs}, {"types", types}};
 }

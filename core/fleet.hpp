@@ -28,8 +28,8 @@ struct FuelModel {
   double mass_kg = 0;
   std::vector<double> tas_kt, kg_s;
   double lo = 0, hi = 0, center = 0, scale = 1;
-  std::array<double, 5> c{};  // c[0] + c[1] x + ... + c[4] x^4
-  double max_rel_error = 0;   // of the fit at the table's points
+  std::array<double, 5> c{};      // c[0] + c[1] x + ... + c[4] x^4
+  double max_rel_error = 0;       // of the fit at the table's points
   double flow(double tas) const;  // the fit at TAS [kt], in double
 };
 
@@ -40,7 +40,7 @@ struct AircraftType {
 };
 
 struct Fleet {
-  std::map<std::string, double> class_nm;                           // separation minimum per class [nm]
+  std::map<std::string, double> class_nm;                         // separation minimum per class [nm]
   std::map<std::pair<std::string, std::string>, double> pair_nm;  // overrides, key (a, b) with a <= b
   std::map<std::string, AircraftType> types;
   // the minimum between two classes: the table's entry, else the larger of the two

@@ -23,7 +23,8 @@ constexpr double kPi = 3.14159265358979323846;
 double read_number(const json& v, const std::string& src, const std::string& field, double lo, double hi) {
   if (!v.is_number()) fail(src, field, fmt::format("expected a number, got {}", v.type_name()));
   double x = v.get<double>();
-  if (!std::isfinite(x) || x < lo || x > hi) fail(src, field, fmt::format("expected a number in [{}, {}], got {}", lo, hi, x));
+  if (!std::isfinite(x) || x < lo || x > hi)
+    fail(src, field, fmt::format("expected a number in [{}, {}], got {}", lo, hi, x));
   return x;
 }
 
@@ -122,7 +123,8 @@ Route draw_route(const Family& f, const Scenario& s, int r, Draws& d) {
       Vec v = rotate(m.u, sign * d.uniform(f.merge_angle_deg.lo, f.merge_angle_deg.hi));
       double approach = len - (host_len - sm);
       rt.waypoints = {{m.p.x_nm - v.x * approach, m.p.y_nm - v.y * approach}, m.p};
-      for (std::size_t k = std::size_t(m.leg) + 1; k < host.waypoints.size(); ++k) rt.waypoints.push_back(host.waypoints[k]);
+      for (std::size_t k = std::size_t(m.leg) + 1; k < host.waypoints.size(); ++k)
+        rt.waypoints.push_back(host.waypoints[k]);
     } else {
       // cross the host at P, `a` nm after this route's start
       double sp = d.uniform(f.min_cp_from_start_nm, std::max(f.min_cp_from_start_nm, host_len - 10));
@@ -163,10 +165,20 @@ Family parse_family(const std::string& text, const std::string& src) {
   json doc = parse_json(text, src);
   if (!doc.is_object()) fail(src, "(top level)", "expected a JSON object");
   Family f;
-  static const std::vector<std::string> keys = {
-      "routes", "box_nm", "length_nm", "crossing_angle_deg", "merge_angle_deg", "merge_probability",
-      "min_cp_spacing_nm", "min_cp_from_start_nm", "min_start_spacing_nm", "choice_probability",
-      "choice_base_gap_s", "exponential_mean_s", "aircraft_per_episode", "max_attempts"};
+  static const std::vector<std::string> keys = {"routes",
+                                                "box_nm",
+                                                "length_nm",
+                                                "crossing_angle_deg",
+                                                "merge_angle_deg",
+                                                "merge_probability",
+                                                "min_cp_spacing_nm",
+                                                "min_cp_from_start_nm",
+                                                "min_start_spacing_nm",
+                                                "choice_probability",
+                                                "choice_base_gap_s",
+                                                "exponential_mean_s",
+                                                "aircraft_per_episode",
+                                                "max_attempts"};
   for (auto it = doc.begin(); it != doc.end(); ++it) {
     if (std::find(keys.begin(), keys.end(), it.key()) == keys.end()) {
       std::string list;
@@ -178,25 +190,36 @@ Family parse_family(const std::string& text, const std::string& src) {
   if (has("routes")) f.routes = read_range(doc["routes"], src, "routes", 1, 8, true);
   if (has("box_nm")) f.box_nm = read_number(doc["box_nm"], src, "box_nm", 20, 2000);
   if (has("length_nm")) f.length_nm = read_range(doc["length_nm"], src, "length_nm", 10, 4000, false);
-  if (has("crossing_angle_deg")) f.crossing_angle_deg = read_range(doc["crossing_angle_deg"], src, "crossing_angle_deg", 5, 175, false);
-  if (has("merge_angle_deg")) f.merge_angle_deg = read_range(doc["merge_angle_deg"], src, "merge_angle_deg", 5, 90, false);
-  if (has("merge_probability")) f.merge_probability = read_number(doc["merge_probability"], src, "merge_probability", 0, 1);
-  if (has("min_cp_spacing_nm")) f.min_cp_spacing_nm = read_number(doc["min_cp_spacing_nm"], src, "min_cp_spacing_nm", 0, 500);
-  if (has("min_cp_from_start_nm")) f.min_cp_from_start_nm = read_number(doc["min_cp_from_start_nm"], src, "min_cp_from_start_nm", 0, 500);
-  if (has("min_start_spacing_nm")) f.min_start_spacing_nm = read_number(doc["min_start_spacing_nm"], src, "min_start_spacing_nm", 0, 500);
-  if (has("choice_probability")) f.choice_probability = read_number(doc["choice_probability"], src, "choice_probability", 0, 1);
-  if (has("choice_base_gap_s")) f.choice_base_gap_s = read_range(doc["choice_base_gap_s"], src, "choice_base_gap_s", 1, 1e5, false);
-  if (has("exponential_mean_s")) f.exponential_mean_s = read_range(doc["exponential_mean_s"], src, "exponential_mean_s", 1, 1e5, false);
-  if (has("aircraft_per_episode")) f.aircraft_per_episode = read_range(doc["aircraft_per_episode"], src, "aircraft_per_episode", 1, 1000, true);
+  if (has("crossing_angle_deg"))
+    f.crossing_angle_deg = read_range(doc["crossing_angle_deg"], src, "crossing_angle_deg", 5, 175, false);
+  if (has("merge_angle_deg"))
+    f.merge_angle_deg = read_range(doc["merge_angle_deg"], src, "merge_angle_deg", 5, 90, false);
+  if (has("merge_probability"))
+    f.merge_probability = read_number(doc["merge_probability"], src, "merge_probability", 0, 1);
+  if (has("min_cp_spacing_nm"))
+    f.min_cp_spacing_nm = read_number(doc["min_cp_spacing_nm"], src, "min_cp_spacing_nm", 0, 500);
+  if (has("min_cp_from_start_nm"))
+    f.min_cp_from_start_nm = read_number(doc["min_cp_from_start_nm"], src, "min_cp_from_start_nm", 0, 500);
+  if (has("min_start_spacing_nm"))
+    f.min_start_spacing_nm = read_number(doc["min_start_spacing_nm"], src, "min_start_spacing_nm", 0, 500);
+  if (has("choice_probability"))
+    f.choice_probability = read_number(doc["choice_probability"], src, "choice_probability", 0, 1);
+  if (has("choice_base_gap_s"))
+    f.choice_base_gap_s = read_range(doc["choice_base_gap_s"], src, "choice_base_gap_s", 1, 1e5, false);
+  if (has("exponential_mean_s"))
+    f.exponential_mean_s = read_range(doc["exponential_mean_s"], src, "exponential_mean_s", 1, 1e5, false);
+  if (has("aircraft_per_episode"))
+    f.aircraft_per_episode = read_range(doc["aircraft_per_episode"], src, "aircraft_per_episode", 1, 1000, true);
   if (has("max_attempts")) f.max_attempts = int(read_number(doc["max_attempts"], src, "max_attempts", 1, 1e7));
   // constraints no draw can meet
   if (f.length_nm.lo > f.box_nm * std::sqrt(2.0)) {
-    fail(src, "length_nm", fmt::format("expected routes that fit the {} nm box (at most {:.0f} nm long), got at least {}",
-                                       f.box_nm, f.box_nm * std::sqrt(2.0), f.length_nm.lo));
+    fail(src, "length_nm",
+         fmt::format("expected routes that fit the {} nm box (at most {:.0f} nm long), got at least {}", f.box_nm,
+                     f.box_nm * std::sqrt(2.0), f.length_nm.lo));
   }
   if (f.min_cp_from_start_nm + 10 > f.length_nm.hi) {
-    fail(src, "min_cp_from_start_nm", fmt::format("expected at most length_nm[1] - 10 = {}, got {}", f.length_nm.hi - 10,
-                                                  f.min_cp_from_start_nm));
+    fail(src, "min_cp_from_start_nm",
+         fmt::format("expected at most length_nm[1] - 10 = {}, got {}", f.length_nm.hi - 10, f.min_cp_from_start_nm));
   }
   if (f.routes.hi > 1 && f.merge_probability < 1 && f.crossing_angle_deg.lo > f.crossing_angle_deg.hi) {
     fail(src, "crossing_angle_deg", "expected lo <= hi");
@@ -244,7 +267,8 @@ std::string geometry_violation(const Family& f, const Scenario& s) {
       if (std::fabs(p.x_nm) > half || std::fabs(p.y_nm) > half) return r.name + ": waypoint outside the box";
     }
     double len = route_length(r);
-    if (len < f.length_nm.lo - 1e-2 || len > f.length_nm.hi + 1e-2) return fmt::format("{}: length {:.1f} nm", r.name, len);
+    if (len < f.length_nm.lo - 1e-2 || len > f.length_nm.hi + 1e-2)
+      return fmt::format("{}: length {:.1f} nm", r.name, len);
   }
   for (int a = 0; a < n; ++a) {
     for (int b = a + 1; b < n; ++b) {
@@ -273,12 +297,14 @@ std::string geometry_violation(const Family& f, const Scenario& s) {
     for (const Route& r : s.routes) {
       const Point& st = r.waypoints.front();
       if (std::hypot(c.x_nm - st.x_nm, c.y_nm - st.y_nm) < f.min_cp_from_start_nm) {
-        return fmt::format("{} {:.1f} nm from the start of {}", c.label, std::hypot(c.x_nm - st.x_nm, c.y_nm - st.y_nm), r.name);
+        return fmt::format("{} {:.1f} nm from the start of {}", c.label, std::hypot(c.x_nm - st.x_nm, c.y_nm - st.y_nm),
+                           r.name);
       }
     }
     for (const ConflictPoint& o : cps) {
       double dist = std::hypot(c.x_nm - o.x_nm, c.y_nm - o.y_nm);
-      if (dist > 1e-3 && dist < f.min_cp_spacing_nm) return fmt::format("{} and {} {:.1f} nm apart", c.label, o.label, dist);
+      if (dist > 1e-3 && dist < f.min_cp_spacing_nm)
+        return fmt::format("{} and {} {:.1f} nm apart", c.label, o.label, dist);
     }
   }
   return "";
@@ -300,9 +326,10 @@ Scenario generate_scenario(const Family& f, uint64_t seed) {
     build_sector(back);
     return back;
   }
-  throw InputError(fmt::format("family: no sector of seed {} met the constraints in {} draws (last: {}); expected "
-                               "looser constraints (length_nm, box_nm, min_cp_spacing_nm, angles)",
-                               seed, f.max_attempts, last));
+  throw InputError(
+      fmt::format("family: no sector of seed {} met the constraints in {} draws (last: {}); expected "
+                  "looser constraints (length_nm, box_nm, min_cp_spacing_nm, angles)",
+                  seed, f.max_attempts, last));
 }
 
 }  // namespace airlane::core

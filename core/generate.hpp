@@ -26,7 +26,7 @@ struct Family {
   Range choice_base_gap_s{120, 300};  // g
   Range exponential_mean_s{150, 400};
   Range aircraft_per_episode{20, 50};  // integers
-  int max_attempts = 20000;           // rejection sampling gives up after this many draws
+  int max_attempts = 20000;            // rejection sampling gives up after this many draws
 };
 
 // which generated sectors are for what, so none is both trained on and scored: training draw d,

@@ -63,5 +63,4 @@ class Reader {
   std::string source_;
 };
 
-
 }  // namespace airlane::core

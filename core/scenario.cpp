@@ -23,9 +23,12 @@ const std::vector<std::pair<std::string_view, std::string_view>>& builtin_scenar
 namespace {
 
 bool observation_from(const std::string& name, Observation& o) {
-  if (name == "paper") o = Observation::kPaper;
-  else if (name == "timing") o = Observation::kTiming;
-  else return false;
+  if (name == "paper")
+    o = Observation::kPaper;
+  else if (name == "timing")
+    o = Observation::kTiming;
+  else
+    return false;
   return true;
 }
 
@@ -82,8 +85,9 @@ double slowest_tas_kt(const Scenario& s) {
 void read_uncertainty(const Reader& r, const json& u, Scenario& s) {
   const std::string f = "uncertainty";
   if (!u.is_object()) r.fail(f, "expected an object");
-  r.only_keys(u, f, {"position_sigma_nm", "speed_sigma_kt", "bias", "own", "dropout", "response_s", "ignore",
-                     "uncooperative", "wind_max_kt", "wind_change_s"});
+  r.only_keys(u, f,
+              {"position_sigma_nm", "speed_sigma_kt", "bias", "own", "dropout", "response_s", "ignore", "uncooperative",
+               "wind_max_kt", "wind_change_s"});
   Uncertainty& x = s.uncertainty;
   auto boolean = [&](const char* key, bool& out) {
     if (!u.contains(key)) return;
@@ -106,8 +110,10 @@ void read_uncertainty(const Reader& r, const json& u, Scenario& s) {
     }
     hi_out = r.number(v[1], k + "[1]", lo_out, hi);
   };
-  if (u.contains("position_sigma_nm")) x.position_sigma_nm = read_level(r, u["position_sigma_nm"], f + ".position_sigma_nm", 0, 10);
-  if (u.contains("speed_sigma_kt")) x.speed_sigma_kt = read_level(r, u["speed_sigma_kt"], f + ".speed_sigma_kt", 0, 100);
+  if (u.contains("position_sigma_nm"))
+    x.position_sigma_nm = read_level(r, u["position_sigma_nm"], f + ".position_sigma_nm", 0, 10);
+  if (u.contains("speed_sigma_kt"))
+    x.speed_sigma_kt = read_level(r, u["speed_sigma_kt"], f + ".speed_sigma_kt", 0, 100);
   boolean("bias", x.bias);
   boolean("own", x.own);
   if (u.contains("dropout")) x.dropout = read_level(r, u["dropout"], f + ".dropout", 0, 1);
@@ -153,10 +159,10 @@ std::vector<std::pair<std::string, double>> read_mix(const Reader& r, const json
 
 Scenario read_scenario(const Reader& r, const json& doc) {
   if (!doc.is_object()) r.fail("(top level)", "expected a JSON object");
-  r.only_keys(doc, "", {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
-                        "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s",
-                        "on_conflict", "neighbours", "observation", "reward", "uncertainty", "routes", "types",
-                        "classes", "class_pairs"});
+  r.only_keys(doc, "",
+              {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
+               "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s", "on_conflict", "neighbours",
+               "observation", "reward", "uncertainty", "routes", "types", "classes", "class_pairs"});
   Scenario s;
   s.source = r.source();
   if (doc.contains("name")) s.name = r.string(doc["name"], "name");
@@ -171,7 +177,8 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     if (a.contains("cas_max_kt")) s.cas_max_kt = r.number(a["cas_max_kt"], "aircraft.cas_max_kt", 0, 1000, true);
     if (a.contains("accel_kt_s")) s.accel_kt_s = r.number(a["accel_kt_s"], "aircraft.accel_kt_s", 0, 100, true);
     if (s.cas_min_kt >= s.cas_max_kt) {
-      r.fail("aircraft.cas_max_kt", fmt::format("expected more than cas_min_kt ({}), got {}", s.cas_min_kt, s.cas_max_kt));
+      r.fail("aircraft.cas_max_kt",
+             fmt::format("expected more than cas_min_kt ({}), got {}", s.cas_min_kt, s.cas_max_kt));
     }
   }
   if (doc.contains("initial_cas_kt") && doc.contains("initial_cas_range_kt")) {
@@ -208,20 +215,24 @@ Scenario read_scenario(const Reader& r, const json& doc) {
   }
   if (doc.contains("on_conflict")) {
     std::string v = r.string(doc["on_conflict"], "on_conflict");
-    if (v == "continue") s.on_conflict = OnConflict::kContinue;
-    else if (v == "remove") s.on_conflict = OnConflict::kRemove;
-    else r.fail("on_conflict", "expected \"continue\" or \"remove\", got \"" + v + "\"");
+    if (v == "continue")
+      s.on_conflict = OnConflict::kContinue;
+    else if (v == "remove")
+      s.on_conflict = OnConflict::kRemove;
+    else
+      r.fail("on_conflict", "expected \"continue\" or \"remove\", got \"" + v + "\"");
   }
   if (doc.contains("neighbours")) s.neighbours = r.integer(doc["neighbours"], "neighbours", 1, Sector::kMaxNeighbours);
   if (doc.contains("observation")) {
     std::string v = r.string(doc["observation"], "observation");
-    if (!observation_from(v, s.observation)) r.fail("observation", "expected \"paper\" or \"timing\", got \"" + v + "\"");
+    if (!observation_from(v, s.observation))
+      r.fail("observation", "expected \"paper\" or \"timing\", got \"" + v + "\"");
   }
   if (doc.contains("reward")) {
     const json& w = doc["reward"];
     if (!w.is_object()) r.fail("reward", "expected an object");
-    r.only_keys(w, "reward", {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s", "fuel_per_kg",
-                              "per_advisory"});
+    r.only_keys(w, "reward",
+                {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s", "fuel_per_kg", "per_advisory"});
     if (w.contains("fuel_per_kg")) s.reward_fuel_per_kg = r.number(w["fuel_per_kg"], "reward.fuel_per_kg", 0, 10);
     if (w.contains("per_advisory")) s.reward_per_advisory = r.number(w["per_advisory"], "reward.per_advisory", 0, 10);
     if (w.contains("delay_per_s")) s.reward_delay_per_s = r.number(w["delay_per_s"], "reward.delay_per_s", 0, 1);
@@ -231,9 +242,12 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     if (w.contains("outer_nm")) s.reward_outer_nm = r.number(w["outer_nm"], "reward.outer_nm", s.reward_los_nm, 1000);
     if (w.contains("closest_over")) {
       std::string v = r.string(w["closest_over"], "reward.closest_over");
-      if (v == "all") s.closest_over = ClosestOver::kAll;
-      else if (v == "neighbours") s.closest_over = ClosestOver::kNeighbours;
-      else r.fail("reward.closest_over", "expected \"all\" or \"neighbours\", got \"" + v + "\"");
+      if (v == "all")
+        s.closest_over = ClosestOver::kAll;
+      else if (v == "neighbours")
+        s.closest_over = ClosestOver::kNeighbours;
+      else
+        r.fail("reward.closest_over", "expected \"all\" or \"neighbours\", got \"" + v + "\"");
     }
   }
   read_fleet(r, doc, s.fleet);
@@ -249,16 +263,19 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     r.only_keys(rt, f, {"name", "waypoints", "arrival", "mix"});
     Route route;
     route.name = rt.contains("name") ? r.string(rt["name"], f + ".name") : fmt::format("R{}", i + 1);
-    if (!names.insert(route.name).second) r.fail(f + ".name", "expected a unique route name, got \"" + route.name + "\" twice");
-    if (!rt.contains("waypoints")) r.fail(f + ".waypoints", "missing: expected [[x_nm, y_nm], ...] with at least 2 points");
+    if (!names.insert(route.name).second)
+      r.fail(f + ".name", "expected a unique route name, got \"" + route.name + "\" twice");
+    if (!rt.contains("waypoints"))
+      r.fail(f + ".waypoints", "missing: expected [[x_nm, y_nm], ...] with at least 2 points");
     const json& wps = rt["waypoints"];
-    if (!wps.is_array() || wps.size() < 2) r.fail(f + ".waypoints", "expected [[x_nm, y_nm], ...] with at least 2 points");
+    if (!wps.is_array() || wps.size() < 2)
+      r.fail(f + ".waypoints", "expected [[x_nm, y_nm], ...] with at least 2 points");
     for (std::size_t k = 0; k < wps.size(); ++k) {
       std::string fw = fmt::format("{}.waypoints[{}]", f, k);
       if (!wps[k].is_array() || wps[k].size() != 2) r.fail(fw, "expected [x_nm, y_nm]");
       Point p{r.number(wps[k][0], fw + "[0]", -1e4, 1e4), r.number(wps[k][1], fw + "[1]", -1e4, 1e4)};
-      if (!route.waypoints.empty() && std::hypot(p.x_nm - route.waypoints.back().x_nm,
-                                                 p.y_nm - route.waypoints.back().y_nm) < 1e-3) {
+      if (!route.waypoints.empty() &&
+          std::hypot(p.x_nm - route.waypoints.back().x_nm, p.y_nm - route.waypoints.back().y_nm) < 1e-3) {
         r.fail(fw, "expected a waypoint distinct from the previous one (zero-length leg)");
       }
       route.waypoints.push_back(p);
@@ -309,10 +326,14 @@ std::string scenario_to_json(const Scenario& s) {
   json doc;
   doc["name"] = s.name;
   doc["flight_level"] = s.flight_level;
-  doc["aircraft"] = {{"type", s.aircraft_type}, {"cas_min_kt", s.cas_min_kt}, {"cas_max_kt", s.cas_max_kt},
+  doc["aircraft"] = {{"type", s.aircraft_type},
+                     {"cas_min_kt", s.cas_min_kt},
+                     {"cas_max_kt", s.cas_max_kt},
                      {"accel_kt_s", s.accel_kt_s}};
-  if (s.initial_cas_uniform) doc["initial_cas_range_kt"] = {s.initial_cas_lo_kt, s.initial_cas_hi_kt};
-  else doc["initial_cas_kt"] = s.initial_cas_kt;
+  if (s.initial_cas_uniform)
+    doc["initial_cas_range_kt"] = {s.initial_cas_lo_kt, s.initial_cas_hi_kt};
+  else
+    doc["initial_cas_kt"] = s.initial_cas_kt;
   doc["aircraft_per_episode"] = s.aircraft_per_episode;
   doc["separation_nm"] = s.separation_nm;
   doc["decision_interval_s"] = s.decision_interval_s;
@@ -320,7 +341,9 @@ std::string scenario_to_json(const Scenario& s) {
   doc["on_conflict"] = s.on_conflict == OnConflict::kRemove ? "remove" : "continue";
   doc["neighbours"] = s.neighbours;
   if (s.observation != Observation::kPaper) doc["observation"] = observation_name(s.observation);
-  doc["reward"] = {{"alpha", s.reward_alpha}, {"beta", s.reward_beta}, {"los_nm", s.reward_los_nm},
+  doc["reward"] = {{"alpha", s.reward_alpha},
+                   {"beta", s.reward_beta},
+                   {"los_nm", s.reward_los_nm},
                    {"outer_nm", s.reward_outer_nm},
                    {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
   if (s.reward_delay_per_s != 0) doc["reward"]["delay_per_s"] = s.reward_delay_per_s;
@@ -423,19 +446,21 @@ Scenario set_uncertainty(Scenario s, const std::string& key, const std::string& 
         used = 0;
       }
       if (used == 0 || used != t.size()) {
-        throw InputError(fmt::format("{}: uncertainty.{}: expected a number, lo:hi or true/false, got \"{}\"", source,
-                                     key, value));
+        throw InputError(
+            fmt::format("{}: uncertainty.{}: expected a number, lo:hi or true/false, got \"{}\"", source, key, value));
       }
       return x;
     };
-    v = colon == std::string::npos ? num(value) : json::array({num(value.substr(0, colon)), num(value.substr(colon + 1))});
+    v = colon == std::string::npos ? num(value)
+                                   : json::array({num(value.substr(0, colon)), num(value.substr(colon + 1))});
   }
   json patch = {{key, v}};
   return patch_uncertainty(std::move(s), patch.dump(), source);
 }
 
 Scenario scale_arrivals(Scenario s, double scale) {
-  if (!(scale > 0) || !std::isfinite(scale)) throw InputError(fmt::format("arrival scale: expected > 0, got {}", scale));
+  if (!(scale > 0) || !std::isfinite(scale))
+    throw InputError(fmt::format("arrival scale: expected > 0, got {}", scale));
   for (auto& r : s.routes) {
     for (auto& g : r.arrival.choices_s) g *= scale;
     r.arrival.mean_s *= scale;

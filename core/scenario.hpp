@@ -81,7 +81,7 @@ struct Scenario {
   std::string source;  // the file it came from (for error messages)
   double flight_level = 250;
   std::string aircraft_type = "B744";
-  double cas_min_kt = 140;      // OpenAP B744 at FL250 (REFERENCE.md 4)
+  double cas_min_kt = 140;  // OpenAP B744 at FL250 (REFERENCE.md 4)
   double cas_max_kt = 349;
   double accel_kt_s = 0.9719;   // longitudinal limit on TAS, both ways
   double initial_cas_kt = 280;  // fixed initial CAS unless initial_cas_range_kt is set
@@ -102,7 +102,9 @@ struct Scenario {
   // the cost terms (off in the paper): -w per kg of fuel burnt, -w per advisory (a change of the
   // commanded speed), charged in the step they happen
   double reward_fuel_per_kg = 0, reward_per_advisory = 0;
-  bool reward_accumulates() const { return reward_delay_per_s != 0 || reward_fuel_per_kg != 0 || reward_per_advisory != 0; }
+  bool reward_accumulates() const {
+    return reward_delay_per_s != 0 || reward_fuel_per_kg != 0 || reward_per_advisory != 0;
+  }
   ClosestOver closest_over = ClosestOver::kAll;
   Uncertainty uncertainty;
   Fleet fleet = builtin_fleet();  // the types a route's mix may name (data/aircraft_types.json + the scenario's own)

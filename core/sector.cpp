@@ -70,8 +70,10 @@ bool meet(const Leg& la, const Leg& lb, Meeting& m, const std::string& names) {
       return false;
     }
     if ((sx * rx + sy * ry) < 0) {
-      throw InputError(fmt::format("{}: share a leg in opposite directions (head-on on one path), which "
-                                      "this model cannot separate; expected crossing or merging routes", names));
+      throw InputError(
+          fmt::format("{}: share a leg in opposite directions (head-on on one path), which "
+                      "this model cannot separate; expected crossing or merging routes",
+                      names));
     }
     m.overlap = true;
     m.along_a0 = la.s0 + lo * la.len;
@@ -183,7 +185,8 @@ void build_kinds(Sector& sec) {
     }
   }
   if (sec.scaled && s.closest_over == ClosestOver::kNeighbours) {
-    throw InputError(s.source + ": reward.closest_over: expected \"all\" where pairs have minima other than "
+    throw InputError(s.source +
+                     ": reward.closest_over: expected \"all\" where pairs have minima other than "
                      "separation_nm (the reward measures every pair against its own minimum)");
   }
   sec.dist_scale_nm = Sector::kDistScaleNm * (s.separation_nm / 3.0);
@@ -260,8 +263,10 @@ Sector build_sector(const Scenario& s) {
       }
       bool merged = merge_end >= 0;
       if (merged && std::fabs(merge_end - sec.routes[a].length_nm) > 1e-6) {
-        throw InputError(fmt::format("{}: share a stretch and then split again; expected routes that, "
-                                        "once joined, share the rest of their path", names));
+        throw InputError(
+            fmt::format("{}: share a stretch and then split again; expected routes that, "
+                        "once joined, share the rest of their path",
+                        names));
       }
       std::vector<ConflictPoint> found;
       if (merged) {
@@ -346,7 +351,8 @@ Sector build_sector(const Scenario& s) {
     if (arr.kind == ArrivalKind::kChoice) {
       double gap = *std::min_element(arr.choices_s.begin(), arr.choices_s.end());
       double slowest = std::numeric_limits<double>::infinity();  // of the kinds this route flies
-      for (const auto& [k, p] : sec.route_kinds[std::size_t(r)]) slowest = std::min(slowest, sec.kinds[std::size_t(k)].tas_min_kt);
+      for (const auto& [k, p] : sec.route_kinds[std::size_t(r)])
+        slowest = std::min(slowest, sec.kinds[std::size_t(k)].tas_min_kt);
       double transit_s = g.length_nm / slowest * 3600.0;
       cap = std::min(cap, int(std::floor(transit_s / gap)) + 2);
     }
@@ -366,9 +372,10 @@ Sector build_sector(const Scenario& s) {
     g.f_code = nr > 1 ? float(2.0 * r / (nr - 1) - 1.0) : 0.0f;
   }
   if (sec.n_slot > Sector::kMaxSlots) {
-    throw InputError(fmt::format("{}: routes: need {} aircraft slots, more than the {} supported; expected "
-                                    "fewer routes, shorter routes or longer inter-arrival gaps",
-                                    s.source, sec.n_slot, Sector::kMaxSlots));
+    throw InputError(
+        fmt::format("{}: routes: need {} aircraft slots, more than the {} supported; expected "
+                    "fewer routes, shorter routes or longer inter-arrival gaps",
+                    s.source, sec.n_slot, Sector::kMaxSlots));
   }
   for (int i = 0; i < sec.n_slot; ++i) {
     for (int j = i + 1; j < sec.n_slot; ++j) {

@@ -49,7 +49,8 @@ struct Kind {
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
   double accel_kt_s = 0, separation_nm = 0;                // its class's minimum
   bool fuel_known = false;
-  // the fuel fit for the kernels: kg/s = c0 + x (c1 + x (c2 + x (c3 + x c4))), x = (clamp(tas, lo, hi) - center) * inv_scale
+  // the fuel fit for the kernels: kg/s = c0 + x (c1 + x (c2 + x (c3 + x c4))), x = (clamp(tas, lo, hi) - center) *
+  // inv_scale
   float f_lo = 1, f_hi = 1, f_center = 0, f_inv_scale = 1;  // (no model: coefficients 0, flow 0)
   float f_c[5] = {0, 0, 0, 0, 0};
 };
@@ -58,9 +59,9 @@ struct Sector {
   Scenario scenario;
   std::vector<RouteGeom> routes;
   std::vector<ConflictPoint> conflict_points;
-  std::vector<RoutePairRule> pair_rule;  // (n_route x n_route), [own * n_route + other]
-  std::vector<int> slot_route;           // (n_slot): every slot belongs to one route for life
-  std::vector<std::pair<int, int>> los_pairs;  // slot pairs i < j whose routes can come within the minimum
+  std::vector<RoutePairRule> pair_rule;          // (n_route x n_route), [own * n_route + other]
+  std::vector<int> slot_route;                   // (n_slot): every slot belongs to one route for life
+  std::vector<std::pair<int, int>> los_pairs;    // slot pairs i < j whose routes can come within the minimum
   std::vector<std::vector<int>> slot_los_pairs;  // (n_slot): indices into los_pairs that involve the slot
   // skip, for a whole decision step, pairs too far apart to lose separation within it (exact: a
   // distance bound); tests turn it off to prove it changes nothing
@@ -80,7 +81,7 @@ struct Sector {
   std::vector<float> pair_sep2, pair_scale2;
   std::vector<float> pair_sep_feat;  // the minimum as the observation's LOS feature (/ sep_scale_nm)
   std::vector<double> pair_sep_nm;
-  bool scaled = false;  // some pair's minimum is not separation_nm (so distances are rescaled)
+  bool scaled = false;           // some pair's minimum is not separation_nm (so distances are rescaled)
   double max_separation_nm = 0;  // the largest pair minimum
   double accel_scale_kt_s = 0;   // the largest acceleration (observation scale)
   // observation scales of distances: kDistScaleNm and kSepScaleNm for the paper's 3 nm, in
@@ -90,10 +91,10 @@ struct Sector {
   double pair_minimum_nm(int ka, int kb) const { return pair_sep_nm[std::size_t(ka) * kinds.size() + kb]; }
   int n_slot = 0;
   static constexpr int kMaxSlots = 1024;
-  int n_sub = 12;                        // physics sub-steps per decision interval
+  int n_sub = 12;  // physics sub-steps per decision interval
   double max_route_nm = 0;
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
-  int n_obs = 0;                         // observation width: 6 + 8 * neighbours
+  int n_obs = 0;                                           // observation width: 6 + 8 * neighbours
   static constexpr int kOwnFeatures = 6;
   // own features I, in order: to exit, speed, acceleration, to the next conflict point, route code, half LOS
   static constexpr int kToExit = 0, kSpeed = 1, kAccel = 2, kToConflict = 3, kRouteCode = 4, kHalfLos = 5;

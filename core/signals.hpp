@@ -16,7 +16,8 @@ class StopSignals {
   static int caught();
 
  private:
-  struct sigaction old_int_ {}, old_term_ {}, old_usr1_ {};
+  struct sigaction old_int_ {
+  }, old_term_{}, old_usr1_{};
 };
 
 // the exit code of a job stopped by `sig`: 128 + the signal (SIGUSR1 counts as SIGTERM)

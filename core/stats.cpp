@@ -44,8 +44,10 @@ double invert(F&& f, double target) {
   double lo = 0, hi = 1;
   for (int it = 0; it < 200 && hi - lo > 1e-17 * (1 + hi); ++it) {
     double mid = 0.5 * (lo + hi);
-    if (f(mid) >= target) hi = mid;
-    else lo = mid;
+    if (f(mid) >= target)
+      hi = mid;
+    else
+      lo = mid;
   }
   return 0.5 * (lo + hi);
 }
@@ -99,8 +101,10 @@ Interval clopper_pearson(int64_t k, int64_t n, double level) {
   // lo: the p with P(X >= k | p) = alpha / 2, i.e. I_p(k, n - k + 1) = alpha / 2
   if (k > 0) r.lo = invert([&](double p) { return incomplete_beta(double(k), double(n - k + 1), p); }, alpha / 2);
   // hi: the p with P(X <= k | p) = alpha / 2, i.e. I_p(k + 1, n - k) = 1 - alpha / 2
-  if (k < n) r.hi = invert([&](double p) { return incomplete_beta(double(k + 1), double(n - k), p); }, 1 - alpha / 2);
-  else r.hi = 1;
+  if (k < n)
+    r.hi = invert([&](double p) { return incomplete_beta(double(k + 1), double(n - k), p); }, 1 - alpha / 2);
+  else
+    r.hi = 1;
   if (k == 0) r.hi = 1 - std::pow(alpha / 2, 1.0 / double(n));  // closed form
   return r;
 }
@@ -117,8 +121,10 @@ Interval poisson_rate(int64_t k, double exposure, double level) {
     double lo = 0;
     for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
       double mid = 0.5 * (lo + hi);
-      if (incomplete_gamma(a, mid) >= q) hi = mid;
-      else lo = mid;
+      if (incomplete_gamma(a, mid) >= q)
+        hi = mid;
+      else
+        lo = mid;
     }
     return 0.5 * (lo + hi);
   };

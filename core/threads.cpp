@@ -18,9 +18,12 @@ const char* omp_wait_policy() {
   static std::string s;
   const char* w = std::getenv("OMP_WAIT_POLICY");
   const char* c = std::getenv("GOMP_SPINCOUNT");
-  if (w) s = w;
-  else if (c) s = std::string("spin ") + c;
-  else s = "default";
+  if (w)
+    s = w;
+  else if (c)
+    s = std::string("spin ") + c;
+  else
+    s = "default";
   return s.c_str();
 }
 

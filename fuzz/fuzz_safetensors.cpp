@@ -9,7 +9,8 @@ using namespace airlane;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   return fuzz_input([&] {
-    train::SafetensorsPolicy st = train::parse_safetensors(std::string(reinterpret_cast<const char*>(data), size), "fuzz.safetensors");
+    train::SafetensorsPolicy st =
+        train::parse_safetensors(std::string(reinterpret_cast<const char*>(data), size), "fuzz.safetensors");
     if (st.shape.hidden > 512 || st.shape.enc > 512) return;  // valid, slow to run for every input
     train::Policy pol(st.shape, 1, train::NetImpl::kEigen);
     pol.params = st.params;

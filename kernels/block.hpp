@@ -36,7 +36,8 @@ void slots_in_use(const core::BatchState& b, Block blk, std::array<bool, core::S
   const T one(1.0f);
   for (int s = 0; s < b.n_slot; ++s) {
     bool any_active = false;
-    for (int e = blk.e0; e < blk.e1; e += kW<T>) any_active = any_active || any(ld<T>(b.active, b.slot_index(s, e)) == one);
+    for (int e = blk.e0; e < blk.e1; e += kW<T>)
+      any_active = any_active || any(ld<T>(b.active, b.slot_index(s, e)) == one);
     used[s] = any_active;
   }
 }

@@ -141,7 +141,11 @@ void for_instances(const BatchState& b, const Sector& sec, F&& f) {
     for (int s = 0; s < b.n_slot; ++s) {
       std::size_t i = b.slot_index(s, e);
       if (b.active[i] == 0.0f) continue;
-      Ac truth{s, sec.slot_route[s], double(b.along[i]), double(b.tas[i]) / 3600.0, double(b.ac_id[i]),
+      Ac truth{s,
+               sec.slot_route[s],
+               double(b.along[i]),
+               double(b.tas[i]) / 3600.0,
+               double(b.ac_id[i]),
                b.n_kind_rows ? int(b.kind[i]) : 0};
       Ac rep = truth;
       if (surv) {
@@ -157,8 +161,7 @@ void for_instances(const BatchState& b, const Sector& sec, F&& f) {
 
 }  // namespace
 
-void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
-                      const RuleParams& rp) {
+void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions, const RuleParams& rp) {
   for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = int32_t(Action::kHold);
   if (which == Baseline::kHold) return;
   if (which == Baseline::kRandom) return random_actions(b, sec, actions);

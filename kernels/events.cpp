@@ -19,8 +19,8 @@ namespace {
 // gap to the next arrival of route r after its k-th aircraft [s]
 double draw_gap(const BatchState& b, const Sector& sec, int e, int r, int k) {
   const core::Arrival& a = sec.scenario.routes[r].arrival;
-  double u = core::draw_uniform({b.seed, Stream::kSpawn}, b.key(e), uint32_t(b.episode[e]),
-                          (uint64_t(r) << 32) | uint32_t(k));
+  double u =
+      core::draw_uniform({b.seed, Stream::kSpawn}, b.key(e), uint32_t(b.episode[e]), (uint64_t(r) << 32) | uint32_t(k));
   if (a.kind == core::ArrivalKind::kChoice) {
     std::size_t i = std::min(a.choices_s.size() - 1, std::size_t(u * double(a.choices_s.size())));
     return a.choices_s[i];
@@ -130,7 +130,9 @@ void draw_world(BatchState& b, const Sector& sec, int e) {
   const core::RngKey key{b.seed, Stream::kWorld};
   const uint32_t ep = uint32_t(b.episode[e]);
   core::Philox4x32 w0 = core::draw_bits(key, b.key(e), ep, 0), w1 = core::draw_bits(key, b.key(e), ep, 1);
-  auto level = [](const core::Level& l, uint32_t bits) { return float(l.lo + (l.hi - l.lo) * core::uniform_from(bits)); };
+  auto level = [](const core::Level& l, uint32_t bits) {
+    return float(l.lo + (l.hi - l.lo) * core::uniform_from(bits));
+  };
   b.lvl_position_sigma_nm[e] = level(u.position_sigma_nm, w0[0]);
   b.lvl_speed_sigma_kt[e] = level(u.speed_sigma_kt, w0[1]);
   b.lvl_dropout[e] = level(u.dropout, w0[2]);

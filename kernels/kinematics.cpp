@@ -148,8 +148,12 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
 
 }  // namespace
 
-void begin_step_scalar(BatchState& b, const Sector& sec, const int32_t* a, Block blk) { begin_step_t<float>(b, sec, a, blk); }
-void begin_step_simd(BatchState& b, const Sector& sec, const int32_t* a, Block blk) { begin_step_t<VF>(b, sec, a, blk); }
+void begin_step_scalar(BatchState& b, const Sector& sec, const int32_t* a, Block blk) {
+  begin_step_t<float>(b, sec, a, blk);
+}
+void begin_step_simd(BatchState& b, const Sector& sec, const int32_t* a, Block blk) {
+  begin_step_t<VF>(b, sec, a, blk);
+}
 void kinematics_scalar(BatchState& b, const Sector& sec, Block blk) { kinematics_t<float>(b, sec, blk); }
 void kinematics_simd(BatchState& b, const Sector& sec, Block blk) { kinematics_t<VF>(b, sec, blk); }
 }  // namespace airlane::kernels

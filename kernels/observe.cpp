@@ -117,7 +117,8 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           auto aj = Lanes<T>::load(pactive + ij) == one;
           T d2t = dist2_lane(xt, yt, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
           T d2c = d2t;
-          if (scaled) d2c = d2t * (mixed ? gather_table(sec.pair_scale2.data(), ko * n_kind + ld<T>(b.kind, ij)) : scale0);
+          if (scaled)
+            d2c = d2t * (mixed ? gather_table(sec.pair_scale2.data(), ko * n_kind + ld<T>(b.kind, ij)) : scale0);
           c2 = select(mask_and(aj, d2c < c2), d2c, c2);
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
           if (!rule.always && rule.cross_along_own_nm.empty()) continue;
@@ -128,8 +129,8 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
             auto ahead = ao < T(rule.cross_along_own_nm[0]);
             ahead = mask_and(ahead, other < T(rule.cross_along_other_nm[0]));
             for (std::size_t c = 1; c < rule.cross_along_own_nm.size(); ++c) {
-              ahead = mask_or(ahead, mask_and(ao < T(rule.cross_along_own_nm[c]),
-                                              other < T(rule.cross_along_other_nm[c])));
+              ahead =
+                  mask_or(ahead, mask_and(ao < T(rule.cross_along_own_nm[c]), other < T(rule.cross_along_other_nm[c])));
             }
             allow = mask_and(allow, ahead);
           }

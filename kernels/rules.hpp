@@ -1,6 +1,7 @@
 // The rules of a step, each written once as a lane template: T = float is one lane (the scalar
 // reference and the rare-event handlers), T = VF a SIMD batch of instances, T = double the
-// geometry helpers outside the step. The reward is reward_lane plus, when the scenario sets reward.delay_per_s, the delay term kinematics adds.
+// geometry helpers outside the step. The reward is reward_lane plus, when the scenario sets reward.delay_per_s, the
+// delay term kinematics adds.
 #pragma once
 #include "core/sector.hpp"
 #include "kernels/simd.hpp"

@@ -43,9 +43,8 @@ std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl
       if (b.episode[e] == opt.episodes) --remaining;
     }
   }
-  std::sort(out.begin(), out.end(), [](const auto& l, const auto& r) {
-    return l.env != r.env ? l.env < r.env : l.episode < r.episode;
-  });
+  std::sort(out.begin(), out.end(),
+            [](const auto& l, const auto& r) { return l.env != r.env ? l.env < r.env : l.episode < r.episode; });
   return out;
 }
 

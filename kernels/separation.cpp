@@ -97,8 +97,10 @@ void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
         auto m = ld<T>(b.pending_remove, b.slot_index(s, e)) == one;
         if (!any(m)) continue;
         for_set_lanes(m, e, [&](int lane) {
-          if (pass == 0) depart(b, sec, s, lane, true);
-          else b.pending_remove[b.slot_index(s, lane)] = 0.0f;
+          if (pass == 0)
+            depart(b, sec, s, lane, true);
+          else
+            b.pending_remove[b.slot_index(s, lane)] = 0.0f;
         });
       }
     }
@@ -107,8 +109,14 @@ void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
 
 }  // namespace
 
-int near_pairs_scalar(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) { return near_pairs_t<float>(b, sec, blk, pairs); }
-int near_pairs_simd(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) { return near_pairs_t<VF>(b, sec, blk, pairs); }
-void separation_scalar(BatchState& b, const Sector& sec, Block blk, PairList* l) { separation_t<float>(b, sec, blk, l); }
+int near_pairs_scalar(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
+  return near_pairs_t<float>(b, sec, blk, pairs);
+}
+int near_pairs_simd(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
+  return near_pairs_t<VF>(b, sec, blk, pairs);
+}
+void separation_scalar(BatchState& b, const Sector& sec, Block blk, PairList* l) {
+  separation_t<float>(b, sec, blk, l);
+}
 void separation_simd(BatchState& b, const Sector& sec, Block blk, PairList* l) { separation_t<VF>(b, sec, blk, l); }
 }  // namespace airlane::kernels

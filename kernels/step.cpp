@@ -75,8 +75,10 @@ void step(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, i
   reserve_scratch(b, sec, threads > 0 ? threads : omp_get_max_threads());  // allocates only past the machine's threads
   for_blocks(b, threads, [&](Block blk, int thread) {
     NoClock clk;
-    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, thread, clk);
-    else run_block<float>(b, sec, actions, blk, thread, clk);
+    if (impl == Impl::kSimd)
+      run_block<VF>(b, sec, actions, blk, thread, clk);
+    else
+      run_block<float>(b, sec, actions, blk, thread, clk);
   });
 }
 
@@ -85,8 +87,10 @@ void step_timed(BatchState& b, const Sector& sec, const int32_t* actions, Impl i
   reserve_scratch(b, sec, threads > 0 ? threads : omp_get_max_threads());
   for_blocks(b, threads, [&](Block blk, int thread) {
     StageClock clk;
-    if (impl == Impl::kSimd) run_block<VF>(b, sec, actions, blk, thread, clk);
-    else run_block<float>(b, sec, actions, blk, thread, clk);
+    if (impl == Impl::kSimd)
+      run_block<VF>(b, sec, actions, blk, thread, clk);
+    else
+      run_block<float>(b, sec, actions, blk, thread, clk);
     std::lock_guard<std::mutex> lock(m);
     out.add(clk.acc);
   });
@@ -94,8 +98,10 @@ void step_timed(BatchState& b, const Sector& sec, const int32_t* actions, Impl i
 
 void observe_all(BatchState& b, const Sector& sec, Impl impl) {
   for_blocks(b, 0, [&](Block blk, int) {
-    if (impl == Impl::kSimd) observe_simd(b, sec, blk);
-    else observe_scalar(b, sec, blk);
+    if (impl == Impl::kSimd)
+      observe_simd(b, sec, blk);
+    else
+      observe_scalar(b, sec, blk);
   });
 }
 

@@ -69,10 +69,16 @@ std::string ReplayRecorder::html(const std::string& controller, uint64_t seed) c
     routes.push_back({{"name", r.name}, {"points", pts}});
   }
   json cps = json::array();
-  for (const auto& cp : sec_.conflict_points) cps.push_back({{"label", cp.label}, {"x", cp.x_nm}, {"y", cp.y_nm}, {"merge", cp.merge}});
-  json data = {{"scenario", sec_.scenario.name}, {"controller", controller}, {"seed", seed},
-               {"separation_nm", sec_.scenario.separation_nm}, {"decision_interval_s", sec_.scenario.decision_interval_s},
-               {"routes", routes}, {"conflict_points", cps}, {"frames", frames_}};
+  for (const auto& cp : sec_.conflict_points)
+    cps.push_back({{"label", cp.label}, {"x", cp.x_nm}, {"y", cp.y_nm}, {"merge", cp.merge}});
+  json data = {{"scenario", sec_.scenario.name},
+               {"controller", controller},
+               {"seed", seed},
+               {"separation_nm", sec_.scenario.separation_nm},
+               {"decision_interval_s", sec_.scenario.decision_interval_s},
+               {"routes", routes},
+               {"conflict_points", cps},
+               {"frames", frames_}};
   std::string js = data.dump();
   // never let user-provided names close the script element
   for (std::size_t p = js.find("</"); p != std::string::npos; p = js.find("</", p + 2)) js.replace(p, 2, "<\\/");

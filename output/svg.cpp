@@ -13,11 +13,16 @@ namespace {
 std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
   }
   return o;
 }
@@ -93,21 +98,24 @@ std::string chart_group(const Chart& chart, int width, int height) {
   auto py = [&](double v) { return mt + (y1 - v) / (y1 - y0) * ph; };
   std::string o = fmt::format("<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">{}</text>\n", width / 2,
                               escape(title));
-  o += fmt::format("<g class=\"axes\" stroke=\"#333\" fill=\"none\"><path d=\"M{:.1f},{:.1f}V{:.1f}H{:.1f}\"/></g>\n", ml, mt,
-                   mt + ph, ml + pw);
+  o += fmt::format("<g class=\"axes\" stroke=\"#333\" fill=\"none\"><path d=\"M{:.1f},{:.1f}V{:.1f}H{:.1f}\"/></g>\n",
+                   ml, mt, mt + ph, ml + pw);
   for (double t : ticks(x0, x1)) {
-    o += fmt::format("<g class=\"tick\"><path d=\"M{:.1f},{:.1f}v5\" stroke=\"#333\"/><text x=\"{:.1f}\" y=\"{:.1f}\" "
-                     "text-anchor=\"middle\">{:g}</text></g>\n",
-                     px(t), mt + ph, px(t), mt + ph + 18, t);
+    o += fmt::format(
+        "<g class=\"tick\"><path d=\"M{:.1f},{:.1f}v5\" stroke=\"#333\"/><text x=\"{:.1f}\" y=\"{:.1f}\" "
+        "text-anchor=\"middle\">{:g}</text></g>\n",
+        px(t), mt + ph, px(t), mt + ph + 18, t);
   }
   for (double t : ticks(y0, y1)) {
-    o += fmt::format("<g class=\"tick\"><path d=\"M{:.1f},{:.1f}h-5\" stroke=\"#333\"/><path d=\"M{:.1f},{:.1f}h{:.1f}\" "
-                     "stroke=\"#eee\"/><text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{:g}</text></g>\n",
-                     ml, py(t), ml, py(t), pw, ml - 8, py(t) + 4, t);
+    o += fmt::format(
+        "<g class=\"tick\"><path d=\"M{:.1f},{:.1f}h-5\" stroke=\"#333\"/><path d=\"M{:.1f},{:.1f}h{:.1f}\" "
+        "stroke=\"#eee\"/><text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{:g}</text></g>\n",
+        ml, py(t), ml, py(t), pw, ml - 8, py(t) + 4, t);
   }
-  o += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", ml + pw / 2, height - 10, escape(xlabel));
-  o += fmt::format("<text transform=\"translate(16,{:.1f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n", mt + ph / 2,
-                   escape(ylabel));
+  o += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", ml + pw / 2, height - 10,
+                   escape(xlabel));
+  o += fmt::format("<text transform=\"translate(16,{:.1f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
+                   mt + ph / 2, escape(ylabel));
   int k = 0;
   for (const auto& s : series) {
     std::string d;
@@ -115,13 +123,15 @@ std::string chart_group(const Chart& chart, int width, int height) {
       if (!std::isfinite(s.y[i])) continue;
       d += fmt::format("{}{:.1f},{:.1f}", d.empty() ? "M" : "L", px(s.x[i]), py(s.y[i]));
     }
-    o += fmt::format("<path class=\"series\" data-name=\"{}\" data-points=\"{}\" d=\"{}\" fill=\"none\" stroke=\"{}\" "
-                     "stroke-width=\"{}\" stroke-opacity=\"{}\"/>\n",
-                     escape(s.name), s.x.size(), d, s.color, s.width, s.opacity);
+    o += fmt::format(
+        "<path class=\"series\" data-name=\"{}\" data-points=\"{}\" d=\"{}\" fill=\"none\" stroke=\"{}\" "
+        "stroke-width=\"{}\" stroke-opacity=\"{}\"/>\n",
+        escape(s.name), s.x.size(), d, s.color, s.width, s.opacity);
     double ly = mt + 14 + 16 * k++;
-    o += fmt::format("<g class=\"legend\"><path d=\"M{:.1f},{:.1f}h20\" stroke=\"{}\" stroke-width=\"3\"/><text x=\"{:.1f}\" "
-                     "y=\"{:.1f}\">{}</text></g>\n",
-                     ml + pw - 200, ly, s.color, ml + pw - 175, ly + 4, escape(s.name));
+    o += fmt::format(
+        "<g class=\"legend\"><path d=\"M{:.1f},{:.1f}h20\" stroke=\"{}\" stroke-width=\"3\"/><text x=\"{:.1f}\" "
+        "y=\"{:.1f}\">{}</text></g>\n",
+        ml + pw - 200, ly, s.color, ml + pw - 175, ly + 4, escape(s.name));
   }
   return o;
 }

@@ -69,7 +69,8 @@ Schedule schedule_of(const ControllerResult& r) {
 std::string episode_table(const core::Sector& sec, const std::vector<ControllerResult>& results) {
   std::string out;
   out += fmt::format("{:<22}", "metric");
-  for (const auto& r : results) out += fmt::format(" | {:^30}", fmt::format("{} ({} episodes)", r.name, r.episodes.size()));
+  for (const auto& r : results)
+    out += fmt::format(" | {:^30}", fmt::format("{} ({} episodes)", r.name, r.episodes.size()));
   // appends, not "\n" + std::string(...): GCC 12 reports a false -Wrestrict on that under ASan
   out += '\n';
   out.append(22, '-');
@@ -99,7 +100,8 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
   if (shielded) {
     out += fmt::format("{:<22}", "shield interventions");
     for (const auto& r : results) {
-      out += r.shield_rate >= 0 ? fmt::format(" | {:>9.5f} of decisions{:>7}", r.shield_rate, "") : fmt::format(" | {:>30}", "-");
+      out += r.shield_rate >= 0 ? fmt::format(" | {:>9.5f} of decisions{:>7}", r.shield_rate, "")
+                                : fmt::format(" | {:>30}", "-");
     }
     out += "\n";
   }
@@ -128,8 +130,10 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
     c["resolution_rate"] = get("resolution rate")["mean"];
     Schedule sch = schedule_of(r);
     auto num = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
-    c["schedule"] = {{"early_mean_s", get("early [s]")["mean"]}, {"late_mean_s", get("late [s]")["mean"]},
-                     {"early_p95_s", num(sch.early_p95)}, {"late_p95_s", num(sch.late_p95)}};
+    c["schedule"] = {{"early_mean_s", get("early [s]")["mean"]},
+                     {"late_mean_s", get("late [s]")["mean"]},
+                     {"early_p95_s", num(sch.early_p95)},
+                     {"late_p95_s", num(sch.late_p95)}};
     c["mean_advisories"] = get("advisories / aircraft")["mean"];
     c["mean_fuel_kg"] = sec.any_fuel ? get("fuel / aircraft [kg]")["mean"] : nlohmann::json();
     if (r.shield_rate >= 0) c["shield_intervention_rate"] = r.shield_rate;

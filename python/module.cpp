@@ -45,8 +45,12 @@ class VecEnv {
  public:
   VecEnv(const std::string& scenario, int num_envs, uint64_t seed, int threads, const std::string& impl,
          const std::string& uncertainty)
-      : sec_(core::build_sector(scenario_of(scenario, uncertainty))), seed_(seed), threads_(threads), impl_(parse_impl(impl)) {
-    if (num_envs < 1 || num_envs > (1 << 20)) value_error("num_envs: expected 1 to 1048576, got " + std::to_string(num_envs));
+      : sec_(core::build_sector(scenario_of(scenario, uncertainty))),
+        seed_(seed),
+        threads_(threads),
+        impl_(parse_impl(impl)) {
+    if (num_envs < 1 || num_envs > (1 << 20))
+      value_error("num_envs: expected 1 to 1048576, got " + std::to_string(num_envs));
     if (threads < 0) value_error("threads: expected >= 0 (0 = all cores)");
     num_envs_ = num_envs;
     kernels::init_batch(b_, sec_, num_envs_, seed_);
@@ -71,7 +75,8 @@ class VecEnv {
     if (started_) rec_->start(b_);
   }
   std::string replay_html(const std::string& controller) const {
-    if (!rec_ || rec_->frames().empty()) throw std::runtime_error("replay_html: nothing recorded: call record_replay() before reset()");
+    if (!rec_ || rec_->frames().empty())
+      throw std::runtime_error("replay_html: nothing recorded: call record_replay() before reset()");
     return rec_->html(controller, seed_);
   }
 
@@ -179,11 +184,11 @@ class VecEnv {
   py::dict finished() const {
     py::dict d;
     const int E = num_envs_;
-#define AIRLANE_FIELD(type, name)                                            \
-  {                                                                          \
-    py::array_t<type> a(E);                                                  \
+#define AIRLANE_FIELD(type, name)                                                   \
+  {                                                                                 \
+    py::array_t<type> a(E);                                                         \
     for (int e = 0; e < E; ++e) a.mutable_at(e) = b_.finished[std::size_t(e)].name; \
-    d[#name] = a;                                                            \
+    d[#name] = a;                                                                   \
   }
     AIRLANE_METRIC_FIELDS(AIRLANE_FIELD)
 #undef AIRLANE_FIELD
@@ -205,11 +210,13 @@ class VecEnv {
         actions_[std::size_t(s) * P + e] = int32_t(x);
       }
     }
-    if (any_bad) value_error("actions: expected values in {0, 1, 2} (slow, hold, fast), got " + std::to_string(int64_t(bad)));
+    if (any_bad)
+      value_error("actions: expected values in {0, 1, 2} (slow, hold, fast), got " + std::to_string(int64_t(bad)));
   }
 
   void read_actions(py::handle h) {
-    if (!py::isinstance<py::array>(h)) value_error("actions: expected a numpy array of integers, shape (num_envs, max_aircraft)");
+    if (!py::isinstance<py::array>(h))
+      value_error("actions: expected a numpy array of integers, shape (num_envs, max_aircraft)");
     py::array a = py::reinterpret_borrow<py::array>(h);
     char kind = a.dtype().kind();
     if (kind != 'i' && kind != 'u') {
@@ -218,19 +225,36 @@ class VecEnv {
     if (a.ndim() != 2 || a.shape(0) != num_envs_ || a.shape(1) != b_.n_slot) {
       std::string got = "(";
       for (py::ssize_t k = 0; k < a.ndim(); ++k) got += (k ? ", " : "") + std::to_string(a.shape(k));
-      value_error("actions: expected shape (" + std::to_string(num_envs_) + ", " + std::to_string(b_.n_slot) + "), got " +
-                  got + (a.ndim() == 1 ? ",)" : ")"));
+      value_error("actions: expected shape (" + std::to_string(num_envs_) + ", " + std::to_string(b_.n_slot) +
+                  "), got " + got + (a.ndim() == 1 ? ",)" : ")"));
     }
     switch (a.dtype().itemsize() * (kind == 'u' ? -1 : 1)) {
-      case 1: copy_actions<int8_t>(a); break;
-      case 2: copy_actions<int16_t>(a); break;
-      case 4: copy_actions<int32_t>(a); break;
-      case 8: copy_actions<int64_t>(a); break;
-      case -1: copy_actions<uint8_t>(a); break;
-      case -2: copy_actions<uint16_t>(a); break;
-      case -4: copy_actions<uint32_t>(a); break;
-      case -8: copy_actions<uint64_t>(a); break;
-      default: value_error("actions: unsupported integer width");
+      case 1:
+        copy_actions<int8_t>(a);
+        break;
+      case 2:
+        copy_actions<int16_t>(a);
+        break;
+      case 4:
+        copy_actions<int32_t>(a);
+        break;
+      case 8:
+        copy_actions<int64_t>(a);
+        break;
+      case -1:
+        copy_actions<uint8_t>(a);
+        break;
+      case -2:
+        copy_actions<uint16_t>(a);
+        break;
+      case -4:
+        copy_actions<uint32_t>(a);
+        break;
+      case -8:
+        copy_actions<uint64_t>(a);
+        break;
+      default:
+        value_error("actions: unsupported integer width");
     }
   }
 
@@ -380,12 +404,14 @@ PYBIND11_MODULE(_airlane, m) {
   m.doc() = "airlane's C++ core: the batch sector simulator, policies and evaluation";
   py::register_exception_translator(&translate);
   py::class_<VecEnv>(m, "VecEnv")
-      .def(py::init<const std::string&, int, uint64_t, int, const std::string&, const std::string&>(), py::arg("scenario"),
-           py::arg("num_envs") = 64, py::arg("seed") = 0, py::arg("threads") = 0, py::arg("impl") = "simd",
-           py::arg("uncertainty") = "")
-      .def("reset", [](py::object self, std::optional<uint64_t> seed) { return self.cast<VecEnv&>().reset(self, seed); },
-           py::arg("seed") = py::none())
-      .def("step", [](py::object self, py::handle a) { return self.cast<VecEnv&>().step(self, a); }, py::arg("actions"))
+      .def(py::init<const std::string&, int, uint64_t, int, const std::string&, const std::string&>(),
+           py::arg("scenario"), py::arg("num_envs") = 64, py::arg("seed") = 0, py::arg("threads") = 0,
+           py::arg("impl") = "simd", py::arg("uncertainty") = "")
+      .def(
+          "reset", [](py::object self, std::optional<uint64_t> seed) { return self.cast<VecEnv&>().reset(self, seed); },
+          py::arg("seed") = py::none())
+      .def(
+          "step", [](py::object self, py::handle a) { return self.cast<VecEnv&>().step(self, a); }, py::arg("actions"))
       .def("close", &VecEnv::close)
       .def("record_replay", &VecEnv::record_replay)
       .def("replay_html", &VecEnv::replay_html, py::arg("controller") = "python")
@@ -400,17 +426,19 @@ PYBIND11_MODULE(_airlane, m) {
       .def_property_readonly("route_names", &VecEnv::route_names)
       .def_property_readonly("scenario_json", &VecEnv::scenario_json);
   py::class_<PyPolicy>(m, "Policy")
-      .def(py::init<const std::string&, const std::string&, int>(), py::arg("checkpoint"), py::arg("precision") = "fp32",
-           py::arg("threads") = 0)
+      .def(py::init<const std::string&, const std::string&, int>(), py::arg("checkpoint"),
+           py::arg("precision") = "fp32", py::arg("threads") = 0)
       .def("probs", &PyPolicy::probs, py::arg("obs"))
       .def_property_readonly("obs_dim", &PyPolicy::obs_dim)
       .def_property_readonly("precision", &PyPolicy::precision)
       .def_property_readonly("scenario_json", &PyPolicy::scenario_json);
-  m.def("evaluate", &evaluate, py::arg("policy"), py::arg("scenario"), py::arg("episodes") = 200, py::arg("seed") = 2024,
-        py::arg("threads") = 0, py::arg("baselines") = false, py::arg("uncertainty") = "");
+  m.def("evaluate", &evaluate, py::arg("policy"), py::arg("scenario"), py::arg("episodes") = 200,
+        py::arg("seed") = 2024, py::arg("threads") = 0, py::arg("baselines") = false, py::arg("uncertainty") = "");
   m.def("native_steps_per_s", &native_steps_per_s, py::arg("scenario"), py::arg("envs") = 4096, py::arg("steps") = 200,
         py::arg("threads") = 0, py::arg("seed") = 1);
-  m.def("generate_scenario", [](uint64_t seed) { return core::scenario_to_json(core::generate_scenario(core::Family{}, seed)); },
-        py::arg("seed"));
+  m.def(
+      "generate_scenario",
+      [](uint64_t seed) { return core::scenario_to_json(core::generate_scenario(core::Family{}, seed)); },
+      py::arg("seed"));
   m.def("builtin_scenarios", &core::builtin_scenario_names);
 }

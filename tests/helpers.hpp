@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "core/batch.hpp"
-#include "kernels/events.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "kernels/events.hpp"
 #include "kernels/rules.hpp"
 #include "kernels/step.hpp"
 
@@ -58,7 +58,8 @@ inline void place(core::BatchState& b, const core::Sector& sec, int s, int e, do
   b.y[i] = float(p.y_nm);
 }
 
-inline void step_all(core::BatchState& b, const core::Sector& sec, int action, kernels::Impl impl = kernels::Impl::kSimd) {
+inline void step_all(core::BatchState& b, const core::Sector& sec, int action,
+                     kernels::Impl impl = kernels::Impl::kSimd) {
   core::AlignedVec<int32_t> a(b.n_lanes(), action);
   kernels::step(b, sec, a.data(), impl, 1);
 }

@@ -10,15 +10,15 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "bench/rates.hpp"
+#include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/threads.hpp"
 #include "tools/commands.hpp"
-#include "bench/rates.hpp"
-#include "train/dnnl_net.hpp"
-#include "train/policy.hpp"
-#include "core/io.hpp"
 #include "train/config.hpp"
+#include "train/dnnl_net.hpp"
 #include "train/evaluate.hpp"
+#include "train/policy.hpp"
 #include "train/trainer.hpp"
 
 namespace airlane::tools {
@@ -75,8 +75,9 @@ void add_bench(CLI::App& app) {
   c->add_option("--batch", o->batch, "learner batch size")->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_flag("--no-learner", o->no_learner, "skip the network and training benchmarks");
-  c->add_option("--preset", o->preset, "the training configuration whose network and training are measured (default: "
-                                       "default, or the experiment file's)");
+  c->add_option("--preset", o->preset,
+                "the training configuration whose network and training are measured (default: "
+                "default, or the experiment file's)");
   c->add_option("--experiment", o->experiment, "... or an experiment file's (its preset key, then its keys)");
   c->add_option("--train-iterations", o->train_iterations,
                 "iterations of the short default-preset training timed end to end (0: skip)")
@@ -124,11 +125,12 @@ void add_bench(CLI::App& app) {
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
     {
-      kernels::StageSeconds st = bench::measure_stages(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->seed);
+      kernels::StageSeconds st =
+          bench::measure_stages(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->seed);
       j["step_stage_seconds"] = {{"begin_step", st.begin_step}, {"near_pairs", st.near_pairs},
                                  {"kinematics", st.kinematics}, {"spawn_exit", st.spawn_exit},
                                  {"separation", st.separation}, {"finish_episodes", st.finish},
-                                 {"observe", st.observe}, {"reward", st.reward}};
+                                 {"observe", st.observe},       {"reward", st.reward}};
       j["step_stage_note"] = "seconds summed over threads for one run of steps_per_rep steps, vectorized step";
     }
     if (!o->no_learner) {
@@ -154,8 +156,11 @@ void add_bench(CLI::App& app) {
         train::NetShape shape = train::shape_for(csec, run_cfg);
         train::NetImpl impl = train::runnable(train::parse_net_impl(run_cfg.precision));
         bench::LearnerRates lr = bench::measure_learner(shape, o->batch, o->threads, o->seed, impl);
-        j["config"] = {{"preset", run_cfg.preset}, {"encoder", run_cfg.encoder}, {"precision", train::net_impl_name(impl)},
-                       {"observation", core::observation_name(csec.scenario.observation)}, {"neighbours", csec.scenario.neighbours},
+        j["config"] = {{"preset", run_cfg.preset},
+                       {"encoder", run_cfg.encoder},
+                       {"precision", train::net_impl_name(impl)},
+                       {"observation", core::observation_name(csec.scenario.observation)},
+                       {"neighbours", csec.scenario.neighbours},
                        {"inference_samples_per_s", lr.inference_samples_per_s},
                        {"update_samples_per_s", lr.update_samples_per_s}};
       }
@@ -171,7 +176,8 @@ void add_bench(CLI::App& app) {
       BusyCore busy;
       nlohmann::json k;
       k["step_simd_agent_steps_per_s"] =
-          bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed).agent_steps_per_s;
+          bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed)
+              .agent_steps_per_s;
       k["step_simd_1_thread_agent_steps_per_s"] =
           bench::measure_step(sec, o->envs, 1, kernels::Impl::kSimd, o->steps, o->reps, o->seed).agent_steps_per_s;
       if (!o->no_learner && o->train_iterations > 0) {
@@ -184,9 +190,10 @@ void add_bench(CLI::App& app) {
       fmt::print("{}\n", j.dump(2));
       return;
     }
-    fmt::print("scenario {}, {} instances x {} steps from reset, {} threads, {} s sub-steps, random actions, "
-               "{:.1f} aircraft per instance-step (median of {})\n",
-               sec.scenario.name, o->envs, o->steps, o->threads, sec.scenario.substep_s, simd.agent_steps_per_step, o->reps);
+    fmt::print(
+        "scenario {}, {} instances x {} steps from reset, {} threads, {} s sub-steps, random actions, "
+        "{:.1f} aircraft per instance-step (median of {})\n",
+        sec.scenario.name, o->envs, o->steps, o->threads, sec.scenario.substep_s, simd.agent_steps_per_step, o->reps);
     fmt::print("  step scalar : {:>14.0f} agent-steps/s\n", scalar.agent_steps_per_s);
     fmt::print("  step simd   : {:>14.0f} agent-steps/s   ({:.2f}x scalar)\n", simd.agent_steps_per_s,
                simd.agent_steps_per_s / scalar.agent_steps_per_s);
@@ -194,7 +201,8 @@ void add_bench(CLI::App& app) {
       double total = 0;
       for (auto& [k, v] : j["step_stage_seconds"].items()) total += double(v);
       std::string line;
-      for (auto& [k, v] : j["step_stage_seconds"].items()) line += fmt::format(" {} {:.0f} %", k, 100 * double(v) / total);
+      for (auto& [k, v] : j["step_stage_seconds"].items())
+        line += fmt::format(" {} {:.0f} %", k, 100 * double(v) / total);
       fmt::print("  step stages :{}\n", line);
     }
     if (!o->no_learner) {
@@ -202,8 +210,8 @@ void add_bench(CLI::App& app) {
         fmt::print("  inference {:<5}: {:>12.0f} samples/s (batch {}, {:.0f} GFLOP/s)\n", name,
                    double(j[fmt::format("inference_samples_per_s_{}", name)]), o->batch,
                    double(j[fmt::format("inference_gflop_per_s_{}", name)]));
-        fmt::print("  update {:<5}   : {:>12.0f} samples/s per epoch (forward + backward + Adam, {:.0f} GFLOP/s)\n", name,
-                   double(j[fmt::format("update_samples_per_s_{}", name)]),
+        fmt::print("  update {:<5}   : {:>12.0f} samples/s per epoch (forward + backward + Adam, {:.0f} GFLOP/s)\n",
+                   name, double(j[fmt::format("update_samples_per_s_{}", name)]),
                    double(j[fmt::format("update_gflop_per_s_{}", name)]));
       }
       const auto& k = j["config"];
@@ -211,15 +219,17 @@ void add_bench(CLI::App& app) {
                  std::string(k["preset"]), std::string(k["encoder"]), std::string(k["precision"]),
                  double(k["inference_samples_per_s"]), double(k["update_samples_per_s"]));
       if (j.contains("train_agent_steps_per_s"))
-        fmt::print("  training     : {:>12.0f} agent-steps/s end to end ({} iterations of preset {}, evaluations included)\n",
-                   double(j["train_agent_steps_per_s"]), o->train_iterations, std::string(k["preset"]));
+        fmt::print(
+            "  training     : {:>12.0f} agent-steps/s end to end ({} iterations of preset {}, evaluations included)\n",
+            double(j["train_agent_steps_per_s"]), o->train_iterations, std::string(k["preset"]));
     }
     fmt::print("  OpenMP waiting: {}\n", std::string(j["omp_wait_policy"]));
     if (o->contend) {
       const auto& k = j["contended"];
       fmt::print("with one core busy:\n");
       fmt::print("  step simd   : {:>14.0f} agent-steps/s on {} threads, {:.0f} on 1\n",
-                 double(k["step_simd_agent_steps_per_s"]), o->threads, double(k["step_simd_1_thread_agent_steps_per_s"]));
+                 double(k["step_simd_agent_steps_per_s"]), o->threads,
+                 double(k["step_simd_1_thread_agent_steps_per_s"]));
       if (k.contains("train_agent_steps_per_s"))
         fmt::print("  training    : {:>14.0f} agent-steps/s on {} threads, {:.0f} on 1\n",
                    double(k["train_agent_steps_per_s"]), o->threads, double(k["train_1_thread_agent_steps_per_s"]));

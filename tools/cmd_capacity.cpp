@@ -8,8 +8,8 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
-#include "tools/commands.hpp"
 #include "output/svg.hpp"
+#include "tools/commands.hpp"
 #include "train/evaluate.hpp"
 #include "train/policy.hpp"
 
@@ -48,7 +48,8 @@ double capacity_of(const std::vector<Point>& pts) {
 
 Point measure(const core::Scenario& base, double scale, const std::string& controller, const CapacityOptions& o) {
   core::Scenario sc = core::scale_arrivals(base, scale);
-  PointStats p = measure_point(controller, sc, o.episodes, o.seed, o.threads, train::runnable(train::parse_net_impl(o.precision, "--precision")));
+  PointStats p = measure_point(controller, sc, o.episodes, o.seed, o.threads,
+                               train::runnable(train::parse_net_impl(o.precision, "--precision")));
   return {scale, core::arrivals_per_hour(sc), p};
 }
 
@@ -56,9 +57,13 @@ nlohmann::json to_json(const Curve& c) {
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : c.points) {
     const PointStats& s = p.stats;
-    pts.push_back({{"scale", p.scale}, {"arrivals_per_hour", p.arrivals_per_hour}, {"mean_goals", s.mean_goals},
-                   {"resolution_rate", s.resolution_rate}, {"los_pairs", s.los_pairs},
-                   {"mean_delay_s", s.mean_delay_s}, {"cost", cost_json(s)}});
+    pts.push_back({{"scale", p.scale},
+                   {"arrivals_per_hour", p.arrivals_per_hour},
+                   {"mean_goals", s.mean_goals},
+                   {"resolution_rate", s.resolution_rate},
+                   {"los_pairs", s.los_pairs},
+                   {"mean_delay_s", s.mean_delay_s},
+                   {"cost", cost_json(s)}});
   }
   return {{"controller", c.controller}, {"points", pts}, {"capacity_per_hour", c.capacity_per_hour}};
 }
@@ -67,17 +72,21 @@ nlohmann::json to_json(const Curve& c) {
 
 void add_capacity(CLI::App& app) {
   auto o = std::make_shared<CapacityOptions>();
-  auto* c = app.add_subcommand("capacity", "controllers as traffic gets denser: goals, resolution, LOS, delay per "
-                                           "arrival rate, and the sector capacity (resolution >= 99.9 %)");
+  auto* c = app.add_subcommand("capacity",
+                               "controllers as traffic gets denser: goals, resolution, LOS, delay per "
+                               "arrival rate, and the sector capacity (resolution >= 99.9 %)");
   add_controller_options(c, o->scenario, o->policies, o->baselines);
   c->add_option("--scales", o->scales, "inter-arrival gap multipliers, comma-separated")->capture_default_str();
-  c->add_option("--episodes", o->episodes, "greedy episodes per point")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  c->add_option("--episodes", o->episodes, "greedy episodes per point")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_option("--threads", o->threads);
   c->add_option("--precision", o->precision, "the network's products: fp32 | bf16 | eigen")
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
       ->capture_default_str();
-  add_shield_option(c, o->shield)->description("rule: every --policy also behind the rule's shield, as a controller of its own");
+  add_shield_option(c, o->shield)
+      ->description("rule: every --policy also behind the rule's shield, as a controller of its own");
   add_uncertainty_option(c, o->uncertainty);
   c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
   c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");
@@ -93,7 +102,8 @@ void add_capacity(CLI::App& app) {
       curves.push_back(std::move(cv));
     }
     if (!o->svg.empty()) {
-      Chart res{fmt::format("{}: resolution rate (goals / spawned)", base.name), "arrivals per hour", "resolution rate", {}};
+      Chart res{
+          fmt::format("{}: resolution rate (goals / spawned)", base.name), "arrivals per hour", "resolution rate", {}};
       Chart delay{"mean delay per aircraft", "arrivals per hour", "delay [s]", {}};
       Chart los{"LOS pairs per episode", "arrivals per hour", "LOS pairs", {}};
       int k = 0;
@@ -120,7 +130,8 @@ void add_capacity(CLI::App& app) {
       fmt::print("{}\n", doc.dump(2));
       return;
     }
-    fmt::print("{}: {} greedy episodes per point, seed {}, world: {}\n", base.name, o->episodes, o->seed, world_name(base));
+    fmt::print("{}: {} greedy episodes per point, seed {}, world: {}\n", base.name, o->episodes, o->seed,
+               world_name(base));
     for (const auto& cv : curves) {
       fmt::print("\n{}: capacity {:.1f} arrivals/h (resolution >= 99.9 %)\n", cv.controller, cv.capacity_per_hour);
       fmt::print("{:>6} {:>10} {:>8} {:>11} {:>9} {:>9} {:>9} {:>10}\n", "scale", "arrivals/h", "goals", "resolution",

@@ -21,8 +21,8 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
   };
   std::vector<Row> rows;
   for (int k = 0; k < sectors; ++k) {
-    core::Sector sec =
-        core::build_sector(train::observed_by(core::generate_scenario(fam, core::kFamilyReportSeed + uint64_t(k)), pol.shape()));
+    core::Sector sec = core::build_sector(
+        train::observed_by(core::generate_scenario(fam, core::kFamilyReportSeed + uint64_t(k)), pol.shape()));
     Row r{sec.scenario.name, sec.scenario.aircraft_per_episode, {}, {}, {}};
     std::vector<kernels::EpisodeRecord> res[3] = {
         train::evaluate_policy(sec, pol, episodes, seed, true, threads),
@@ -50,12 +50,13 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
     nlohmann::json doc;
     for (const auto& r : rows) {
       nlohmann::json s = {{"sector", r.name}, {"aircraft", r.aircraft}};
-      for (int c = 0; c < 3; ++c) s[names[c]] = {{"mean_goals", r.goals[c]}, {"resolution_rate", r.resolution[c]}, {"mean_delay_s", r.delay[c]}};
+      for (int c = 0; c < 3; ++c)
+        s[names[c]] = {{"mean_goals", r.goals[c]}, {"resolution_rate", r.resolution[c]}, {"mean_delay_s", r.delay[c]}};
       doc["sectors"].push_back(s);
     }
     for (int c = 0; c < 3; ++c) {
-      doc["summary"][names[c]] = {{"mean_resolution_rate", mean[c]}, {"worst_resolution_rate", worst[c]},
-                                  {"mean_delay_s", mean_delay[c]}};
+      doc["summary"][names[c]] = {
+          {"mean_resolution_rate", mean[c]}, {"worst_resolution_rate", worst[c]}, {"mean_delay_s", mean_delay[c]}};
     }
     fmt::print("{}\n", doc.dump(2));
     return;
@@ -104,7 +105,8 @@ void add_eval(CLI::App& app) {
                 "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
       ->check(CLI::Range(1, 10000));
   c->callback([o] {
-    auto lp = train::load_policy(o->policy, o->threads, train::runnable(train::parse_net_impl(o->precision, "--precision")));
+    auto lp =
+        train::load_policy(o->policy, o->threads, train::runnable(train::parse_net_impl(o->precision, "--precision")));
     if (o->generated > 0) {
       eval_generated(*lp.policy, o->generated, o->episodes, o->seed, o->threads, o->json);
       return;
@@ -118,19 +120,24 @@ void add_eval(CLI::App& app) {
     core::Sector sec = core::build_sector(train::observed_by(sc, lp.policy->shape()));
     std::string mode = o->sample ? "sampled" : "greedy";
     std::vector<ControllerResult> res = {
-        {"learned (" + mode + ")", train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};
+        {"learned (" + mode + ")",
+         train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};
     if (!o->shield.empty()) {
-      auto [ssec, sctl] = make_flight(o->policy, sc, !o->sample, o->seed, train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
+      auto [ssec, sctl] = make_flight(o->policy, sc, !o->sample, o->seed,
+                                      train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
       kernels::RunOptions ro;
       ro.envs = o->episodes;
       ro.episodes = 1;
       ro.seed = o->seed;
       ro.threads = o->threads;
-      res.push_back({"learned + shield " + o->shield, train::run_episodes_spread(ssec, *sctl, ro), shield_of(sctl.get())->rate()});
+      res.push_back({"learned + shield " + o->shield, train::run_episodes_spread(ssec, *sctl, ro),
+                     shield_of(sctl.get())->rate()});
     }
     if (!o->no_baselines) {
-      res.push_back({"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->episodes, o->seed, o->threads)});
-      res.push_back({"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->episodes, o->seed, o->threads)});
+      res.push_back(
+          {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, o->episodes, o->seed, o->threads)});
+      res.push_back(
+          {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, o->episodes, o->seed, o->threads)});
     }
     if (o->json) {
       fmt::print("{}\n", episode_json(sec, res));

@@ -3,8 +3,8 @@
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
-#include "tools/commands.hpp"
 #include "output/replay.hpp"
+#include "tools/commands.hpp"
 
 namespace airlane::tools {
 
@@ -20,7 +20,8 @@ void add_render(CLI::App& app) {
   c->add_option("--scenario", o->scenario, "case1 | case2 | ... | FILE.json")->capture_default_str();
   auto* pol = c->add_option("--policy", o->policy, "checkpoint or exported .safetensors file");
   c->add_option("--baseline", o->baseline, "hold | random | rule")->excludes(pol);
-  c->add_option("--seed", o->seed, "the episode: instance 0 of this seed, as in airlane sim --envs 1")->capture_default_str();
+  c->add_option("--seed", o->seed, "the episode: instance 0 of this seed, as in airlane sim --envs 1")
+      ->capture_default_str();
   c->add_option("--instance", o->instance, "the instance of a larger run (e.g. a safety run's worst encounter)")
       ->check(CLI::Range(0, (1 << 30)))
       ->capture_default_str();

@@ -8,8 +8,8 @@
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
-#include "tools/commands.hpp"
 #include "output/svg.hpp"
+#include "tools/commands.hpp"
 
 namespace airlane::tools {
 
@@ -21,9 +21,9 @@ struct Sweep {
 };
 
 // the default sweeps (issue 28): response_s x is the delay range [0, x]
-const char* const kDefaultSweeps[] = {
-    "position_sigma_nm=0,0.1,0.25,0.5,1", "response_s=0,6,12,24,36", "ignore=0,0.05,0.1,0.2,0.4",
-    "uncooperative=0,0.05,0.1,0.2", "wind_max_kt=0,25,50,75,100"};
+const char* const kDefaultSweeps[] = {"position_sigma_nm=0,0.1,0.25,0.5,1", "response_s=0,6,12,24,36",
+                                      "ignore=0,0.05,0.1,0.2,0.4", "uncooperative=0,0.05,0.1,0.2",
+                                      "wind_max_kt=0,25,50,75,100"};
 
 Sweep parse_sweep(const std::string& text) {
   std::size_t eq = text.find('=');
@@ -65,17 +65,21 @@ void add_robustness(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* c = app.add_subcommand("robustness", "controllers under uncertainty, one factor at a time: resolution, goals, "
-                                             "LOS pairs, conflicted, delay per level");
+  auto* c = app.add_subcommand("robustness",
+                               "controllers under uncertainty, one factor at a time: resolution, goals, "
+                               "LOS pairs, conflicted, delay per level");
   add_controller_options(c, o->scenario, o->policies, o->baselines);
   c->add_option("--sweep", o->sweeps,
                 "KEY=v1,v2,... over one key of the uncertainty block (repeatable; a value is a number, lo:hi or "
                 "true/false; response_s=x means [0, x]). Default: position_sigma_nm, response_s, ignore, "
                 "uncooperative, wind_max_kt");
-  add_shield_option(c, o->shield)->description("rule: every --policy also behind the rule's shield, as a controller of its own");
-  add_uncertainty_option(c, o->uncertainty)->description(
-      "the level of every factor not swept: exact | realistic | a JSON object (default: the scenario's)");
-  c->add_option("--episodes", o->episodes, "greedy episodes per point")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  add_shield_option(c, o->shield)
+      ->description("rule: every --policy also behind the rule's shield, as a controller of its own");
+  add_uncertainty_option(c, o->uncertainty)
+      ->description("the level of every factor not swept: exact | realistic | a JSON object (default: the scenario's)");
+  c->add_option("--episodes", o->episodes, "greedy episodes per point")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
   c->add_option("--seed", o->seed)->capture_default_str();
   c->add_option("--threads", o->threads);
   c->add_option("--precision", o->precision, "the network's products: fp32 | bf16 | eigen")
@@ -96,7 +100,8 @@ void add_robustness(CLI::App& app) {
     std::vector<std::vector<core::Scenario>> worlds;
     for (const auto& sw : sweeps) {
       worlds.emplace_back();
-      for (const auto& v : sw.values) worlds.back().push_back(core::set_uncertainty(base, sw.key, v, "--sweep " + sw.key));
+      for (const auto& v : sw.values)
+        worlds.back().push_back(core::set_uncertainty(base, sw.key, v, "--sweep " + sw.key));
     }
     const train::NetImpl impl = train::runnable(train::parse_net_impl(o->precision, "--precision"));
     std::vector<Row> rows;
@@ -104,7 +109,8 @@ void add_robustness(CLI::App& app) {
       for (std::size_t f = 0; f < sweeps.size(); ++f) {
         Row r{name, sweeps[f].key, {}};
         for (std::size_t k = 0; k < sweeps[f].values.size(); ++k) {
-          r.points.push_back({sweeps[f].values[k], measure_point(name, worlds[f][k], o->episodes, o->seed, o->threads, impl)});
+          r.points.push_back(
+              {sweeps[f].values[k], measure_point(name, worlds[f][k], o->episodes, o->seed, o->threads, impl)});
         }
         rows.push_back(std::move(r));
       }
@@ -139,12 +145,18 @@ void add_robustness(CLI::App& app) {
           } catch (const std::exception&) {
             v = p.value;  // lo:hi stays text
           }
-          pts.push_back({{"value", v}, {"resolution_rate", s.resolution_rate}, {"mean_goals", s.mean_goals},
-                         {"los_pairs", s.los_pairs}, {"conflicted", s.conflicted}, {"mean_delay_s", s.mean_delay_s},
+          pts.push_back({{"value", v},
+                         {"resolution_rate", s.resolution_rate},
+                         {"mean_goals", s.mean_goals},
+                         {"los_pairs", s.los_pairs},
+                         {"conflicted", s.conflicted},
+                         {"mean_delay_s", s.mean_delay_s},
                          {"cost", cost_json(s)}});
-          if (r.controller.find(" + shield ") != std::string::npos) pts.back()["shield_intervention_rate"] = s.shield_rate;
+          if (r.controller.find(" + shield ") != std::string::npos)
+            pts.back()["shield_intervention_rate"] = s.shield_rate;
         }
-        doc.push_back({{"controller", r.controller}, {"factor", r.factor}, {"world", world_name(base)}, {"points", pts}});
+        doc.push_back(
+            {{"controller", r.controller}, {"factor", r.factor}, {"world", world_name(base)}, {"points", pts}});
       }
       fmt::print("{}\n", doc.dump(2));
       return;

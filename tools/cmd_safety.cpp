@@ -44,8 +44,12 @@ void add_episode(Tally& t, const core::BatchState& b, int e, int keep) {
   t.flight_s += b.flight_s_fin[e];
   for (int k = 0; k < core::kWatchBins; ++k) t.hist[k] += b.watch_hist_fin[std::size_t(k) * b.n_env_pad + e];
   if (keep > 0 && b.worst_fin_a[e] >= 0) {
-    Encounter enc{std::sqrt(double(b.worst_fin_d2[e])), double(b.worst_fin_t[e]), b.first_env + e, b.episode[e] - 1,
-                  b.worst_fin_a[e], b.worst_fin_b[e]};
+    Encounter enc{std::sqrt(double(b.worst_fin_d2[e])),
+                  double(b.worst_fin_t[e]),
+                  b.first_env + e,
+                  b.episode[e] - 1,
+                  b.worst_fin_a[e],
+                  b.worst_fin_b[e]};
     auto at = std::upper_bound(t.worst.begin(), t.worst.end(), enc,
                                [](const Encounter& x, const Encounter& y) { return x.d_nm < y.d_nm; });
     if (int(at - t.worst.begin()) < keep) {
@@ -57,7 +61,8 @@ void add_episode(Tally& t, const core::BatchState& b, int e, int keep) {
 
 std::string clock(double s) {
   long v = long(s + 0.5);
-  return v >= 3600 ? fmt::format("{}:{:02d}:{:02d}", v / 3600, (v / 60) % 60, v % 60) : fmt::format("{}:{:02d}", v / 60, v % 60);
+  return v >= 3600 ? fmt::format("{}:{:02d}:{:02d}", v / 3600, (v / 60) % 60, v % 60)
+                   : fmt::format("{}:{:02d}", v / 60, v % 60);
 }
 
 struct Rates {
@@ -65,12 +70,13 @@ struct Rates {
 };
 
 Rates rates(int64_t k, const Tally& t) {
-  return {core::clopper_pearson(k, std::max<int64_t>(t.flights, 1)), core::poisson_rate(k, std::max(t.flight_s / 3600.0, 1e-9))};
+  return {core::clopper_pearson(k, std::max<int64_t>(t.flights, 1)),
+          core::poisson_rate(k, std::max(t.flight_s / 3600.0, 1e-9))};
 }
 
 nlohmann::json to_json(const Tally& t, const std::string& controller, const std::string& scenario_arg,
-                       const std::string& controller_flags, const core::Scenario& sc, uint64_t seed, double nmac_nm, double watch_nm, bool complete,
-                       double wall_s) {
+                       const std::string& controller_flags, const core::Scenario& sc, uint64_t seed, double nmac_nm,
+                       double watch_nm, bool complete, double wall_s) {
   const double hours = t.flight_s / 3600.0;
   auto event = [&](int64_t k) {
     Rates r = rates(k, t);
@@ -82,10 +88,14 @@ nlohmann::json to_json(const Tally& t, const std::string& controller, const std:
   };
   nlohmann::json worst = nlohmann::json::array();
   for (const auto& w : t.worst) {
-    worst.push_back({{"closest_nm", w.d_nm}, {"t_s", w.t_s}, {"seed", seed}, {"instance", w.instance},
-                     {"episode", w.episode}, {"aircraft", {w.ac_a, w.ac_b}},
-                     {"render", fmt::format("airlane render --scenario {} --seed {} --instance {} --episode {}{}", scenario_arg, seed,
-                                            w.instance, w.episode, controller_flags)}});
+    worst.push_back({{"closest_nm", w.d_nm},
+                     {"t_s", w.t_s},
+                     {"seed", seed},
+                     {"instance", w.instance},
+                     {"episode", w.episode},
+                     {"aircraft", {w.ac_a, w.ac_b}},
+                     {"render", fmt::format("airlane render --scenario {} --seed {} --instance {} --episode {}{}",
+                                            scenario_arg, seed, w.instance, w.episode, controller_flags)}});
   }
   nlohmann::json hist = nlohmann::json::array();
   for (int k = 0; k < core::kWatchBins; ++k) hist.push_back(t.hist[k]);
@@ -114,11 +124,11 @@ std::string html_page(const nlohmann::json& j) {
   std::string rows;
   for (const char* ev : {"los", "nmac"}) {
     const auto& e = j[ev];
-    rows += fmt::format("<tr><td>{}</td><td>{}</td><td>{:.3e} [{:.3e}, {:.3e}]</td><td>{:.3e} [{:.3e}, {:.3e}]</td></tr>\n",
-                        std::string(ev) == "los" ? "LOS pairs" : fmt::format("NMAC (&lt; {} nm)", double(j["nmac_nm"])),
-                        int64_t(e["count"]), double(e["per_flight"]), double(e["per_flight_95"][0]),
-                        double(e["per_flight_95"][1]), double(e["per_flight_hour"]), double(e["per_flight_hour_95"][0]),
-                        double(e["per_flight_hour_95"][1]));
+    rows += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{:.3e} [{:.3e}, {:.3e}]</td><td>{:.3e} [{:.3e}, {:.3e}]</td></tr>\n",
+        std::string(ev) == "los" ? "LOS pairs" : fmt::format("NMAC (&lt; {} nm)", double(j["nmac_nm"])),
+        int64_t(e["count"]), double(e["per_flight"]), double(e["per_flight_95"][0]), double(e["per_flight_95"][1]),
+        double(e["per_flight_hour"]), double(e["per_flight_hour_95"][0]), double(e["per_flight_hour_95"][1]));
   }
   std::string bars;
   const auto& pairs = j["closest_approach_histogram"]["pairs"];
@@ -127,17 +137,20 @@ std::string html_page(const nlohmann::json& j) {
   double bin = j["closest_approach_histogram"]["bin_nm"];
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     double h = 120.0 * std::log1p(double(pairs[k].get<int64_t>())) / std::log1p(double(top));
-    bars += fmt::format("<rect x='{}' y='{:.1f}' width='9' height='{:.1f}' fill='#1f77b4'><title>{:.2f}-{:.2f} nm: {} "
-                        "pairs</title></rect>",
-                        10 * k, 130 - h, h, bin * k, bin * (k + 1), pairs[k].get<int64_t>());
+    bars += fmt::format(
+        "<rect x='{}' y='{:.1f}' width='9' height='{:.1f}' fill='#1f77b4'><title>{:.2f}-{:.2f} nm: {} "
+        "pairs</title></rect>",
+        10 * k, 130 - h, h, bin * k, bin * (k + 1), pairs[k].get<int64_t>());
   }
   std::string worst;
   for (const auto& w : j["worst"]) {
-    worst += fmt::format("<tr><td>{:.3f}</td><td>{:.0f}</td><td>{}</td><td>{}</td><td>{}, {}</td><td><code>{}</code></td></tr>\n",
-                         double(w["closest_nm"]), double(w["t_s"]), int(w["instance"]), int(w["episode"]),
-                         int(w["aircraft"][0]), int(w["aircraft"][1]), std::string(w["render"]));
+    worst += fmt::format(
+        "<tr><td>{:.3f}</td><td>{:.0f}</td><td>{}</td><td>{}</td><td>{}, {}</td><td><code>{}</code></td></tr>\n",
+        double(w["closest_nm"]), double(w["t_s"]), int(w["instance"]), int(w["episode"]), int(w["aircraft"][0]),
+        int(w["aircraft"][1]), std::string(w["render"]));
   }
-  return fmt::format(R"(<!doctype html><html><head><meta charset="utf-8"><title>airlane safety: {0} on {1}</title>
+  return fmt::format(
+      R"(<!doctype html><html><head><meta charset="utf-8"><title>airlane safety: {0} on {1}</title>
 <style>body{{font:14px sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}</style></head>
 <body><h1>{0} on {1}</h1><p>{2} episodes{3}, {4} flights, {5:.0f} flight hours, seed {6}, world: {7}</p>
 <table><tr><th>event</th><th>count</th><th>per flight [95 % CI]</th><th>per flight hour [95 % CI]</th></tr>
@@ -148,11 +161,10 @@ std::string html_page(const nlohmann::json& j) {
 <table><tr><th>closest [nm]</th><th>t [s]</th><th>instance</th><th>episode</th><th>aircraft</th><th>replay</th></tr>
 {16}</table></body></html>
 )",
-                     std::string(j["controller"]), std::string(j["scenario"]), int64_t(j["episodes"]),
-                     bool(j["complete"]) ? "" : " (stopped early: a partial tally)", int64_t(j["flights"]),
-                     double(j["flight_hours"]), uint64_t(j["seed"]), std::string(j["world"]), rows,
-                     int64_t(j["conflicted"]), int64_t(j["shield_interventions"]), double(j["shield_intervention_rate"]),
-                     bin * core::kWatchBins, bin, 10 * pairs.size(), bars, worst);
+      std::string(j["controller"]), std::string(j["scenario"]), int64_t(j["episodes"]),
+      bool(j["complete"]) ? "" : " (stopped early: a partial tally)", int64_t(j["flights"]), double(j["flight_hours"]),
+      uint64_t(j["seed"]), std::string(j["world"]), rows, int64_t(j["conflicted"]), int64_t(j["shield_interventions"]),
+      double(j["shield_intervention_rate"]), bin * core::kWatchBins, bin, 10 * pairs.size(), bars, worst);
 }
 
 }  // namespace
@@ -167,8 +179,9 @@ void add_safety(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* c = app.add_subcommand("safety", "many episodes in constant memory: LOS and NMAC rates per flight and per "
-                                         "flight hour with exact 95 % intervals, closest approaches, the worst encounters");
+  auto* c = app.add_subcommand("safety",
+                               "many episodes in constant memory: LOS and NMAC rates per flight and per "
+                               "flight hour with exact 95 % intervals, closest approaches, the worst encounters");
   c->add_option("--scenario", o->scenario, "built-in name or scenario file")->capture_default_str();
   auto* pol = c->add_option("--policy", o->policy, "checkpoint or exported .safetensors file");
   c->add_option("--baseline", o->baseline, "rule | hold")->check(CLI::IsMember({"rule", "hold"}))->excludes(pol);
@@ -190,14 +203,16 @@ void add_safety(CLI::App& app) {
       throw core::InputError(fmt::format("--episodes: expected 1 to 2^40, got {}", o->episodes));
     }
     if (o->worst < 0) throw core::InputError(fmt::format("--worst: expected 0 or more, got {}", o->worst));
-    if (o->envs < 1 || o->envs > (1 << 20)) throw core::InputError(fmt::format("--envs: expected 1 to 2^20, got {}", o->envs));
+    if (o->envs < 1 || o->envs > (1 << 20))
+      throw core::InputError(fmt::format("--envs: expected 1 to 2^20, got {}", o->envs));
     core::Scenario sc = in_world(core::load_scenario(o->scenario), o->uncertainty);
     if (!(o->nmac_nm >= 0) || o->nmac_nm > sc.separation_nm) {
       throw core::InputError(
           fmt::format("--nmac-nm: expected 0 to the separation minimum ({} nm), got {}", sc.separation_nm, o->nmac_nm));
     }
     std::string name = !o->policy.empty() ? o->policy : (o->baseline.empty() ? "rule" : o->baseline);
-    auto [sec, ctl] = make_flight(name, sc, true, o->seed, train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
+    auto [sec, ctl] = make_flight(name, sc, true, o->seed,
+                                  train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
     if (!o->shield.empty()) name += " + shield " + o->shield;
     sec.watch_nm = sec.scenario.separation_nm + 2.0;  // pairs within the separation + 2 nm are watched
     sec.nmac_nm = o->nmac_nm;
@@ -241,10 +256,12 @@ void add_safety(CLI::App& app) {
     }
     const bool complete = t.episodes >= o->episodes;
     // what `airlane render` needs to fly the same controller in the same world
-    std::string flags = !o->policy.empty() ? " --policy " + o->policy : " --baseline " + (o->baseline.empty() ? std::string("rule") : o->baseline);
+    std::string flags = !o->policy.empty() ? " --policy " + o->policy
+                                           : " --baseline " + (o->baseline.empty() ? std::string("rule") : o->baseline);
     if (!o->shield.empty()) flags += " --shield " + o->shield;
     if (!o->uncertainty.empty()) flags += " --uncertainty '" + o->uncertainty + "'";
-    nlohmann::json j = to_json(t, name, o->scenario, flags, sec.scenario, o->seed, o->nmac_nm, sec.watch_nm, complete, elapsed());
+    nlohmann::json j =
+        to_json(t, name, o->scenario, flags, sec.scenario, o->seed, o->nmac_nm, sec.watch_nm, complete, elapsed());
     if (!o->out.empty()) {
       bool as_json = o->out.size() >= 5 && o->out.compare(o->out.size() - 5, 5, ".json") == 0;
       write_output(o->out, as_json ? j.dump(2) + "\n" : html_page(j));
@@ -252,9 +269,9 @@ void add_safety(CLI::App& app) {
     if (o->json) {
       fmt::print("{}\n", j.dump(2));
     } else {
-      fmt::print("{} on {}: {} episodes{}, {} flights, {:.0f} flight hours, seed {}, world: {}\n", name, sec.scenario.name,
-                 t.episodes, complete ? "" : " (stopped: partial tally)", t.flights, t.flight_s / 3600.0, o->seed,
-                 world_name(sec.scenario));
+      fmt::print("{} on {}: {} episodes{}, {} flights, {:.0f} flight hours, seed {}, world: {}\n", name,
+                 sec.scenario.name, t.episodes, complete ? "" : " (stopped: partial tally)", t.flights,
+                 t.flight_s / 3600.0, o->seed, world_name(sec.scenario));
       for (const char* ev : {"los", "nmac"}) {
         const auto& e = j[ev];
         fmt::print("  {:<16} {:>9}   per flight {:.3e} [{:.3e}, {:.3e}]   per flight hour {:.3e} [{:.3e}, {:.3e}]\n",
@@ -263,8 +280,8 @@ void add_safety(CLI::App& app) {
                    double(e["per_flight_95"][1]), double(e["per_flight_hour"]), double(e["per_flight_hour_95"][0]),
                    double(e["per_flight_hour_95"][1]));
       }
-      fmt::print("  aircraft conflicted {}; goals {} of {} flights; {:.0f} episodes/s\n", t.conflicted, t.goals, t.flights,
-                 double(j["episodes_per_s"]));
+      fmt::print("  aircraft conflicted {}; goals {} of {} flights; {:.0f} episodes/s\n", t.conflicted, t.goals,
+                 t.flights, double(j["episodes_per_s"]));
       for (std::size_t k = 0; k < std::min<std::size_t>(t.worst.size(), 5); ++k) {
         fmt::print("  worst {}: {:.3f} nm at t {:.0f} s: {}\n", k + 1, t.worst[k].d_nm, t.worst[k].t_s,
                    std::string(j["worst"][k]["render"]));

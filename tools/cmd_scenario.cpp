@@ -69,8 +69,10 @@ void add_scenario(CLI::App& app) {
       return;
     }
     std::string text = core::scenario_to_json(core::generate_scenario(fam, g->seed)) + "\n";
-    if (g->out.empty()) fmt::print("{}", text);
-    else write_output(g->out, text);
+    if (g->out.empty())
+      fmt::print("{}", text);
+    else
+      write_output(g->out, text);
   });
 }
 

@@ -8,7 +8,8 @@ namespace airlane::tools {
 
 void add_sim(CLI::App& app) {
   struct Opts {
-    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32", uncertainty, shield;
+    std::string scenario = "case1", policy = "rule", dump, dump_policy, impl = "simd", precision = "fp32", uncertainty,
+                shield;
     int envs = 64, episodes = 4, threads = 0;
     uint64_t seed = 0;
     bool json = false, sample = false;
@@ -16,9 +17,14 @@ void add_sim(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("sim", "run episodes with a controller and print the episode metrics");
   c->add_option("--scenario", o->scenario, builtin_list() + " | FILE.json")->capture_default_str();
-  c->add_option("--envs", o->envs, "sector instances run side by side")->check(CLI::Range(1, 1 << 20))->capture_default_str();
-  c->add_option("--episodes", o->episodes, "episodes per instance")->check(CLI::Range(1, 1 << 20))->capture_default_str();
-  c->add_option("--policy", o->policy, "hold | random | rule | a checkpoint or exported .safetensors file")->capture_default_str();
+  c->add_option("--envs", o->envs, "sector instances run side by side")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
+  c->add_option("--episodes", o->episodes, "episodes per instance")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
+  c->add_option("--policy", o->policy, "hold | random | rule | a checkpoint or exported .safetensors file")
+      ->capture_default_str();
   c->add_option("--seed", o->seed, "random seed")->capture_default_str();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)")->capture_default_str();
   c->add_option("--dump", o->dump, "write the trajectory CSV here");
@@ -33,8 +39,9 @@ void add_sim(CLI::App& app) {
   add_shield_option(c, o->shield);
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
-    auto [sec, ctl] = make_flight(o->policy, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed,
-                                  train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
+    auto [sec, ctl] =
+        make_flight(o->policy, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed,
+                    train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
     kernels::RunOptions ro;
     ro.envs = o->envs;
     ro.episodes = o->episodes;
@@ -61,7 +68,8 @@ void add_sim(CLI::App& app) {
     if (o->json) {
       fmt::print("{}\n", episode_json(sec, res));
     } else {
-      fmt::print("scenario {}, {} instances x {} episodes, seed {}\n", sec.scenario.name, o->envs, o->episodes, o->seed);
+      fmt::print("scenario {}, {} instances x {} episodes, seed {}\n", sec.scenario.name, o->envs, o->episodes,
+                 o->seed);
       fmt::print("{}", episode_table(sec, res));
     }
   });

@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 
-#include <nlohmann/json.hpp>
 #include <algorithm>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -24,11 +24,14 @@ struct PatchFlag {
 };
 constexpr PatchFlag kPatchFlags[] = {
     {"--neighbours", "neighbours", "scenario_patch.neighbours: the neighbours observed"},
-    {"--observation", "observation", "scenario_patch.observation: paper | timing (each neighbour block also tells when the "
-                                     "pair reaches the point they share)"},
-    {"--reward-delay,--reward-delay-per-s", "reward.delay_per_s", "scenario_patch.reward.delay_per_s: reward per second of delay"},
-    {"--reward-los-nm", "reward.los_nm", "scenario_patch.reward.los_nm: closer than this [nm] is rewarded as a loss of separation "
-                                         "(above the separation: a safety buffer; goals and LOS still count at the separation)"},
+    {"--observation", "observation",
+     "scenario_patch.observation: paper | timing (each neighbour block also tells when the "
+     "pair reaches the point they share)"},
+    {"--reward-delay,--reward-delay-per-s", "reward.delay_per_s",
+     "scenario_patch.reward.delay_per_s: reward per second of delay"},
+    {"--reward-los-nm", "reward.los_nm",
+     "scenario_patch.reward.los_nm: closer than this [nm] is rewarded as a loss of separation "
+     "(above the separation: a safety buffer; goals and LOS still count at the separation)"},
 };
 
 // the flag of a config key, and any other name it keeps
@@ -51,14 +54,17 @@ void add_train(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("train", "train the shared actor-critic with PPO");
-  c->footer("Precedence: the preset < --experiment FILE < --set < the flags given. Every setting is a key of "
-            "RUN/config.json and has a flag; docs/training.md.");
+  c->footer(
+      "Precedence: the preset < --experiment FILE < --set < the flags given. Every setting is a key of "
+      "RUN/config.json and has a flag; docs/training.md.");
   c->add_option("--experiment,--config", o->config,
                 "JSON file of settings (keys as in RUN/config.json, e.g. experiments/*.json); its \"preset\" key, if "
                 "any, is the preset it starts from");
-  c->add_option("--set", o->sets, "KEY=VALUE: one setting over the file (repeatable; VALUE as JSON, or text for a string "
-                                  "key; KEY may be scenario_patch.a.b)");
-  c->add_option("--out", o->out, "run directory (config, metrics.csv, checkpoints, curve.svg); required unless --dry-run");
+  c->add_option("--set", o->sets,
+                "KEY=VALUE: one setting over the file (repeatable; VALUE as JSON, or text for a string "
+                "key; KEY may be scenario_patch.a.b)");
+  c->add_option("--out", o->out,
+                "run directory (config, metrics.csv, checkpoints, curve.svg); required unless --dry-run");
   c->add_flag("--resume", o->resume, "continue the run in --out from its last checkpoint");
   c->add_flag("--dry-run", o->dry_run, "print the resolved settings as JSON and stop");
   for (const auto& k : train::config_keys()) {
@@ -68,8 +74,10 @@ void add_train(CLI::App& app) {
     if (std::string(k.key) != "scenario") opt->expected(1);
   }
   for (std::size_t i = 0; i < std::size(kPatchFlags); ++i) {
-    c->add_option(kPatchFlags[i].names, o->patches[i], kPatchFlags[i].help)->type_name("VALUE")->expected(1)->group(
-        "Scenario patch");
+    c->add_option(kPatchFlags[i].names, o->patches[i], kPatchFlags[i].help)
+        ->type_name("VALUE")
+        ->expected(1)
+        ->group("Scenario patch");
   }
   c->callback([o] {
     // the preset < the experiment file < --set < the flags given
@@ -93,7 +101,8 @@ void add_train(CLI::App& app) {
       const auto& values = o->keys[k.key];
       if (values.empty() || std::string(k.key) == "preset") continue;
       std::string flag = flag_names(k.key).substr(0, flag_names(k.key).find(','));
-      std::string value = values[0];  // one value (CLI11 refuses more), but --scenario A --scenario B: one policy over both
+      std::string value =
+          values[0];  // one value (CLI11 refuses more), but --scenario A --scenario B: one policy over both
       for (std::size_t i = 1; i < values.size(); ++i) value += "," + values[i];
       train::apply_setting(cfg, k.key, value, flag);
       given.insert(k.key);
@@ -101,12 +110,15 @@ void add_train(CLI::App& app) {
     for (std::size_t i = 0; i < std::size(kPatchFlags); ++i) {
       const auto& values = o->patches[i];
       std::string flag = std::string(kPatchFlags[i].names).substr(0, std::string(kPatchFlags[i].names).find(','));
-      if (!values.empty()) train::apply_setting(cfg, std::string("scenario_patch.") + kPatchFlags[i].path, values[0], flag);
+      if (!values.empty())
+        train::apply_setting(cfg, std::string("scenario_patch.") + kPatchFlags[i].path, values[0], flag);
     }
-    if (!cfg.family_file.empty() && cfg.family.empty()) throw core::InputError("--family-file: expected --family generated with it");
+    if (!cfg.family_file.empty() && cfg.family.empty())
+      throw core::InputError("--family-file: expected --family generated with it");
     // both limits are honoured, whichever comes first; --iterations given where neither the file nor
     // a flag sets max_minutes lifts the preset's clock
-    if (given.count("iterations") && !given.count("max_minutes") && !file.contains("max_minutes") && cfg.iterations > 0) {
+    if (given.count("iterations") && !given.count("max_minutes") && !file.contains("max_minutes") &&
+        cfg.iterations > 0) {
       cfg.max_minutes = 0;
     }
     if (cfg.iterations == 0 && cfg.max_minutes <= 0) {
@@ -140,9 +152,11 @@ void add_train(CLI::App& app) {
           {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, episodes, eval_seed, true, cfg.threads)},
           {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, episodes, eval_seed, cfg.threads)},
           {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, episodes, eval_seed, cfg.threads)}};
-      fmt::print("\nevaluation of {} (iteration {}, reached after {:.1f} s of training) on {}, {} episodes, seed {}, world: {}\n",
-                 r.best_checkpoint, lp.iteration, r.seconds_to_best, sec.scenario.name, episodes, eval_seed,
-                 world_name(sec.scenario));
+      fmt::print(
+          "\nevaluation of {} (iteration {}, reached after {:.1f} s of training) on {}, {} episodes, seed {}, world: "
+          "{}\n",
+          r.best_checkpoint, lp.iteration, r.seconds_to_best, sec.scenario.name, episodes, eval_seed,
+          world_name(sec.scenario));
       fmt::print("{}", episode_table(sec, res));
       all[sec.scenario.name] = nlohmann::json::parse(episode_json(sec, res));
     }

@@ -62,8 +62,9 @@ void add_controller_options(CLI::App* c, std::string& scenario, std::vector<std:
                             std::vector<std::string>& baselines);
 // the controllers a capacity or robustness run compares: every --policy (with a shield, also as
 // "P + shield S"), then the baselines; none is refused naming `command`
-std::vector<std::string> controller_list(const std::vector<std::string>& policies, const std::vector<std::string>& baselines,
-                                         const std::string& shield, const std::string& command);
+std::vector<std::string> controller_list(const std::vector<std::string>& policies,
+                                         const std::vector<std::string>& baselines, const std::string& shield,
+                                         const std::string& command);
 // controller: as make_flight's policy, or "P + shield rule" for P behind the shield
 PointStats measure_point(const std::string& controller, const core::Scenario& sc, int episodes, uint64_t seed,
                          int threads, train::NetImpl impl);

@@ -42,7 +42,8 @@ Flight unshielded(const std::string& policy, core::Scenario sc, bool greedy, uin
     return {core::build_sector(sc), std::make_unique<kernels::BaselineController>(kernels::parse_baseline(policy))};
   }
   if (policy.find('/') == std::string::npos && policy.find('.') == std::string::npos) {
-    throw core::InputError("--policy: unknown baseline \"" + policy + "\" (expected hold, random, rule, a checkpoint or a .safetensors file)");
+    throw core::InputError("--policy: unknown baseline \"" + policy +
+                           "\" (expected hold, random, rule, a checkpoint or a .safetensors file)");
   }
   auto lp = train::load_policy(policy, 0, impl);
   core::Sector sec = core::build_sector(train::observed_by(std::move(sc), lp.policy->shape()));
@@ -88,11 +89,13 @@ void add_controller_options(CLI::App* c, std::string& scenario, std::vector<std:
                             std::vector<std::string>& baselines) {
   c->add_option("--scenario", scenario, "built-in name or scenario file")->required();
   c->add_option("--policy", policies, "checkpoint or exported .safetensors file (repeatable)");
-  c->add_option("--baseline", baselines, "rule | hold | random (repeatable)")->check(CLI::IsMember({"rule", "hold", "random"}));
+  c->add_option("--baseline", baselines, "rule | hold | random (repeatable)")
+      ->check(CLI::IsMember({"rule", "hold", "random"}));
 }
 
-std::vector<std::string> controller_list(const std::vector<std::string>& policies, const std::vector<std::string>& baselines,
-                                         const std::string& shield, const std::string& command) {
+std::vector<std::string> controller_list(const std::vector<std::string>& policies,
+                                         const std::vector<std::string>& baselines, const std::string& shield,
+                                         const std::string& command) {
   std::vector<std::string> out;
   for (const auto& p : policies) {
     out.push_back(p);
@@ -154,7 +157,9 @@ std::string builtin_list() {
 
 nlohmann::json cost_json(const PointStats& p) {
   return {{"fuel_kg", std::isnan(p.mean_fuel_kg) ? nlohmann::json() : nlohmann::json(p.mean_fuel_kg)},
-          {"advisories", p.mean_advisories}, {"early_s", p.mean_early_s}, {"late_s", p.mean_late_s}};
+          {"advisories", p.mean_advisories},
+          {"early_s", p.mean_early_s},
+          {"late_s", p.mean_late_s}};
 }
 
 train::PolicyController* policy_controller(kernels::Controller* c) {

@@ -1,8 +1,8 @@
 // airlane: train and run a learned air-traffic controller on a vectorized batch sector simulator
 #include <fmt/format.h>
 
-#include <CLI/CLI.hpp>
 #include <omp.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -43,8 +43,10 @@ int finish(int code) {
 
 int fail(int code, const char* what) {
   const airlane::train::Comm& comm = airlane::train::Comm::world();
-  if (comm.size() > 1) std::fprintf(stderr, "error (rank %d of %d): %s\n", comm.rank(), comm.size(), what);
-  else std::fprintf(stderr, "error: %s\n", what);
+  if (comm.size() > 1)
+    std::fprintf(stderr, "error (rank %d of %d): %s\n", comm.rank(), comm.size(), what);
+  else
+    std::fprintf(stderr, "error: %s\n", what);
   return finish(code);
 }
 

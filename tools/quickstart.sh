@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's two commands:
 #   tools/quickstart.sh run    install what is missing, build, train case1 for 3 minutes, evaluate (the main job)
-#   tools/quickstart.sh test   install what is missing, build, run the whole test suite (CTest),
+#   tools/quickstart.sh test   install what is missing, check the formatting, build, run the whole test suite (CTest),
 #                              the golden hashes and parity on the portable and scalar builds, the
 #                              unit tests and the fuzz corpus replay under ASan+UBSan (clang,
 #                              libFuzzer) and the ThreadSanitizer tests
@@ -19,9 +19,10 @@ esac
 packages=(build-essential cmake ninja-build pkg-config libeigen3-dev libxsimd-dev doctest-dev libbenchmark-dev
           libcli11-dev nlohmann-json3-dev libfmt-dev libdnnl-dev ocl-icd-opencl-dev
           python3 python3-dev python3-numpy pybind11-dev libopenmpi-dev openmpi-bin)
-# the test command also builds the fuzz harnesses and the ThreadSanitizer tests with clang + libomp
+# the test command also checks the formatting (clang-format), builds the fuzz harnesses and the
+# ThreadSanitizer tests with clang + libomp
 # (and the PyTorch PPO example's smoke run: python3-torch, on OpenBLAS rather than reference BLAS)
-[ "$mode" = test ] && packages+=(chromium python3-pytest clang libclang-rt-14-dev libomp-dev python3-torch libopenblas0-pthread)
+[ "$mode" = test ] && packages+=(chromium python3-pytest clang clang-format libclang-rt-14-dev libomp-dev python3-torch libopenblas0-pthread)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -33,6 +34,11 @@ if [ ${#missing[@]} -gt 0 ]; then
   [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
   "${sudo_cmd[@]}" apt-get update -qq
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if [ "$mode" = test ]; then
+  echo "== formatting (.clang-format)"
+  tools/check_format.sh
 fi
 
 jobs="${JOBS:-$(nproc)}"

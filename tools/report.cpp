@@ -36,11 +36,11 @@ void TrajectoryDump::on_step(const core::BatchState& b, const int32_t* actions) 
       if (b.acted[i] == 0.0f) continue;
       bool dep = b.departed[i] != 0.0f;
       double tas = dep ? b.dep_tas[i] : b.tas[i];
-      fmt::format_to(std::back_inserter(buf), "{},{},{:g},{},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{:.6g},{},{:.4f},{}\n",
-                     e, episode, b.t_end_s[e], dep ? b.dep_ac_id[i] : b.ac_id[i],
-                     sec.scenario.routes[sec.slot_route[s]].name, dep ? b.dep_along[i] : b.along[i],
-                     dep ? b.dep_x[i] : b.x[i], dep ? b.dep_y[i] : b.y[i], core::tas_to_cas_kt(tas, fl), tas,
-                     actions[i], b.reward[i], int(b.los_step[i]), b.closest[i],
+      fmt::format_to(std::back_inserter(buf),
+                     "{},{},{:g},{},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{:.6g},{},{:.4f},{}\n", e, episode,
+                     b.t_end_s[e], dep ? b.dep_ac_id[i] : b.ac_id[i], sec.scenario.routes[sec.slot_route[s]].name,
+                     dep ? b.dep_along[i] : b.along[i], dep ? b.dep_x[i] : b.x[i], dep ? b.dep_y[i] : b.y[i],
+                     core::tas_to_cas_kt(tas, fl), tas, actions[i], b.reward[i], int(b.los_step[i]), b.closest[i],
                      int(dep ? b.dep_conflicted[i] : b.conflicted[i]));
     }
   }

@@ -62,17 +62,30 @@ nlohmann::json CheckpointMeta::to_json() const {
   const ObsScales& o = obs_scales;
   return {{"config", config_to_json(config)},
           {"scenario", scenario},
-          {"shape", {{"encoder", encoder_name(shape.encoder)}, {"own", shape.own}, {"nb", shape.nb}, {"enc", shape.enc},
-                     {"hidden", shape.hidden}, {"actions", shape.actions}, {"heads", shape.heads},
-                     {"head_dim", shape.head_dim}, {"observation", core::observation_name(shape.observation)}}},
+          {"shape",
+           {{"encoder", encoder_name(shape.encoder)},
+            {"own", shape.own},
+            {"nb", shape.nb},
+            {"enc", shape.enc},
+            {"hidden", shape.hidden},
+            {"actions", shape.actions},
+            {"heads", shape.heads},
+            {"head_dim", shape.head_dim},
+            {"observation", core::observation_name(shape.observation)}}},
           {"iteration", iteration},
           {"best_score", best_score},
           {"elapsed_s", elapsed_s},
           {"seconds_to_best", seconds_to_best},
           {"agent_steps", agent_steps},
-          {"obs_scales", {{"distance_nm", o.distance_nm}, {"separation_nm", o.separation_nm}, {"route_nm", o.route_nm},
-                          {"tas_min_kt", o.tas_min_kt}, {"tas_max_kt", o.tas_max_kt}, {"accel_kt_s", o.accel_kt_s},
-                          {"time_s", o.time_s}, {"gap_s", o.gap_s}}}};
+          {"obs_scales",
+           {{"distance_nm", o.distance_nm},
+            {"separation_nm", o.separation_nm},
+            {"route_nm", o.route_nm},
+            {"tas_min_kt", o.tas_min_kt},
+            {"tas_max_kt", o.tas_max_kt},
+            {"accel_kt_s", o.accel_kt_s},
+            {"time_s", o.time_s},
+            {"gap_s", o.gap_s}}}};
 }
 
 CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::string& path) {
@@ -97,14 +110,16 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     m.shape.hidden = int(whole(s.at("hidden"), 1 << 20));
     m.shape.actions = int(whole(s.at("actions"), 1 << 20));
     // written before the attention encoder: the paper's
-    m.shape.encoder = parse_encoder(s.value("encoder", std::string("paper")), path + ": configuration section: shape.encoder");
+    m.shape.encoder =
+        parse_encoder(s.value("encoder", std::string("paper")), path + ": configuration section: shape.encoder");
     m.shape.heads = int(whole(s.value("heads", nlohmann::json(2)), 1 << 20));
     m.shape.head_dim = int(whole(s.value("head_dim", nlohmann::json(16)), 1 << 20));
     // written before the timing observation: the paper's
     m.shape.observation = core::parse_observation(s.value("observation", std::string("paper")),
                                                   path + ": configuration section: shape.observation");
     std::string bad = shape_problem(m.shape);
-    if (!bad.empty()) throw CheckpointError(fmt::format("{}: configuration section: shape: {}; got {}", path, bad, s.dump()));
+    if (!bad.empty())
+      throw CheckpointError(fmt::format("{}: configuration section: shape: {}; got {}", path, bad, s.dump()));
     field = "iteration";
     m.iteration = whole(j.at("iteration"), std::numeric_limits<int64_t>::max());
     field = "best_score";
@@ -117,8 +132,8 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
     m.agent_steps = j.at("agent_steps");
     field = "obs_scales";
     const auto& o = j.at("obs_scales");
-    m.obs_scales = {o.at("distance_nm"), o.at("separation_nm"), o.at("route_nm"),
-                    o.at("tas_min_kt"),  o.at("tas_max_kt"),    o.at("accel_kt_s"),
+    m.obs_scales = {o.at("distance_nm"), o.at("separation_nm"), o.at("route_nm"), o.at("tas_min_kt"),
+                    o.at("tas_max_kt"), o.at("accel_kt_s"),
                     // written before the timing observation: its scales were never used
                     o.value("time_s", core::Sector::kTimeScaleS), o.value("gap_s", core::Sector::kGapScaleS)};
   } catch (const core::InputError&) {
@@ -132,10 +147,12 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
 std::string shape_problem(const NetShape& h) {
   const int F = core::Sector::kNeighbourFeatures, N = core::Sector::kMaxNeighbours;
   if (h.own != core::Sector::kOwnFeatures || h.nb < F || h.nb % F || h.nb > N * F || h.actions != 3) {
-    return fmt::format("expected own {}, nb a multiple of {} up to {}, actions 3", core::Sector::kOwnFeatures, F, N * F);
+    return fmt::format("expected own {}, nb a multiple of {} up to {}, actions 3", core::Sector::kOwnFeatures, F,
+                       N * F);
   }
   if (h.enc < 1 || h.enc > 4096 || h.hidden < 1 || h.hidden > 4096) return "expected enc and hidden in [1, 4096]";
-  if (h.heads < 1 || h.heads > 64 || h.head_dim < 1 || h.head_dim > 512) return "expected heads in [1, 64], head_dim in [1, 512]";
+  if (h.heads < 1 || h.heads > 64 || h.head_dim < 1 || h.head_dim > 512)
+    return "expected heads in [1, 64], head_dim in [1, 512]";
   return "";
 }
 

@@ -19,7 +19,8 @@ const char* preset_text(const char* name);  // presets.cpp, generated from exper
 TrainConfig preset_config(const std::string& name) {
   // "timing" is the default's name in the issue-11 results
   const char* text = preset_text(name == "timing" ? "default" : name.c_str());
-  if (!text) throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, timing, mlp or paper)");
+  if (!text)
+    throw core::InputError("--preset: unknown preset \"" + name + "\" (expected default, timing, mlp or paper)");
   // a preset is applied on the struct's defaults (the paper's network, airlane's hyperparameters)
   TrainConfig c;
   std::string file = "experiments/" + (name == "timing" ? std::string("default") : name) + ".json";
@@ -32,7 +33,8 @@ TrainConfig experiment_config(const json& file, const std::string& source) {
   if (!file.is_object()) throw core::InputError(source + ": (top level): expected a JSON object");
   std::string preset = "default";
   if (file.contains("preset")) {
-    if (!file["preset"].is_string()) throw core::InputError(source + ": preset: expected a string, got " + file["preset"].dump());
+    if (!file["preset"].is_string())
+      throw core::InputError(source + ": preset: expected a string, got " + file["preset"].dump());
     preset = file["preset"];
   }
   TrainConfig c = preset_config(preset);
@@ -137,20 +139,20 @@ void apply_config(TrainConfig& c, const json& given, const std::string& source) 
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& k = it.key();
     bool known = false;
-#define AIRLANE_GET(key, member, help)                 \
-  if (k == #key) {                                     \
-    read_field(c.member, *it, source, #key);           \
-    known = true;                                      \
+#define AIRLANE_GET(key, member, help)       \
+  if (k == #key) {                           \
+    read_field(c.member, *it, source, #key); \
+    known = true;                            \
   }
     AIRLANE_TRAIN_CONFIG_FIELDS(AIRLANE_GET)
 #undef AIRLANE_GET
     if (!known) throw core::InputError(fmt::format("{}: {}: unknown field", source, k));
   }
   const auto& u = c.update;
-  if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.select_episodes < 1 ||
-      c.select_every < 1 || c.save_every < 1) {
-    throw core::InputError(source +
-                           ": envs, horizon, epochs, minibatch, select_episodes, select_every, save_every: expected at least 1");
+  if (c.envs < 1 || c.horizon < 1 || u.epochs < 1 || u.minibatch < 1 || c.select_episodes < 1 || c.select_every < 1 ||
+      c.save_every < 1) {
+    throw core::InputError(
+        source + ": envs, horizon, epochs, minibatch, select_episodes, select_every, save_every: expected at least 1");
   }
   parse_net_impl(c.precision, source + ": precision");
   if (c.select != "mean" && c.select != "worst") {
@@ -170,8 +172,8 @@ void apply_config(TrainConfig& c, const json& given, const std::string& source) 
   }
   parse_encoder(c.encoder, source + ": encoder");
   if (c.enc_dim < 1 || c.enc_dim > 4096 || c.heads < 1 || c.heads > 64 || c.head_dim < 1 || c.head_dim > 512) {
-    throw core::InputError(fmt::format("{}: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got {}, {}, {}", source,
-                                       c.enc_dim, c.heads, c.head_dim));
+    throw core::InputError(fmt::format("{}: enc_dim, heads, head_dim: expected 1-4096, 1-64, 1-512, got {}, {}, {}",
+                                       source, c.enc_dim, c.heads, c.head_dim));
   }
   if (!c.arrival_scales.empty()) core::parse_arrival_scales(c.arrival_scales, source + ": arrival_scales");
   if (!c.uncertainty.empty()) core::patch_uncertainty(core::Scenario{}, c.uncertainty, source + ": uncertainty");

@@ -10,7 +10,6 @@
 
 namespace airlane::train {
 
-
 bool cpu_has_bf16() { return dnnl::get_effective_cpu_isa() >= dnnl::cpu_isa::avx512_core_bf16; }
 
 namespace {
@@ -43,8 +42,8 @@ struct Mm {
   std::string impl;
 
   Mm() = default;
-  Mm(memory::dim m, memory::dim k, memory::dim n, memory::dims src_strides, memory::dims wei_strides, dt in, bool with_bias,
-     bool relu, bool accumulate, std::vector<uint8_t>& scratchpad, dt out = dt::f32) {
+  Mm(memory::dim m, memory::dim k, memory::dim n, memory::dims src_strides, memory::dims wei_strides, dt in,
+     bool with_bias, bool relu, bool accumulate, std::vector<uint8_t>& scratchpad, dt out = dt::f32) {
     const auto& eng = cpu_engine();
     memory::desc src_md({m, k}, in, src_strides), wei_md({k, n}, in, wei_strides), dst_md({m, n}, out, {n, 1}),
         bias_md({1, n}, dt::f32, {n, 1});
@@ -54,8 +53,8 @@ struct Mm {
     dnnl::primitive_attr attr;
     attr.set_post_ops(po);
     attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
-    dnnl::matmul::desc d = with_bias ? dnnl::matmul::desc(src_md, wei_md, bias_md, dst_md)
-                                     : dnnl::matmul::desc(src_md, wei_md, dst_md);
+    dnnl::matmul::desc d =
+        with_bias ? dnnl::matmul::desc(src_md, wei_md, bias_md, dst_md) : dnnl::matmul::desc(src_md, wei_md, dst_md);
     dnnl::matmul::primitive_desc pd(d, attr, eng);
     prim = dnnl::matmul(pd);
     impl = pd.impl_info_str();
@@ -110,18 +109,21 @@ struct DnnlNet::Impl {
   // parameter offsets (train/mlp.hpp layout)
   std::size_t enc_w, enc_b, fc1_w, fc1_b, fc2_w, fc2_b, head_w, head_b;
   const float* p = nullptr;
-  std::vector<uint16_t> pb;        // bf16 copy of the parameters
-  const uint16_t* pbp = nullptr;   // the bf16 parameters in use: pb, or another net's (set_params)
+  std::vector<uint16_t> pb;          // bf16 copy of the parameters
+  const uint16_t* pbp = nullptr;     // the bf16 parameters in use: pb, or another net's (set_params)
   Act x, z, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
-  Act h1, h2;  // hidden activations: in bf16 mode the matmuls write only their bf16 copies
-  std::vector<float> e, out, d_z;            // only ever matmul outputs: fp32
-  MatX<float> xc;                            // attention: the chunk column-major, for Eigen
-  Workspace<float> aws;                      // attention: its activations
+  Act h1, h2;                        // hidden activations: in bf16 mode the matmuls write only their bf16 copies
+  std::vector<float> e, out, d_z;    // only ever matmul outputs: fp32
+  MatX<float> xc;                    // attention: the chunk column-major, for Eigen
+  Workspace<float> aws;              // attention: its activations
 
   Mm f_enc, f_fc1, f_fc2, f_head, g_head, b_h2, g_fc2, b_h1, g_fc1, b_z, g_enc;
 
   Impl(const NetShape& shape, Precision prec, int rows)
-      : s(shape), bf16(prec == Precision::kBf16), attention(shape.encoder == Encoder::kAttention), M(rows),
+      : s(shape),
+        bf16(prec == Precision::kBf16),
+        attention(shape.encoder == Encoder::kAttention),
+        M(rows),
         stream(cpu_engine()) {
     ParamLayout L(s);
     enc_w = L.get(attention ? "attn.embed.weight" : "encoder.weight").offset;
@@ -129,8 +131,8 @@ struct DnnlNet::Impl {
     fc1_w = L.get("fc1.weight").offset, fc1_b = L.get("fc1.bias").offset;
     fc2_w = L.get("fc2.weight").offset, fc2_b = L.get("fc2.bias").offset;
     head_w = L.get("policy.weight").offset, head_b = L.get("policy.bias").offset;  // policy then value: one head
-    const memory::dim I = s.inputs(), NB = s.nb, EN = s.encoded(), Z = s.own + s.encoded(), H = s.hidden, O = s.outputs(),
-                      m = M;
+    const memory::dim I = s.inputs(), NB = s.nb, EN = s.encoded(), Z = s.own + s.encoded(), H = s.hidden,
+                      O = s.outputs(), m = M;
     if (attention) {
       xc.resize(m, I);
       aws.resize(s, int(m));

@@ -2,8 +2,8 @@
 // time, for one thread (the learner and the policy run one DnnlNet per thread inside their own
 // OpenMP loops; oneDNN runs a primitive sequentially when called inside an active parallel region,
 // so a chunk's result does not depend on the thread that computes it, and the learner's sums over
-// shards (learner.hpp) give one exact result per seed, shard count and ISA). Primitives and buffers are made once; nothing allocates
-// per call. fp32: fp32 everywhere. bf16: the matmul inputs (activations, weights, gradients of
+// shards (learner.hpp) give one exact result per seed, shard count and ISA). Primitives and buffers are made once;
+// nothing allocates per call. fp32: fp32 everywhere. bf16: the matmul inputs (activations, weights, gradients of
 // activations) are rounded to bf16, products accumulate in fp32, outputs, parameters and
 // parameter gradients stay fp32 (the standard mixed-precision recipe); the two hidden layers'
 // activations exist only in bf16 (their matmuls round them as they write them). The attention encoder

@@ -3,8 +3,8 @@
 #include <cstring>
 #include <type_traits>
 
-#include "core/scenario.hpp"
 #include "core/io.hpp"
+#include "core/scenario.hpp"
 #include "train/checkpoint.hpp"
 #include "train/export.hpp"
 

@@ -20,8 +20,8 @@ namespace {
 std::vector<const char*> export_order(Encoder e) {
   std::vector<const char*> names;
   if (e == Encoder::kAttention) {
-    names = {"attn.embed.weight", "attn.embed.bias", "attn.query.weight", "attn.query.bias", "attn.key.weight",
-             "attn.value.weight"};
+    names = {"attn.embed.weight", "attn.embed.bias", "attn.query.weight",
+             "attn.query.bias",   "attn.key.weight", "attn.value.weight"};
   } else {
     names = {"encoder.weight", "encoder.bias"};
   }
@@ -93,7 +93,8 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
     if (!t.is_object() || !t.contains("dtype") || t["dtype"] != "F32")
       throw fail(fmt::format("tensor {}: expected dtype F32", name));
     const auto& sh = t.value("shape", nlohmann::json());
-    if (!sh.is_array() || sh.empty() || sh.size() > 2) throw fail(fmt::format("tensor {}: expected a 1-D or 2-D shape", name));
+    if (!sh.is_array() || sh.empty() || sh.size() > 2)
+      throw fail(fmt::format("tensor {}: expected a 1-D or 2-D shape", name));
     std::vector<int> d;
     for (const auto& x : sh) {
       if (!x.is_number_unsigned() || x.get<uint64_t>() < 1 || x.get<uint64_t>() > 65536)
@@ -102,7 +103,8 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
     }
     return d;
   };
-  const nlohmann::json meta = h.contains("__metadata__") && h["__metadata__"].is_object() ? h["__metadata__"] : nlohmann::json::object();
+  const nlohmann::json meta =
+      h.contains("__metadata__") && h["__metadata__"].is_object() ? h["__metadata__"] : nlohmann::json::object();
   // a whole number from the metadata (safetensors metadata values are strings)
   auto meta_int = [&](const char* key) {
     std::string v = meta.contains(key) && meta[key].is_string() ? meta[key].get<std::string>() : "";
@@ -124,7 +126,8 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
     s.own = q[1];
     s.nb = meta_int("neighbour_size");
     s.heads = meta_int("heads");
-    if (s.heads < 1 || q[0] % s.heads) throw fail(fmt::format("attn.query.weight: {} rows do not split into {} heads", q[0], s.heads));
+    if (s.heads < 1 || q[0] % s.heads)
+      throw fail(fmt::format("attn.query.weight: {} rows do not split into {} heads", q[0], s.heads));
     s.head_dim = q[0] / s.heads;
   } else {
     auto enc = dims("encoder.weight");
@@ -135,12 +138,14 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
   }
   if (meta.contains("observation")) {  // exports written before the timing observation: the paper's
     if (!meta["observation"].is_string()) throw fail("__metadata__.observation: expected \"paper\" or \"timing\"");
-    s.observation = core::parse_observation(meta["observation"].get<std::string>(), path + ": __metadata__.observation");
+    s.observation =
+        core::parse_observation(meta["observation"].get<std::string>(), path + ": __metadata__.observation");
   }
   std::string bad = shape_problem(s);
   if (!bad.empty()) {
-    throw fail(fmt::format("the tensors give a network of {} ownship + {} neighbour features, encoder {}, hidden {}: {}",
-                           s.own, s.nb, s.enc, s.hidden, bad));
+    throw fail(
+        fmt::format("the tensors give a network of {} ownship + {} neighbour features, encoder {}, hidden {}: {}",
+                    s.own, s.nb, s.enc, s.hidden, bad));
   }
   ParamLayout layout(s);
   SafetensorsPolicy out;
@@ -150,15 +155,16 @@ SafetensorsPolicy parse_safetensors(const std::string& bytes, const std::string&
     const auto& t = layout.get(name);
     auto d = dims(name);
     bool ok = t.cols == 1 ? (d.size() == 1 && d[0] == t.rows) : (d.size() == 2 && d[0] == t.rows && d[1] == t.cols);
-    if (!ok) throw fail(fmt::format("tensor {}: shape {}, expected [{}{}]", name, h[name]["shape"].dump(), t.rows,
-                                    t.cols == 1 ? "" : fmt::format(", {}", t.cols)));
+    if (!ok)
+      throw fail(fmt::format("tensor {}: shape {}, expected [{}{}]", name, h[name]["shape"].dump(), t.rows,
+                             t.cols == 1 ? "" : fmt::format(", {}", t.cols)));
     const auto& off = h[name].value("data_offsets", nlohmann::json());
     if (!off.is_array() || off.size() != 2 || !off[0].is_number_unsigned() || !off[1].is_number_unsigned())
       throw fail(fmt::format("tensor {}: data_offsets: expected [begin, end]", name));
     uint64_t b = off[0], e = off[1];
     if (b > e || e > data_size || e - b != t.size() * 4)
-      throw fail(fmt::format("tensor {}: data_offsets [{}, {}]: expected {} bytes inside the {}-byte data block", name, b,
-                             e, t.size() * 4, data_size));
+      throw fail(fmt::format("tensor {}: data_offsets [{}, {}]: expected {} bytes inside the {}-byte data block", name,
+                             b, e, t.size() * 4, data_size));
     std::memcpy(out.params.data() + t.offset, bytes.data() + data0 + b, t.size() * 4);
     for (std::size_t k = 0; k < t.size(); ++k) {
       float v = out.params[t.offset + k];

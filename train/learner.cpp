@@ -101,7 +101,8 @@ void Learner::gather_shards(std::vector<double>& all, int width) {
   comm_.allgather(all.data() + std::size_t(first_) * width, all.data(), gather_counts_doubles_);
 }
 
-void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const UpdateConfig& cfg, const PpoConfig& ppo) {
+void Learner::shard_gradient(const Rollout& ro, int j, int mb, int n_mb, const UpdateConfig& cfg,
+                             const PpoConfig& ppo) {
   const int t = omp_get_thread_num(), F = ro.n_in, O = pol_.shape().outputs();
   const bool eigen = pol_.impl() == NetImpl::kEigen;
   const std::size_t P = grad_.size();
@@ -260,7 +261,8 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
       }
     }
     gather_shards(mb_stats_, n_mb * 3);
-    mb_mean_.assign(std::size_t(n_mb), 0.0), mb_sd_.assign(std::size_t(n_mb), 0.0), mb_count_.assign(std::size_t(n_mb), 0.0);
+    mb_mean_.assign(std::size_t(n_mb), 0.0), mb_sd_.assign(std::size_t(n_mb), 0.0),
+        mb_count_.assign(std::size_t(n_mb), 0.0);
     for (int mb = 0; mb < n_mb; ++mb) {
       double c = 0, s1 = 0, s2 = 0;
       for (int s = 0; s < n_shard_; ++s) {
@@ -278,7 +280,8 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
         if (DnnlNet* net = pol_.net(omp_get_thread_num())) {
           net->set_params(pol_.params.data());
           for (int k = 0; k < kTails; ++k)
-            tail_[std::size_t(omp_get_thread_num()) * kTails + std::size_t(k)].set_params(pol_.params.data(), net->rounded());
+            tail_[std::size_t(omp_get_thread_num()) * kTails + std::size_t(k)].set_params(pol_.params.data(),
+                                                                                          net->rounded());
         }
         // dynamic: shards differ in samples and the cores in speed; a shard's result does not depend on
         // the thread that computes it

@@ -73,22 +73,22 @@ class Learner {
   // the gradient of the minibatch from the shards' partials (the tree above) into grad_
   void reduce_gradient();
 
-  std::vector<int> stat_counts_;             // per rank: shards (doubles of stats = shards x width)
-  std::vector<int> rank_lo_;                 // per rank + 1: its first shard
-  bool subtrees_ = true;                     // every rank's block of shards is a node of the tree
+  std::vector<int> stat_counts_;               // per rank: shards (doubles of stats = shards x width)
+  std::vector<int> rank_lo_;                   // per rank + 1: its first shard
+  bool subtrees_ = true;                       // every rank's block of shards is a node of the tree
   std::vector<int> slice_lo_, slices_, mine_;  // per rank: its slice of the parameters; my slice, R times
-  std::vector<int> gather_counts_;           // per rank: shards x P (when not subtrees_)
-  std::vector<float> grad_, shard_grad_;     // (P), (local shards x P)
-  std::vector<float> recv_, all_grad_;       // (R x my slice), (shards x P) when not subtrees_
-  std::vector<std::vector<int32_t>> rows_;      // per local shard: its samples, shuffled per epoch
-  std::vector<double> stats_;                   // per shard, gathered
+  std::vector<int> gather_counts_;             // per rank: shards x P (when not subtrees_)
+  std::vector<float> grad_, shard_grad_;       // (P), (local shards x P)
+  std::vector<float> recv_, all_grad_;         // (R x my slice), (shards x P) when not subtrees_
+  std::vector<std::vector<int32_t>> rows_;     // per local shard: its samples, shuffled per epoch
+  std::vector<double> stats_;                  // per shard, gathered
   std::vector<double> mb_mean_, mb_sd_, mb_count_;
-  std::vector<double> mb_stats_;             // per shard and minibatch: count, advantage sum, sum of squares
-  std::vector<int> gather_counts_doubles_;   // per rank: doubles of a gather_shards
+  std::vector<double> mb_stats_;            // per shard and minibatch: count, advantage sum, sum of squares
+  std::vector<int> gather_counts_doubles_;  // per rank: doubles of a gather_shards
   // per thread: a chunk's inputs, outputs, columns, workspace
   std::vector<Workspace<float>> ws_;
-  std::vector<MatX<float>> x_;                // Eigen path: a chunk, samples as rows
-  std::vector<std::vector<float>> xr_, io_;   // oneDNN path: a chunk as row-major samples; outputs
+  std::vector<MatX<float>> x_;               // Eigen path: a chunk, samples as rows
+  std::vector<std::vector<float>> xr_, io_;  // oneDNN path: a chunk as row-major samples; outputs
   // oneDNN path: smaller networks for a shard's last rows, per thread 64, 32 and 16 rows (a
   // 512-row primitive would compute a chunk of zeros for a few rows, and each shard has a tail
   // in every minibatch)

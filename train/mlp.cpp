@@ -20,8 +20,9 @@ const char* encoder_name(Encoder e) { return e == Encoder::kAttention ? "attenti
 std::string NetShape::describe() const {
   std::string d = std::string(encoder_name(encoder)) + " encoder";
   if (encoder == Encoder::kAttention) d += " (" + std::to_string(heads) + " x " + std::to_string(head_dim) + " heads)";
-  return d + ", " + std::to_string(own) + " + " + std::to_string(nb) + " inputs (" + core::observation_name(observation) +
-         " observation), encoder width " + std::to_string(enc) + ", hidden " + std::to_string(hidden);
+  return d + ", " + std::to_string(own) + " + " + std::to_string(nb) + " inputs (" +
+         core::observation_name(observation) + " observation), encoder width " + std::to_string(enc) + ", hidden " +
+         std::to_string(hidden);
 }
 
 ParamLayout::ParamLayout(const NetShape& s) {
@@ -346,13 +347,19 @@ void attention_backward(const NetShape& s, const S* p, const Eigen::Ref<const Ma
   attend_backward(s, p, Offsets(s), x, ws, rows, g);
 }
 
-template void attention_forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int);
-template void attention_backward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int, float*);
+template void attention_forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&,
+                                       Workspace<float>&, int);
+template void attention_backward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&,
+                                        Workspace<float>&, int, float*);
 template struct Workspace<float>;
 template struct Workspace<double>;
-template void forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int);
-template void forward<double>(const NetShape&, const double*, const Eigen::Ref<const MatX<double>>&, Workspace<double>&, int);
-template void backward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&, int, float*);
-template void backward<double>(const NetShape&, const double*, const Eigen::Ref<const MatX<double>>&, Workspace<double>&, int, double*);
+template void forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&,
+                             int);
+template void forward<double>(const NetShape&, const double*, const Eigen::Ref<const MatX<double>>&, Workspace<double>&,
+                              int);
+template void backward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&, Workspace<float>&,
+                              int, float*);
+template void backward<double>(const NetShape&, const double*, const Eigen::Ref<const MatX<double>>&,
+                               Workspace<double>&, int, double*);
 
 }  // namespace airlane::train

@@ -43,7 +43,8 @@ struct NetShape {
   // the same parameters over the same kind of inputs (an attention network's do not depend on the
   // neighbour count)
   bool same_weights(const NetShape& o) const {
-    return encoder == o.encoder && observation == o.observation && own == o.own && enc == o.enc && hidden == o.hidden && actions == o.actions &&
+    return encoder == o.encoder && observation == o.observation && own == o.own && enc == o.enc && hidden == o.hidden &&
+           actions == o.actions &&
            (encoder == Encoder::kAttention ? heads == o.heads && head_dim == o.head_dim : nb == o.nb);
   }
   std::string describe() const;  // "paper encoder, 6 + 24 inputs" / "attention encoder (2 x 16 heads), ..."
@@ -75,9 +76,9 @@ using RowMatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor
 template <class S>
 struct Workspace {
   MatX<S> e, h1, h2, out, d_out, d_h2, d_h1, d_e;
-  MatX<S> xn, hn, d_hn;              // (rows N x 8), (rows N x enc)
+  MatX<S> xn, hn, d_hn;                   // (rows N x 8), (rows N x enc)
   RowMatX<S> q, kn, vn, d_q, d_kn, d_vn;  // (rows x heads dk), (rows N x heads dk)
-  RowMatX<S> alpha, mask;            // (rows N x heads) attention weights, (rows x N) 1 = valid
+  RowMatX<S> alpha, mask;                 // (rows N x heads) attention weights, (rows x N) 1 = valid
   void resize(const NetShape& s, int rows);
   int rows() const { return int(out.rows()); }
 };
@@ -98,7 +99,8 @@ void backward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>
 // ownship over x's neighbours; and, after it on the same rows, grad += its parameters' gradients
 // given d(loss)/d(e) in ws.d_e (oneDNN's trunk uses these: train/dnnl_net.hpp)
 template <class S>
-void attention_forward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows);
+void attention_forward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws,
+                       int rows);
 template <class S>
 void attention_backward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws,
                         int rows, S* grad);

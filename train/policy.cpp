@@ -25,9 +25,12 @@ NetImpl runnable(NetImpl i) {
 
 const char* net_impl_name(NetImpl i) {
   switch (i) {
-    case NetImpl::kFp32: return "fp32";
-    case NetImpl::kBf16: return "bf16";
-    case NetImpl::kEigen: return "eigen";
+    case NetImpl::kFp32:
+      return "fp32";
+    case NetImpl::kBf16:
+      return "bf16";
+    case NetImpl::kEigen:
+      return "eigen";
   }
   return "?";
 }
@@ -38,7 +41,8 @@ Policy::Policy(const NetShape& shape, int threads, NetImpl impl)
   ws_.resize(threads_);
   for (auto& w : ws_) w.resize(shape_, kChunk);
   if (impl_ != NetImpl::kEigen) {
-    for (int t = 0; t < threads_; ++t) nets_.emplace_back(shape_, impl_ == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32, kChunk);
+    for (int t = 0; t < threads_; ++t)
+      nets_.emplace_back(shape_, impl_ == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32, kChunk);
     rows_in_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.inputs()));
     rows_out_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.outputs()));
   }

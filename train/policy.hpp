@@ -38,8 +38,8 @@ class Policy {
   NetShape shape_;
   int threads_;
   NetImpl impl_;
-  std::vector<Workspace<float>> ws_;  // one per thread
-  std::vector<DnnlNet> nets_;         // one per thread (oneDNN paths)
+  std::vector<Workspace<float>> ws_;                    // one per thread
+  std::vector<DnnlNet> nets_;                           // one per thread (oneDNN paths)
   std::vector<std::vector<float>> rows_in_, rows_out_;  // per thread: a chunk as row-major samples
 };
 

@@ -79,8 +79,8 @@ void compute_gae(std::size_t n, const int32_t* next, const uint8_t* terminal, co
 
 template void log_softmax<float>(const float*, int, float*);
 template void log_softmax<double>(const double*, int, double*);
-template double ppo_loss_grad<float>(const PpoConfig&, Workspace<float>&, int, const int32_t*, const float*, const float*,
-                                     const float*, double, PpoStats&);
+template double ppo_loss_grad<float>(const PpoConfig&, Workspace<float>&, int, const int32_t*, const float*,
+                                     const float*, const float*, double, PpoStats&);
 template double ppo_loss_grad<double>(const PpoConfig&, Workspace<double>&, int, const int32_t*, const float*,
                                       const float*, const float*, double, PpoStats&);
 

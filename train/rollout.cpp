@@ -11,14 +11,15 @@ void Rollout::reserve(std::size_t cap, int inputs) {
   n_in = inputs;
   const std::size_t w = std::size_t(inputs);
   (void)w;
-#define AIRLANE_ROLLOUT_RESIZE(type, name, width) name.resize(cap * (width));
+#define AIRLANE_ROLLOUT_RESIZE(type, name, width) name.resize(cap*(width));
   AIRLANE_ROLLOUT_FIELDS(AIRLANE_ROLLOUT_RESIZE)
 #undef AIRLANE_ROLLOUT_RESIZE
 }
 
 void append_rollout(Rollout& dst, const Rollout& src) {
   const std::size_t n = src.n, w = std::size_t(src.n_in);
-  if (dst.capacity() < dst.n + n || dst.n_in != src.n_in) dst.reserve(std::max(dst.n + n, dst.capacity() * 2), src.n_in);
+  if (dst.capacity() < dst.n + n || dst.n_in != src.n_in)
+    dst.reserve(std::max(dst.n + n, dst.capacity() * 2), src.n_in);
   const std::size_t at = dst.n;  // 0 when the width changed
 #define AIRLANE_ROLLOUT_APPEND(type, name, width) \
   std::copy(src.name.begin(), src.name.begin() + n * (width), dst.name.begin() + at * (width));
@@ -66,7 +67,8 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
       ro.lane[q] = i;
       int e = int(std::size_t(i) % b.n_env_pad);
       ro.shard[q] = shard_[std::size_t(e)];
-      ro.aircraft[q] = (uint64_t(b.first_env + e) << 40) | (uint64_t(uint32_t(b.episode[e])) << 20) | uint64_t(b.ac_id[i]);
+      ro.aircraft[q] =
+          (uint64_t(b.first_env + e) << 40) | (uint64_t(uint32_t(b.episode[e])) << 20) | uint64_t(b.ac_id[i]);
       ro.next[q] = -1;
       ro.boot[q] = 0.0f;
       if (last_[i] >= 0) ro.next[last_[i]] = int32_t(q);  // the same aircraft, one step later

@@ -13,14 +13,14 @@
 namespace airlane::train {
 
 // every per-transition array once: type, name, values per transition (w = n_in for the observation)
-#define AIRLANE_ROLLOUT_FIELDS(X)                                                                      \
-  X(float, obs, w)             /* (n x n_in) row-major */                                              \
-  X(int32_t, action, 1)        /* kernels::Action */                                                   \
-  X(int32_t, next, 1)          /* the same aircraft's next transition, -1: none in this rollout */     \
-  X(int32_t, lane, 1)          /* slot x instance lane it acted in */                                  \
-  X(int32_t, shard, 1)         /* the learner's shard of the instance it came from */                  \
-  X(uint64_t, aircraft, 1)     /* (instance, episode, aircraft id): who acted, for checks */           \
-  X(uint8_t, terminal, 1)      /* the aircraft departed after it */                                    \
+#define AIRLANE_ROLLOUT_FIELDS(X)                                                              \
+  X(float, obs, w)         /* (n x n_in) row-major */                                          \
+  X(int32_t, action, 1)    /* kernels::Action */                                               \
+  X(int32_t, next, 1)      /* the same aircraft's next transition, -1: none in this rollout */ \
+  X(int32_t, lane, 1)      /* slot x instance lane it acted in */                              \
+  X(int32_t, shard, 1)     /* the learner's shard of the instance it came from */              \
+  X(uint64_t, aircraft, 1) /* (instance, episode, aircraft id): who acted, for checks */       \
+  X(uint8_t, terminal, 1)  /* the aircraft departed after it */                                \
   X(float, logp, 1) X(float, value, 1) X(float, reward, 1) X(float, boot, 1) X(float, adv, 1) X(float, ret, 1)
 
 struct Rollout {
@@ -68,7 +68,7 @@ class Collector {
   uint64_t seed_;
   kernels::Impl impl_;
   std::vector<int32_t> shard_;  // per local instance
-  std::vector<int32_t> last_;  // per lane: the transition of the aircraft acting there (-1: none)
+  std::vector<int32_t> last_;   // per lane: the transition of the aircraft acting there (-1: none)
   core::AlignedVec<int32_t> actions_;
   ActBatch ab_;
 };

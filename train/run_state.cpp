@@ -4,8 +4,8 @@
 
 namespace airlane::train {
 
-std::string gather_batch(const Comm& comm, const core::BatchState& mine, const core::Sector& sec, const BatchBlock& block,
-                         int shards) {
+std::string gather_batch(const Comm& comm, const core::BatchState& mine, const core::Sector& sec,
+                         const BatchBlock& block, int shards) {
   std::string bytes = core::serialize_batch(mine);
   if (comm.size() == 1) return bytes;
   std::vector<std::string> blocks = comm.allgather_bytes(bytes);
@@ -45,17 +45,18 @@ void check_resumable(const Checkpoint& ck, const RunIdentity& run, const std::st
       if (!m.scenario.contains(it.key()) || m.scenario[it.key()] != it.value()) field = it.key();
     }
     if (field.empty()) field = "(a field this run does not have)";
-    throw CheckpointError(fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\" ({} differs: the "
-                                      "preset or settings must be those of the run)",
-                                      file, m.scenario_name(), run.scenario_name, field));
+    throw CheckpointError(
+        fmt::format("{}: trained on scenario \"{}\", but this run asks for \"{}\" ({} differs: the "
+                    "preset or settings must be those of the run)",
+                    file, m.scenario_name(), run.scenario_name, field));
   }
   if (m.config.envs != run.envs || m.config.seed != run.seed || m.config.shards != run.shards) {
     throw CheckpointError(fmt::format("{}: saved with --envs {} --seed {} --shards {}; resume with the same", file,
                                       m.config.envs, m.config.seed, m.config.shards));
   }
   if (!m.shape.same_weights(run.shape) || m.shape.nb != run.shape.nb || ck.params.size() != run.n_params) {
-    throw CheckpointError(fmt::format("{}: its network is {}; this run asks for {}", file, m.shape.describe(),
-                                      run.shape.describe()));
+    throw CheckpointError(
+        fmt::format("{}: its network is {}; this run asks for {}", file, m.shape.describe(), run.shape.describe()));
   }
   if (ck.env_states.size() != run.n_sectors) {
     throw CheckpointError(fmt::format("{}: holds {} sectors' simulators, this run trains on {}", file,

@@ -20,8 +20,8 @@ struct BatchBlock {
 
 // every rank's block of one sector joined into the whole batch, serialized (every rank calls it;
 // rank 0 gets the bytes, the others an empty string); `shards` as the learner splits them
-std::string gather_batch(const Comm& comm, const core::BatchState& mine, const core::Sector& sec, const BatchBlock& block,
-                         int shards);
+std::string gather_batch(const Comm& comm, const core::BatchState& mine, const core::Sector& sec,
+                         const BatchBlock& block, int shards);
 // this rank's block out of a saved whole batch; throws std::runtime_error on bytes that do not fit
 void scatter_batch(const std::string& whole, core::BatchState& mine, const core::Sector& sec, const BatchBlock& block,
                    int ranks);

@@ -29,12 +29,14 @@ void read_rows(const std::string& path, const std::string& want_header, F&& row)
   std::stringstream in(core::read_file(path));
   std::string line;
   std::getline(in, line);
-  if (line != want_header) throw core::InputError(fmt::format("{}: line 1: unexpected header (not written by this airlane)", path));
+  if (line != want_header)
+    throw core::InputError(fmt::format("{}: line 1: unexpected header (not written by this airlane)", path));
   std::vector<std::string> names = split(want_header);
   for (int no = 2; std::getline(in, line); ++no) {
     if (line.empty()) continue;
     std::vector<std::string> f = split(line);
-    if (f.size() != names.size()) throw core::InputError(fmt::format("{}: line {}: expected {} columns", path, no, names.size()));
+    if (f.size() != names.size())
+      throw core::InputError(fmt::format("{}: line {}: expected {} columns", path, no, names.size()));
     try {
       row(f);
     } catch (const std::logic_error&) {
@@ -48,8 +50,8 @@ std::string learning_curve(const std::string& scenario, const std::vector<double
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = double(i + 1);
   output::Series raw{"goals per episode", x, goals, "#9ecae1", 1.0, 0.6};
   output::Series mean{"30-episode rolling mean", x, output::rolling_mean(goals, 30), "#08519c", 2.0, 1.0};
-  return output::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total), "training episode",
-                               "goals (aircraft exited without LOS)", {raw, mean});
+  return output::line_chart_svg(fmt::format("{}: goals per training episode (of {})", scenario, total),
+                                "training episode", "goals (aircraft exited without LOS)", {raw, mean});
 }
 
 }  // namespace

@@ -10,14 +10,35 @@ namespace airlane::train {
 
 // name, format; episode columns are the episodes that finished in that rollout (nan when none),
 // eval_* the evaluations (nan between them), *_s phases the seconds each part of the iteration took
-#define AIRLANE_METRICS_COLUMNS(X)                                                                      \
-  X(iteration, "{:.0f}") X(elapsed_s, "{:.2f}") X(agent_steps, "{:.0f}") X(agent_steps_per_s, "{:.0f}") \
-  X(episodes, "{:.0f}") X(mean_goals, "{:.4f}") X(mean_conflicted, "{:.4f}") X(mean_los_pairs, "{:.4f}") \
-  X(mean_delay_s, "{:.2f}") X(los_rate, "{:.5f}") X(policy_loss, "{:.6g}") X(value_loss, "{:.6g}")       \
-  X(entropy, "{:.6g}") X(approx_kl, "{:.6g}") X(clip_frac, "{:.6g}") X(explained_var, "{:.4f}")          \
-  X(grad_norm, "{:.4f}") X(lr, "{:.3g}") X(ent_coef, "{:.3g}") X(eval_goals, "{:.4f}")                   \
-  X(eval_los_pairs, "{:.4f}") X(eval_delay_s, "{:.2f}") X(rollout_s, "{:.4f}") X(update_s, "{:.4f}")     \
-  X(eval_s, "{:.4f}") X(save_s, "{:.4f}")
+// clang-format off
+#define AIRLANE_METRICS_COLUMNS(X) \
+  X(iteration, "{:.0f}")           \
+  X(elapsed_s, "{:.2f}")           \
+  X(agent_steps, "{:.0f}")         \
+  X(agent_steps_per_s, "{:.0f}")   \
+  X(episodes, "{:.0f}")            \
+  X(mean_goals, "{:.4f}")          \
+  X(mean_conflicted, "{:.4f}")     \
+  X(mean_los_pairs, "{:.4f}")      \
+  X(mean_delay_s, "{:.2f}")        \
+  X(los_rate, "{:.5f}")            \
+  X(policy_loss, "{:.6g}")         \
+  X(value_loss, "{:.6g}")          \
+  X(entropy, "{:.6g}")             \
+  X(approx_kl, "{:.6g}")           \
+  X(clip_frac, "{:.6g}")           \
+  X(explained_var, "{:.4f}")       \
+  X(grad_norm, "{:.4f}")           \
+  X(lr, "{:.3g}")                  \
+  X(ent_coef, "{:.3g}")            \
+  X(eval_goals, "{:.4f}")          \
+  X(eval_los_pairs, "{:.4f}")      \
+  X(eval_delay_s, "{:.2f}")        \
+  X(rollout_s, "{:.4f}")           \
+  X(update_s, "{:.4f}")            \
+  X(eval_s, "{:.4f}")              \
+  X(save_s, "{:.4f}")
+// clang-format on
 
 struct MetricsRow {
 #define AIRLANE_DECLARE(name, spec) double name = 0;

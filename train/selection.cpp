@@ -53,7 +53,8 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   std::vector<std::vector<kernels::EpisodeRecord>> eps(sectors.size());
   std::vector<SelectionScore> per(sectors.size());
   for (int k = 0; k < n_sec; ++k) {
-    eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.select_episodes : screen, cfg.seed + kScreenSeed, true, cfg.threads);
+    eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.select_episodes : screen, cfg.seed + kScreenSeed, true,
+                             cfg.threads);
     per[k] = score_of(eps[k], false);
   }
   SelectionScore s = combine(per, false);

@@ -67,7 +67,6 @@ struct Track {
 // FinishedEpisode records travel between ranks as bytes
 static_assert(std::is_trivially_copyable_v<FinishedEpisode>);
 
-
 class Trainer {
  public:
   Trainer(const TrainConfig& cfg, const std::string& out, bool quiet)
@@ -84,7 +83,8 @@ class Trainer {
     if (cfg.family == "generated") {
       core::Family f = training_family(cfg);
       for (int j = 0; j < cfg.family_eval_sectors; ++j) {
-        select_.push_back(core::build_sector(as_trained(core::generate_scenario(f, core::kFamilySelectSeed + uint64_t(j)), cfg)));
+        select_.push_back(
+            core::build_sector(as_trained(core::generate_scenario(f, core::kFamilySelectSeed + uint64_t(j)), cfg)));
       }
     }
     init_params(shape_, pol_.params.data(), cfg.seed);
@@ -97,8 +97,10 @@ class Trainer {
   // every rank needs a shard of its own
   int check_shards(int shards) const {
     if (shards < comm_.size()) {
-      throw core::InputError(fmt::format("shards: {} shards (at most envs per sector) cannot feed {} ranks; raise "
-                                         "shards/--envs or start fewer ranks", shards, comm_.size()));
+      throw core::InputError(
+          fmt::format("shards: {} shards (at most envs per sector) cannot feed {} ranks; raise "
+                      "shards/--envs or start fewer ranks",
+                      shards, comm_.size()));
     }
     return shards;
   }
@@ -196,10 +198,11 @@ void Trainer::build_tracks(int64_t draw) {
                                               learner_.local_shards()));
     NetShape s = shape_for(tracks_.back()->sec, cfg_);
     if (s.own != shape_.own || s.nb != shape_.nb || s.observation != shape_.observation) {
-      throw core::InputError(fmt::format("scenario {}: observes {} neighbours ({} observation), {} observes {} ({}); train "
-                                         "sectors with the same neighbours and observation together",
-                                         scenarios_[std::size_t(j)].name, s.nb / 8, core::observation_name(s.observation),
-                                         scenarios_[0].name, shape_.nb / 8, core::observation_name(shape_.observation)));
+      throw core::InputError(
+          fmt::format("scenario {}: observes {} neighbours ({} observation), {} observes {} ({}); train "
+                      "sectors with the same neighbours and observation together",
+                      scenarios_[std::size_t(j)].name, s.nb / 8, core::observation_name(s.observation),
+                      scenarios_[0].name, shape_.nb / 8, core::observation_name(shape_.observation)));
     }
   }
 }
@@ -210,8 +213,9 @@ void Trainer::resume() {
   const CheckpointMeta& m = ck.meta;
   // the simulators saved belong to the draw of the last iteration run
   build_tracks(draw_for(std::max<int64_t>(0, m.iteration - 1)));
-  check_resumable(ck, RunIdentity{nlohmann::json::parse(core::scenario_to_json(scenario())), scenario().name, cfg_.envs,
-                                  cfg_.shards, cfg_.seed, shape_, pol_.params.size(), tracks_.size()},
+  check_resumable(ck,
+                  RunIdentity{nlohmann::json::parse(core::scenario_to_json(scenario())), scenario().name, cfg_.envs,
+                              cfg_.shards, cfg_.seed, shape_, pol_.params.size(), tracks_.size()},
                   last);
   pol_.params = ck.live_params;
   avg_.params = ck.params;
@@ -298,8 +302,10 @@ bool Trainer::iterate(MetricsRow& row) {
   ++iteration_;
   average_params(avg_.params, pol_.params, cfg_.param_ema, iteration_);
   if (comm_.size() > 1 && iteration_ % kCheckEvery == 0 && !same_on_every_rank()) {
-    fmt::print(stderr, "error (rank {} of {}): the ranks' parameters differ at iteration {} (a rank computed "
-               "differently: mixed builds or CPUs?); stopping\n", comm_.rank(), comm_.size(), iteration_);
+    fmt::print(stderr,
+               "error (rank {} of {}): the ranks' parameters differ at iteration {} (a rank computed "
+               "differently: mixed builds or CPUs?); stopping\n",
+               comm_.rank(), comm_.size(), iteration_);
     return false;
   }
   row.update_s = seconds_since(t1);
@@ -315,8 +321,8 @@ bool Trainer::iterate(MetricsRow& row) {
   double g = 0, c = 0, l = 0, d = 0, spawned = 0;
   for (const auto& f : done_) {
     g += f.m.goals, c += f.m.conflicted, l += f.m.los_pairs, d += f.m.mean_delay_s(), spawned += f.m.spawned;
-    log_.episodes.push_back({iteration_, f.env, f.episode, f.m.goals, f.m.conflicted, f.m.los_pairs, f.m.spawned,
-                             f.m.mean_delay_s()});
+    log_.episodes.push_back(
+        {iteration_, f.env, f.episode, f.m.goals, f.m.conflicted, f.m.los_pairs, f.m.spawned, f.m.mean_delay_s()});
   }
   double ne = done_.empty() ? NAN : double(done_.size());
   row.episodes = double(done_.size());
@@ -354,8 +360,10 @@ void Trainer::progress(const MetricsRow& r, double secs) const {
   if (cfg_.iterations > 0) remaining = double(cfg_.iterations - iteration_) * secs;
   if (cfg_.max_minutes > 0) remaining = std::min(remaining, cfg_.max_minutes * 60 - elapsed());
   std::string line = progress_line(r, log_.episodes.size(), remaining);
-  if (::isatty(STDOUT_FILENO)) fmt::print("\r{}", line);
-  else fmt::print("{}\n", line);
+  if (::isatty(STDOUT_FILENO))
+    fmt::print("\r{}", line);
+  else
+    fmt::print("{}\n", line);
   std::fflush(stdout);
 }
 
@@ -367,13 +375,14 @@ TrainResult Trainer::run() {
     core::write_file_atomic(path("scenario.json"), core::scenario_to_json(scenario()) + "\n");
   }
   if (!quiet_) {
-    fmt::print("training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "
-               "{} neighbours, {} observation, seed {}{}\n", out_,
-               scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""),
-               cfg_.preset, cfg_.envs, cfg_.horizon, comm_.size() > 1 ? fmt::format("{} ranks x ", comm_.size()) : "",
-               pol_.threads(), shards_, net_impl_name(pol_.impl()), encoder_name(shape_.encoder), shape_.neighbours(),
-               core::observation_name(shape_.observation), cfg_.seed,
-               iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
+    fmt::print(
+        "training {} on {}: preset {}, {} instances x {} steps per rollout, {}{} threads, {} shards, {}, {} encoder, "
+        "{} neighbours, {} observation, seed {}{}\n",
+        out_, scenario().name + (tracks_.size() > 1 ? fmt::format(" and {} more sectors", tracks_.size() - 1) : ""),
+        cfg_.preset, cfg_.envs, cfg_.horizon, comm_.size() > 1 ? fmt::format("{} ranks x ", comm_.size()) : "",
+        pol_.threads(), shards_, net_impl_name(pol_.impl()), encoder_name(shape_.encoder), shape_.neighbours(),
+        core::observation_name(shape_.observation), cfg_.seed,
+        iteration_ > 0 ? fmt::format(", resumed at iteration {}", iteration_) : "");
   }
   core::StopSignals signals;
   start_ = std::chrono::steady_clock::now();
@@ -412,8 +421,8 @@ TrainResult Trainer::run() {
     }
     result.exit_code = 128 + sig;
   } else if (!quiet_) {
-    fmt::print("done: {} iterations in {:.1f} s; best evaluation {:.3f} goals at {:.1f} s ({})\n", iteration_, elapsed(),
-               best_score_, seconds_to_best_, result.best_checkpoint);
+    fmt::print("done: {} iterations in {:.1f} s; best evaluation {:.3f} goals at {:.1f} s ({})\n", iteration_,
+               elapsed(), best_score_, seconds_to_best_, result.best_checkpoint);
   }
   return result;
 }

@@ -46,7 +46,8 @@ TEST_CASE("the shipped table: OpenAP jets with their fuel tables, a helicopter, 
     const core::FuelModel& m = f.types.at(t).fuel;
     INFO(t);
     CHECK(m.max_rel_error < 0.005);
-    for (std::size_t i = 0; i < m.tas_kt.size(); ++i) CHECK(m.flow(m.tas_kt[i]) == doctest::Approx(m.kg_s[i]).epsilon(0.005));
+    for (std::size_t i = 0; i < m.tas_kt.size(); ++i)
+      CHECK(m.flow(m.tas_kt[i]) == doctest::Approx(m.kg_s[i]).epsilon(0.005));
     // outside the table: the drag law of that side
     const double lo = m.tas_kt.front(), hi = m.tas_kt.back();
     CHECK(m.flow(hi * 1.1) == doctest::Approx(m.flow(hi) * 1.21));
@@ -65,8 +66,9 @@ TEST_CASE("class pairs: the table's minimum, else the larger of the two") {
   CHECK(f.pair_minimum("helicopter", "drone") == 0.3);
   CHECK(f.pair_minimum("jet", "drone") == 3.0);
   core::Scenario s = core::parse_scenario(
-      with_mix(R"({"MRD": 0.5, "H135": 0.5})",
-               R"("class_pairs": [{"classes": ["helicopter", "drone"], "separation_nm": 0.2}], "separation_nm": 0.3, )"),
+      with_mix(
+          R"({"MRD": 0.5, "H135": 0.5})",
+          R"("class_pairs": [{"classes": ["helicopter", "drone"], "separation_nm": 0.2}], "separation_nm": 0.3, )"),
       "f.json");
   CHECK(s.fleet.pair_minimum("drone", "helicopter") == 0.2);
   core::Sector sec = core::build_sector(s);
@@ -109,7 +111,8 @@ TEST_CASE("a mixed scenario survives scenario_to_json and parse") {
 }
 
 TEST_CASE("bad fleets and mixes: exit 2 naming the file and field") {
-  CHECK(error_of(with_mix(R"({"B999": 1})")).rfind("f.json: routes[0].mix.B999: unknown type (expected one of: A320", 0) == 0);
+  CHECK(error_of(with_mix(R"({"B999": 1})"))
+            .rfind("f.json: routes[0].mix.B999: unknown type (expected one of: A320", 0) == 0);
   CHECK(error_of(with_mix(R"({"A320": 0.5, "B738": 0.4})")) ==
         "f.json: routes[0].mix: expected probabilities that sum to 1, got 0.9");
   CHECK(error_of(with_mix(R"({"A320": 0})")) == "f.json: routes[0].mix.A320: expected a number in (0, 1], got 0");
@@ -122,8 +125,9 @@ TEST_CASE("bad fleets and mixes: exit 2 naming the file and field") {
         "f.json: types.A320.class: unknown class \"glider\" (expected one of: drone, helicopter, jet)");
   CHECK(error_of(with_mix(R"({"A320": 1})", R"("class_pairs": [{"classes": ["jet", "drone"]}], )")) ==
         "f.json: class_pairs[0].separation_nm: missing: expected the pair's minimum [nm]");
-  CHECK(error_of(with_mix(R"({"A320": 1})", R"("class_pairs": [{"classes": ["jet", "blimp"], "separation_nm": 1}], )")) ==
-        "f.json: class_pairs[0].classes[1]: unknown class \"blimp\"");
+  CHECK(
+      error_of(with_mix(R"({"A320": 1})", R"("class_pairs": [{"classes": ["jet", "blimp"], "separation_nm": 1}], )")) ==
+      "f.json: class_pairs[0].classes[1]: unknown class \"blimp\"");
   CHECK(error_of(with_mix(R"({"A320": 1})",
                           R"("types": {"A320": {"fuel": {"tas_kt": [200, 300], "kg_s": [0.9, -0.1]}}}, )")) ==
         "f.json: types.A320.fuel.kg_s[1]: expected a fuel flow >= 0 kg/s, got -0.1");

@@ -31,7 +31,8 @@ TEST_CASE("1,000 generated sectors: valid, inside the family, and the family's p
       // a crossing of a stretch that two routes share after merging
       for (const auto& m : sec.conflict_points) {
         if (!m.merge) continue;
-        int shared = (c.route_a == m.route_a || c.route_a == m.route_b) + (c.route_b == m.route_a || c.route_b == m.route_b);
+        int shared =
+            (c.route_a == m.route_a || c.route_a == m.route_b) + (c.route_b == m.route_a || c.route_b == m.route_b);
         if (shared == 1 && std::hypot(c.x_nm - m.x_nm, c.y_nm - m.y_nm) > 1e-3) {
           int r = (c.route_a == m.route_a || c.route_a == m.route_b) ? c.route_a : c.route_b;
           double at = r == c.route_a ? c.along_a_nm : c.along_b_nm;

@@ -73,12 +73,14 @@ TEST_CASE("field errors name the field and what was expected") {
   CHECK(error_of(R"({"routez": []})").find("f.json: routez: unknown field (expected one of:") == 0);
   CHECK(error_of(with_routes(R"([{"waypoints": [[0, 0]]}])")) ==
         "f.json: routes[0].waypoints: expected [[x_nm, y_nm], ...] with at least 2 points");
-  CHECK(error_of(with_routes(R"([{"waypoints": [[0, 0], [1]]}])")) == "f.json: routes[0].waypoints[1]: expected [x_nm, y_nm]");
+  CHECK(error_of(with_routes(R"([{"waypoints": [[0, 0], [1]]}])")) ==
+        "f.json: routes[0].waypoints[1]: expected [x_nm, y_nm]");
   CHECK(error_of(with_routes(R"([{"waypoints": [[0, 0], ["a", 1]]}])")) ==
         "f.json: routes[0].waypoints[1][0]: expected a number, got string");
   CHECK(error_of(with_routes(R"([{"waypoints": [[0, 0], [0, 0]]}])")) ==
         "f.json: routes[0].waypoints[1]: expected a waypoint distinct from the previous one (zero-length leg)");
-  CHECK(error_of(with_routes(R"([{"name": "A", "waypoints": [[0, 0], [1, 0]]}, {"name": "A", "waypoints": [[0, 5], [1, 5]]}])")) ==
+  CHECK(error_of(with_routes(
+            R"([{"name": "A", "waypoints": [[0, 0], [1, 0]]}, {"name": "A", "waypoints": [[0, 5], [1, 5]]}])")) ==
         "f.json: routes[1].name: expected a unique route name, got \"A\" twice");
   CHECK(error_of(with_routes(R"([{"waypoints": [[0, 0], [1, 0]], "arrival": {}}])")) ==
         "f.json: routes[0].arrival: expected exactly one of choice_s or exponential_mean_s");
@@ -94,7 +96,8 @@ TEST_CASE("field errors name the field and what was expected") {
         "f.json: separation_nm: expected a number in (0, 100], got 0");
   CHECK(error_of(R"({"substep_s": 5, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
         "f.json: substep_s: expected a divisor of decision_interval_s (12 s), got 5 s");
-  CHECK(error_of(R"({"aircraft": {"cas_min_kt": 300, "cas_max_kt": 200}, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
+  CHECK(error_of(
+            R"({"aircraft": {"cas_min_kt": 300, "cas_max_kt": 200}, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
         "f.json: aircraft.cas_max_kt: expected more than cas_min_kt (300), got 200");
   CHECK(error_of(R"({"initial_cas_kt": 400, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
         "f.json: initial_cas_kt: expected a number in [140, 349], got 400");
@@ -109,11 +112,15 @@ TEST_CASE("field errors name the field and what was expected") {
 }
 
 TEST_CASE("geometry the model cannot fly is refused with the routes named") {
-  CHECK(error_of(with_routes(R"([{"name": "A", "waypoints": [[0, 0], [10, 0]]}, {"name": "B", "waypoints": [[10, 0], [0, 0]]}])")) ==
+  CHECK(error_of(with_routes(
+            R"([{"name": "A", "waypoints": [[0, 0], [10, 0]]}, {"name": "B", "waypoints": [[10, 0], [0, 0]]}])")) ==
         "f.json: routes A and B: share a leg in opposite directions (head-on on one path), which this model cannot "
         "separate; expected crossing or merging routes");
-  CHECK(error_of(with_routes(R"([{"name": "A", "waypoints": [[-10, 5], [0, 0], [10, 0], [20, 5]]}, {"name": "B", "waypoints": [[-10, -5], [0, 0], [10, 0], [20, -5]]}])"))
-            .find("routes A and B: share a stretch and then split again") != std::string::npos);
+  CHECK(
+      error_of(
+          with_routes(
+              R"([{"name": "A", "waypoints": [[-10, 5], [0, 0], [10, 0], [20, 5]]}, {"name": "B", "waypoints": [[-10, -5], [0, 0], [10, 0], [20, -5]]}])"))
+          .find("routes A and B: share a stretch and then split again") != std::string::npos);
 }
 
 TEST_CASE("missing files and unknown names") {

@@ -70,8 +70,10 @@ TEST_CASE("flying everything slow shows its cost as delay; fast shows a gain") {
     REQUIRE(run_first_episode(b, sec, action, [](const core::BatchState&) {}) > 0);
     double d = b.finished[0].mean_delay_s();
     // 118.31 nm at 404.5 kt is 1053 s; at 207 kt ~2030 s with the deceleration
-    if (action == 0) CHECK(d > 800);
-    else CHECK(d < -150);
+    if (action == 0)
+      CHECK(d > 800);
+    else
+      CHECK(d < -150);
   }
 }
 

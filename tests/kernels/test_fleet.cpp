@@ -107,8 +107,10 @@ TEST_CASE("a pair is separated by its own minimum: drones 0.1 nm, a helicopter a
           if (b.n_kind_rows) kernels::set_kind(b, sec, b.slot_index(slot, 0), k);
         }
         kernels::Block blk{0, b.n_env_pad};
-        if (impl == kernels::Impl::kScalar) kernels::separation_scalar(b, sec, blk, nullptr);
-        else kernels::separation_simd(b, sec, blk, nullptr);
+        if (impl == kernels::Impl::kScalar)
+          kernels::separation_scalar(b, sec, blk, nullptr);
+        else
+          kernels::separation_simd(b, sec, blk, nullptr);
         INFO(other << " at " << d << " nm");
         const bool los = d < (both_drones ? 0.1 : 0.3);
         CHECK(b.current[0].los_pairs == (los ? 1 : 0));

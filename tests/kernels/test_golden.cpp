@@ -24,7 +24,8 @@ struct Golden {
 // (the hashes cover every array and metric: they changed when the state gained each flight's fuel,
 // advisories and schedule, with the trajectories unchanged: case1/case2 rule metrics at seed 2024 are
 // as before to the last digit)
-// 420 (case1) and 520 (case2) decision steps: every instance finishes its first episode and starts the next (auto-reset)
+// 420 (case1) and 520 (case2) decision steps: every instance finishes its first episode and starts the next
+// (auto-reset)
 constexpr Golden kGolden[] = {
     {"case1", 2024, 37, 420, 0x1f9bbb8764ce920full},
     {"case2", 7, 21, 520, 0x93bdbf18115e81edull},

@@ -67,7 +67,7 @@ TEST_CASE("same-route aircraft ahead and behind stay, ordered by distance, padde
     CHECK(f.nb_dist(0, own) == Fixture::dist_feat(5));
     CHECK(f.nb_dist(1, own) == Fixture::dist_feat(8));
     for (int k = 0; k < 8; ++k) CHECK(f.obs(6 + 16 + k, own) == 0.0f);  // block 2 is padding
-    CHECK(f.obs(6 + 1, own) == float(3.0 / 10));                     // separation feature
+    CHECK(f.obs(6 + 1, own) == float(3.0 / 10));                        // separation feature
   }
 }
 

@@ -109,7 +109,8 @@ TEST_CASE("scalar == simd, bitwise, with mixed fleets") {
   check_parity(jets, 8, 16, 600);
   core::Scenario uam = core::patch_uncertainty(core::load_scenario("uam"), R"({"position_sigma_nm": 0.02,
       "speed_sigma_kt": 2, "dropout": 0.05, "response_s": [2, 6], "ignore": 0.05, "uncooperative": 0.05,
-      "wind_max_kt": [0, 10], "wind_change_s": [300, 900]})", "test");
+      "wind_max_kt": [0, 10], "wind_change_s": [300, 900]})",
+                                               "test");
   check_parity(uam, 4, 16, 1100);
 }
 
@@ -151,5 +152,6 @@ TEST_CASE("scalar == simd, bitwise, with every part of the uncertainty on") {
 }
 
 TEST_CASE("with uncertainty, results do not depend on thread count or batch size") {
-  check_threads_and_batch(core::build_sector(core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test")), 9);
+  check_threads_and_batch(
+      core::build_sector(core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test")), 9);
 }

@@ -10,8 +10,8 @@ using airlane::test::make_scenario;
 TEST_CASE("reward at hand-computed distances (paper 3.1: alpha 0.1, beta 0.005)") {
   core::Sector sec = core::build_sector(make_scenario({{{0, 0}, {1, 0}}}));
   CHECK(kernels::reward_lane(sec.scenario, 2.9f) == -1.0f);
-  CHECK(kernels::reward_lane(sec.scenario, 3.0f) == doctest::Approx(-0.1 + 0.005 * 3.0).epsilon(1e-6));   // -0.085
-  CHECK(kernels::reward_lane(sec.scenario, 9.99f) == doctest::Approx(-0.1 + 0.005 * 9.99).epsilon(1e-5)); // -0.05005
+  CHECK(kernels::reward_lane(sec.scenario, 3.0f) == doctest::Approx(-0.1 + 0.005 * 3.0).epsilon(1e-6));    // -0.085
+  CHECK(kernels::reward_lane(sec.scenario, 9.99f) == doctest::Approx(-0.1 + 0.005 * 9.99).epsilon(1e-5));  // -0.05005
   CHECK(kernels::reward_lane(sec.scenario, 10.0f) == 0.0f);
   CHECK(kernels::reward_lane(sec.scenario, 50.0f) == 0.0f);
 }
@@ -50,8 +50,10 @@ TEST_CASE("closest_over = neighbours scores only the filtered aircraft (the auth
     test::add_aircraft(b, sec, s1, 0, 51, 300);  // (0, 1): past the crossing at 50
     test::step_all(b, sec, 1);
     float r = b.reward[b.slot_index(s0, 0)];
-    if (over == core::ClosestOver::kAll) CHECK(r < -0.05f);
-    else CHECK(r == 0.0f);
+    if (over == core::ClosestOver::kAll)
+      CHECK(r < -0.05f);
+    else
+      CHECK(r == 0.0f);
   }
 }
 

@@ -64,7 +64,8 @@ ReportErrors collect(const core::Sector& sec, int envs, int steps, uint64_t seed
 }  // namespace
 
 TEST_CASE("surveillance: report errors have the sigmas asked for, mean zero; dropout at its rate") {
-  core::Sector sec = core::build_sector(with("case1", R"({"position_sigma_nm": 0.5, "speed_sigma_kt": 8, "dropout": 0.2})"));
+  core::Sector sec =
+      core::build_sector(with("case1", R"({"position_sigma_nm": 0.5, "speed_sigma_kt": 8, "dropout": 0.2})"));
   ReportErrors r = collect(sec, 64, 150, 3);
   REQUIRE(r.along.n > 50000);
   const double n = r.along.n;
@@ -106,7 +107,8 @@ TEST_CASE("surveillance: a held bias stays the same over a flight and differs be
 
 TEST_CASE("surveillance changes the observation, never the truth: LOS, goals and the reward's closest distance") {
   core::Sector exact = core::build_sector(core::load_scenario("case1"));
-  core::Sector noisy = core::build_sector(with("case1", R"({"position_sigma_nm": 2, "speed_sigma_kt": 20, "dropout": 0.3})"));
+  core::Sector noisy =
+      core::build_sector(with("case1", R"({"position_sigma_nm": 2, "speed_sigma_kt": 20, "dropout": 0.3})"));
   core::BatchState a, b;
   kernels::init_batch(a, exact, 16, 8);
   kernels::init_batch(b, noisy, 16, 8);
@@ -158,7 +160,7 @@ TEST_CASE("pilots: a response delay of d s shifts the speed response by exactly 
   for (int d : {6, 13, 36}) {
     const std::string u = fmt::format(R"({{"response_s": [{}, {}]}})", d, d);
     const std::vector<float> late = slow_down_response(u, 300);
-    for (int t = 0; t < d; ++t) REQUIRE(late[t] == late[0]);  // still at the initial speed
+    for (int t = 0; t < d; ++t) REQUIRE(late[t] == late[0]);           // still at the initial speed
     for (int t = 0; t + d < 300; ++t) REQUIRE(late[t + d] == now[t]);  // then the same response, d s later
   }
 }
@@ -238,7 +240,8 @@ TEST_CASE("wind: ground speed is TAS plus exactly the along-track component, per
 
 TEST_CASE("wind: one change mid-episode at its drawn time") {
   core::Scenario s = test::make_scenario({{{-100, 0}, {300, 0}}}, 1);
-  core::Sector sec = core::build_sector(core::patch_uncertainty(s, R"({"wind_max_kt": 80, "wind_change_s": [60, 60]})", "test"));
+  core::Sector sec =
+      core::build_sector(core::patch_uncertainty(s, R"({"wind_max_kt": 80, "wind_change_s": [60, 60]})", "test"));
   core::BatchState b;
   kernels::init_batch(b, sec, 16, 3);
   const float wx = b.wind_x[0], nx = b.wind_next_x[0];
@@ -277,12 +280,16 @@ TEST_CASE("bad uncertainty blocks are refused naming the field") {
     return std::string("no error");
   };
   CHECK(error_of(R"({"sigma": 1})").find("bad.json: uncertainty.sigma: unknown field") == 0);
-  CHECK(error_of(R"({"position_sigma_nm": -0.1})").find("uncertainty.position_sigma_nm: expected a number in [0, 10]") != std::string::npos);
+  CHECK(
+      error_of(R"({"position_sigma_nm": -0.1})").find("uncertainty.position_sigma_nm: expected a number in [0, 10]") !=
+      std::string::npos);
   CHECK(error_of(R"({"ignore": 1.5})").find("uncertainty.ignore") != std::string::npos);
   CHECK(error_of(R"({"dropout": [0.5, 0.2]})").find("uncertainty.dropout[1]") != std::string::npos);
-  CHECK(error_of(R"({"response_s": [18, 6]})").find("uncertainty.response_s[1]: expected hi >= lo (18), got 6") != std::string::npos);
+  CHECK(error_of(R"({"response_s": [18, 6]})").find("uncertainty.response_s[1]: expected hi >= lo (18), got 6") !=
+        std::string::npos);
   CHECK(error_of(R"({"response_s": [0, 601]})").find("uncertainty.response_s[1]") != std::string::npos);
-  CHECK(error_of(R"({"wind_max_kt": 210})").find("uncertainty.wind_max_kt: expected a wind below the slowest TAS (207.2 kt") != std::string::npos);
+  CHECK(error_of(R"({"wind_max_kt": 210})")
+            .find("uncertainty.wind_max_kt: expected a wind below the slowest TAS (207.2 kt") != std::string::npos);
   CHECK(error_of(R"({"bias": 1})").find("uncertainty.bias: expected true or false") != std::string::npos);
   CHECK(error_of(R"([1])").find("uncertainty: expected an object") != std::string::npos);
   // the text forms of the CLI and the sweeps
@@ -290,7 +297,8 @@ TEST_CASE("bad uncertainty blocks are refused naming the field") {
   CHECK_THROWS_WITH_AS(core::set_uncertainty(s, "ignore", "lots", "--sweep ignore"),
                        doctest::Contains("--sweep ignore: uncertainty.ignore: expected a number, lo:hi or true/false"),
                        core::InputError);
-  CHECK_THROWS_WITH_AS(core::patch_uncertainty(s, "stormy", "--uncertainty"), doctest::Contains("named level"), core::InputError);
+  CHECK_THROWS_WITH_AS(core::patch_uncertainty(s, "stormy", "--uncertainty"), doctest::Contains("named level"),
+                       core::InputError);
   CHECK(core::set_uncertainty(s, "response_s", "24", "t").uncertainty.response_hi_s == 24);
   CHECK(core::set_uncertainty(s, "response_s", "24", "t").uncertainty.response_lo_s == 0);
   CHECK(core::set_uncertainty(s, "wind_max_kt", "0:50", "t").uncertainty.wind_max_kt.hi == 50);

@@ -112,7 +112,9 @@ TEST_CASE("the progress line: whole seconds left (239.6 s reads 4:00), '-' for w
   train::MetricsRow r;
   r.iteration = 12, r.agent_steps_per_s = 125000, r.mean_goals = NAN, r.eval_goals = 29.5, r.episodes = 0;
   const std::string line = train::progress_line(r, 40, 239.6);
-  CHECK(line == "iter    12 | episodes     40 |   0.12 M agent-steps/s | goals      - | LOS rate      - | eval  29.50 | ETA    4:00");
+  CHECK(line ==
+        "iter    12 | episodes     40 |   0.12 M agent-steps/s | goals      - | LOS rate      - | eval  29.50 | ETA    "
+        "4:00");
   r.mean_goals = 29.875, r.episodes = 8, r.los_rate = 0.0125;
   CHECK(train::progress_line(r, 48, INFINITY).find("goals  29.88 | LOS rate  1.25% | eval  29.50 | ETA       -") !=
         std::string::npos);
@@ -153,7 +155,8 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
 
 TEST_CASE("the update's shards fix the result: 1 thread = 2 threads bitwise; another shard count differs") {
   auto run = [](int threads, int shards, bool precision_bf16) {
-    std::string d = tmpdir("th" + std::to_string(threads) + "s" + std::to_string(shards) + (precision_bf16 ? "b" : "f"));
+    std::string d =
+        tmpdir("th" + std::to_string(threads) + "s" + std::to_string(shards) + (precision_bf16 ? "b" : "f"));
     auto c = small_config(3);
     c.threads = threads, c.shards = shards;
     if (precision_bf16) c.precision = "bf16";
@@ -224,19 +227,20 @@ TEST_CASE("arrival scales: every sector at every traffic density, named after it
   CHECK(core::arrivals_per_hour(s[2]) == doctest::Approx(24.0));
   CHECK(s[3].reward_delay_per_s == 0.001);  // the config applies to the scaled copies too
   CHECK(s[3].reward_los_nm == 3.0);
-  c.scenario_patch["reward"]["los_nm"] = 4;  // a training buffer: the reward's LOS distance moves, the separation does not
+  c.scenario_patch["reward"]["los_nm"] =
+      4;  // a training buffer: the reward's LOS distance moves, the separation does not
   s = train::training_scenarios(c, 0);
   for (const core::Scenario& x : s) {
     CHECK(x.reward_los_nm == 4.0);
     CHECK(x.separation_nm == 3.0);
   }
   c.scenario_patch["reward"]["los_nm"] = 11;
-  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), doctest::Contains("scenario_patch (over case1): reward.outer_nm"),
-                       core::InputError);
+  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0),
+                       doctest::Contains("scenario_patch (over case1): reward.outer_nm"), core::InputError);
   c.scenario_patch = nlohmann::json::object();
   c.arrival_scales = "1,0";
-  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0), "arrival_scales: expected comma-separated numbers in (0, 100], got \"0\"",
-                       core::InputError);
+  CHECK_THROWS_WITH_AS(train::training_scenarios(c, 0),
+                       "arrival_scales: expected comma-separated numbers in (0, 100], got \"0\"", core::InputError);
 }
 
 TEST_CASE("--init starts from a checkpoint's policy; a network of another shape is refused") {
@@ -329,7 +333,8 @@ TEST_CASE("select worst scores several sectors by the lowest-scoring one, select
   // one sector on its own, with the episodes each of the two gets: max(16, n / 2)
   auto alone = [&](const core::Sector& s) {
     auto c = cfg;
-    c.select_episodes = std::max(16, cfg.select_episodes / 2), c.confirm_episodes = std::max(16, cfg.confirm_episodes / 2);
+    c.select_episodes = std::max(16, cfg.select_episodes / 2),
+    c.confirm_episodes = std::max(16, cfg.confirm_episodes / 2);
     return train::selection_score(s, *lp.policy, c, -1e300);
   };
   train::SelectionScore a = alone(easy), b = alone(dense);
@@ -389,7 +394,8 @@ TEST_CASE("every corruption class gets its own clear error") {
     train::run_training(cfg, d, true, true);
     FAIL("resumed across scenarios");
   } catch (const train::CheckpointError& e) {
-    CHECK(std::string(e.what()).find("trained on scenario \"case2\", but this run asks for \"case1\"") != std::string::npos);
+    CHECK(std::string(e.what()).find("trained on scenario \"case2\", but this run asks for \"case1\"") !=
+          std::string::npos);
   }
   fs::remove_all(d);
 }
@@ -471,14 +477,15 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
   auto we = tensor("attn.embed.weight"), be = tensor("attn.embed.bias"), wq = tensor("attn.query.weight"),
        bq = tensor("attn.query.bias"), wk = tensor("attn.key.weight"), wv = tensor("attn.value.weight"),
        w1 = tensor("fc1.weight"), b1 = tensor("fc1.bias"), w2 = tensor("fc2.weight"), b2 = tensor("fc2.bias"),
-       wp = tensor("policy.weight"), bp = tensor("policy.bias"), wval = tensor("value.weight"), bval = tensor("value.bias");
+       wp = tensor("policy.weight"), bp = tensor("policy.bias"), wval = tensor("value.weight"),
+       bval = tensor("value.bias");
   auto lp = train::load_policy(a + "/p.safetensors", 1);
   REQUIRE(lp.policy->shape().encoder == train::Encoder::kAttention);
   const int N = 6, I = 6 + 8 * N;
   train::MatX<float> x(5, I), out(5, 4);
   for (int r = 0; r < 5; ++r)
     for (int c = 0; c < I; ++c) x(r, c) = float(std::sin(r * 31 + c));
-  for (int c = 6; c < I; ++c) x(0, c) = 0;  // sample 0: no neighbour
+  for (int c = 6; c < I; ++c) x(0, c) = 0;          // sample 0: no neighbour
   for (int c = 6 + 8 * 4; c < I; ++c) x(2, c) = 0;  // sample 2: the last two missing
   lp.policy->infer(x, 5, out);
   for (int r = 0; r < 5; ++r) {
@@ -523,7 +530,8 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
   fs::remove_all(b);
 }
 
-TEST_CASE("timing observation: the checkpoint and the export record it, evaluation observes with it, init refuses a mix") {
+TEST_CASE(
+    "timing observation: the checkpoint and the export record it, evaluation observes with it, init refuses a mix") {
   auto c = small_config(2);
   c.scenario_patch["observation"] = "timing";
   std::string a = tmpdir("tim1");
@@ -552,13 +560,15 @@ TEST_CASE("timing observation: the checkpoint and the export record it, evaluati
   train::TrainConfig bad = train::preset_config("mlp");
   train::apply_config(bad, nlohmann::json{{"observation", "eta"}}, "cfg.json");  // a pre-issue-27 key: into the patch
   CHECK(bad.scenario_patch == nlohmann::json{{"observation", "eta"}});
-  CHECK_THROWS_WITH_AS(train::training_scenarios(bad, 0),
-                       doctest::Contains("scenario_patch (over case1): observation: expected \"paper\" or \"timing\", got \"eta\""),
-                       core::InputError);
+  CHECK_THROWS_WITH_AS(
+      train::training_scenarios(bad, 0),
+      doctest::Contains("scenario_patch (over case1): observation: expected \"paper\" or \"timing\", got \"eta\""),
+      core::InputError);
   fs::remove_all(a);
 }
 
-TEST_CASE("presets are the experiment files: default = timing = the mlp preset plus attention, the timing patch, bf16") {
+TEST_CASE(
+    "presets are the experiment files: default = timing = the mlp preset plus attention, the timing patch, bf16") {
   train::TrainConfig d = train::preset_config("mlp"), t = train::preset_config("timing");
   train::TrainConfig def = train::preset_config("default");
   CHECK(def.preset == "default");
@@ -569,7 +579,8 @@ TEST_CASE("presets are the experiment files: default = timing = the mlp preset p
   CHECK(d.scenario_patch.empty());
   CHECK(t.preset == "timing");
   CHECK(t.encoder == "attention");
-  CHECK(t.scenario_patch == nlohmann::json::parse(R"({"neighbours": 8, "observation": "timing", "reward": {"delay_per_s": 0.001}})"));
+  CHECK(t.scenario_patch ==
+        nlohmann::json::parse(R"({"neighbours": 8, "observation": "timing", "reward": {"delay_per_s": 0.001}})"));
   CHECK(t.precision == "bf16");
   CHECK(t.lr == d.lr);
   CHECK(t.envs == d.envs);
@@ -585,15 +596,18 @@ TEST_CASE("presets are the experiment files: default = timing = the mlp preset p
   CHECK(s.neighbours == 8);
   CHECK(s.observation == core::Observation::kTiming);
   CHECK(s.reward_delay_per_s == 0.001);
-  CHECK_THROWS_WITH_AS(train::preset_config("fastest"), "--preset: unknown preset \"fastest\" (expected default, timing, mlp or paper)",
+  CHECK_THROWS_WITH_AS(train::preset_config("fastest"),
+                       "--preset: unknown preset \"fastest\" (expected default, timing, mlp or paper)",
                        core::InputError);
 }
 
 TEST_CASE("settings: the patch merges, 0 means 0, --set reaches one key of it, old files read in today's terms") {
   train::TrainConfig c = train::preset_config("default");
   // a file's patch merges into the preset's; null removes a key; 0 is a value like any other
-  train::apply_config(c, nlohmann::json::parse(R"({"scenario_patch": {"reward": {"delay_per_s": 0, "los_nm": 4}, "neighbours": null}})"),
-                      "exp.json");
+  train::apply_config(
+      c,
+      nlohmann::json::parse(R"({"scenario_patch": {"reward": {"delay_per_s": 0, "los_nm": 4}, "neighbours": null}})"),
+      "exp.json");
   CHECK(c.scenario_patch ==
         nlohmann::json::parse(R"({"observation": "timing", "reward": {"delay_per_s": 0, "los_nm": 4}})"));
   core::Scenario s = train::training_scenarios(c, 0)[0];
@@ -606,21 +620,23 @@ TEST_CASE("settings: the patch merges, 0 means 0, --set reaches one key of it, o
   // a number-looking value of a string key stays a string; a bad one names the flag and the key
   train::apply_setting(c, "init", "7", "--init");
   CHECK(c.init == "7");
-  CHECK_THROWS_WITH_AS(train::apply_setting(c, "envs", "-4", "--envs"), "--envs: envs: expected a non-negative number, got -4",
+  CHECK_THROWS_WITH_AS(train::apply_setting(c, "envs", "-4", "--envs"),
+                       "--envs: envs: expected a non-negative number, got -4", core::InputError);
+  CHECK_THROWS_WITH_AS(train::apply_setting(c, "envz", "4", "--set envz"), "--set envz: envz: unknown field",
                        core::InputError);
-  CHECK_THROWS_WITH_AS(train::apply_setting(c, "envz", "4", "--set envz"), "--set envz: envz: unknown field", core::InputError);
   CHECK_THROWS_WITH_AS(train::apply_setting(c, "scenario_patch", "3", "--scenario-patch"),
                        "--scenario-patch: scenario_patch: expected a JSON object, got 3", core::InputError);
   // a patch the scenario refuses names the patch, the sector and the field
   train::TrainConfig far = train::preset_config("mlp");
   far.scenario_patch["reward"] = {{"los_nm", 12}};
-  CHECK_THROWS_WITH_AS(train::training_scenarios(far, 0), doctest::Contains("scenario_patch (over case1): reward.outer_nm"),
-                       core::InputError);
+  CHECK_THROWS_WITH_AS(train::training_scenarios(far, 0),
+                       doctest::Contains("scenario_patch (over case1): reward.outer_nm"), core::InputError);
   // RUN/config.json of a run before issue 27: the selection keys renamed, the overrides (0 = the
   // scenario's) into the patch
   train::TrainConfig old;
   train::apply_config(old, nlohmann::json::parse(R"({"eval_every": 7, "eval_episodes": 33, "reward_delay_per_s": 0.001,
-      "reward_los_nm": 0, "neighbours": 8, "observation": "", "reward_fuel_per_kg": 0, "reward_per_advisory": 0})"), "old.json");
+      "reward_los_nm": 0, "neighbours": 8, "observation": "", "reward_fuel_per_kg": 0, "reward_per_advisory": 0})"),
+                      "old.json");
   CHECK(old.select_every == 7);
   CHECK(old.select_episodes == 33);
   CHECK(old.eval_episodes == 0);

@@ -135,5 +135,6 @@ TEST_CASE("oneDNN network: the same inputs give the same bits, call after call")
     CHECK(ga == gb);
   }
   MESSAGE("oneDNN implementations: " << DnnlNet(s, Precision::kFp32, kDnnlRows).impl_info());
-  MESSAGE("bf16: " << DnnlNet(s, Precision::kBf16, kDnnlRows).impl_info() << std::string(cpu_has_bf16() ? "" : " (emulated)"));
+  MESSAGE("bf16: " << DnnlNet(s, Precision::kBf16, kDnnlRows).impl_info()
+                   << std::string(cpu_has_bf16() ? "" : " (emulated)"));
 }

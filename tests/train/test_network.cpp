@@ -34,7 +34,8 @@ Batch make_batch(const NetShape& s, int n, uint64_t seed) {
   return b;
 }
 
-double loss_of(const NetShape& s, const std::vector<double>& p, const Batch& b, Workspace<double>& ws, const PpoConfig& cfg) {
+double loss_of(const NetShape& s, const std::vector<double>& p, const Batch& b, Workspace<double>& ws,
+               const PpoConfig& cfg) {
   int n = int(b.x.rows());
   forward<double>(s, p.data(), b.x, ws, n);
   PpoStats st;
@@ -216,8 +217,8 @@ TEST_CASE("PPO loss on a tiny batch, by hand") {
   ws.resize(s, 3);
   // logits and values chosen directly
   ws.out.setZero();
-  ws.out(0, 3) = 0.5;                            // uniform policy, V = 0.5
-  ws.out(1, 0) = std::log(2.0);                  // p = (0.5, 0.25, 0.25), V = 0
+  ws.out(0, 3) = 0.5;            // uniform policy, V = 0.5
+  ws.out(1, 0) = std::log(2.0);  // p = (0.5, 0.25, 0.25), V = 0
   ws.out(2, 0) = std::log(2.0);
   std::vector<int32_t> a = {0, 0, 0};
   const float third = float(std::log(1.0 / 3));
@@ -315,7 +316,7 @@ TEST_CASE("GAE and Monte-Carlo returns against a plain per-trajectory loop") {
     int traj;
     float r, v;
   };
-  std::vector<T> ts = {{0, -0.1f, 0.5f}, {1, 0.0f, 0.2f}, {0, -0.05f, 0.4f}, {2, -1.0f, -0.3f}, {1, -0.2f, 0.1f},
+  std::vector<T> ts = {{0, -0.1f, 0.5f}, {1, 0.0f, 0.2f},  {0, -0.05f, 0.4f}, {2, -1.0f, -0.3f}, {1, -0.2f, 0.1f},
                        {0, 0.0f, 0.3f},  {1, -0.1f, 0.0f}, {0, -1.0f, -0.2f}, {3, -0.07f, 0.25f}};
   const float boot_b = 0.7f;
   std::size_t n = ts.size();

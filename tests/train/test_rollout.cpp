@@ -88,7 +88,8 @@ TEST_CASE("an instance does the same wherever it runs: blocks of a run with thei
   // finished episodes carry the instance's index in the run; shards are the blocks
   REQUIRE(!dh.empty());
   for (const auto& f : dh) CHECK(f.env >= cut);
-  for (std::size_t q = 0; q < rh.n; ++q) CHECK(rh.shard[q] == train::Placement{cut, E, S}.shard_of(cut + int(rh.lane[q] % hi.env().n_env_pad)));
+  for (std::size_t q = 0; q < rh.n; ++q)
+    CHECK(rh.shard[q] == train::Placement{cut, E, S}.shard_of(cut + int(rh.lane[q] % hi.env().n_env_pad)));
   CHECK(train::Placement{0, E, S}.shard_of(0) == 0);
   CHECK(train::Placement{0, E, S}.shard_of(4) == 0);
   CHECK(train::Placement{0, E, S}.shard_of(5) == 1);

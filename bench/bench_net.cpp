@@ -1,5 +1,6 @@
-// Google Benchmark: one DnnlNet (the paper's network) on one thread, as each learner or policy
-// thread runs it, per chunk size and precision; items = samples. It is how the chunk size
+// Google Benchmark: one DnnlNet (the paper's network, and the default preset's: attention over 8
+// neighbours, the timing observation) on one thread, as each learner or policy thread runs it, per
+// chunk size and precision; items = samples. It is how the chunk size
 // (kDnnlRows) was chosen: too few rows and the per-call costs dominate, too many and a chunk's
 // activations leave L2.
 #include <benchmark/benchmark.h>
@@ -9,7 +10,12 @@
 #include <vector>
 
 #include "bench/rates.hpp"
+#include "core/scenario.hpp"
+#include "core/sector.hpp"
+#include "train/config.hpp"
 #include "train/dnnl_net.hpp"
+#include "train/evaluate.hpp"
+#include "train/sectors.hpp"
 
 using namespace airlane;
 using namespace airlane::train;
@@ -19,11 +25,17 @@ namespace {
 using bench::kForwardFlop;
 using bench::kUpdateFlop;
 
+// the default preset's network on case1
+NetShape default_shape() {
+  const TrainConfig cfg = preset_config("default");
+  return shape_for(core::build_sector(as_trained(core::load_scenario("case1"), cfg)), cfg);
+}
+
 struct Net {
   NetShape s;
   std::vector<float> params, x, d, out, grad;
   DnnlNet net;
-  Net(Precision p, int rows) : net(s, p, rows) {
+  Net(const NetShape& shape, Precision p, int rows) : s(shape), net(s, p, rows) {
     params.resize(ParamLayout(s).total);
     init_params(s, params.data(), 3);
     x.resize(std::size_t(rows) * s.inputs());
@@ -36,10 +48,10 @@ struct Net {
 };
 
 // forward only, or forward + backward (the update's per-sample work without Adam)
-void run(benchmark::State& st, Precision p, bool backward) {
+void run(benchmark::State& st, const NetShape& shape, Precision p, bool backward) {
   omp_set_num_threads(1);
   const int rows = int(st.range(0));
-  Net n(p, rows);
+  Net n(shape, p, rows);
   for (auto _ : st) {
     n.net.forward(n.x.data(), rows, n.out.data());
     if (backward) n.net.backward(n.d.data(), rows, n.grad.data());
@@ -47,13 +59,17 @@ void run(benchmark::State& st, Precision p, bool backward) {
     benchmark::DoNotOptimize(n.grad.data());
   }
   st.SetItemsProcessed(int64_t(rows) * st.iterations());
-  const double flop = backward ? kUpdateFlop : kForwardFlop;
-  st.counters["GFLOP/s"] =
-      benchmark::Counter(double(rows) * flop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  if (shape.encoder == Encoder::kPaper) {
+    const double flop = backward ? kUpdateFlop : kForwardFlop;
+    st.counters["GFLOP/s"] =
+        benchmark::Counter(double(rows) * flop * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  }
 }
 
-void BM_Forward(benchmark::State& st, Precision p) { run(st, p, false); }
-void BM_ForwardBackward(benchmark::State& st, Precision p) { run(st, p, true); }
+void BM_Forward(benchmark::State& st, Precision p) { run(st, NetShape{}, p, false); }
+void BM_ForwardBackward(benchmark::State& st, Precision p) { run(st, NetShape{}, p, true); }
+void BM_DefaultForward(benchmark::State& st, Precision p) { run(st, default_shape(), p, false); }
+void BM_DefaultForwardBackward(benchmark::State& st, Precision p) { run(st, default_shape(), p, true); }
 
 }  // namespace
 
@@ -73,5 +89,8 @@ BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)
     ->RangeMultiplier(2)
     ->Range(16, 1024)
     ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_CAPTURE(BM_DefaultForward, bf16, Precision::kBf16)->Arg(128)->Arg(512)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_DefaultForwardBackward, bf16, Precision::kBf16)->Arg(512)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -34,6 +34,13 @@ kernels::Impl parse_impl(const std::string& s) {
   value_error("impl: expected \"simd\" or \"scalar\", got \"" + s + "\"");
 }
 
+// "" (none) or "rule" (kernels::shield_actions; tools --shield)
+bool parse_shield(const std::string& s) {
+  if (s.empty()) return false;
+  if (s == "rule") return true;
+  value_error("shield: expected \"\" (none) or \"rule\", got \"" + s + "\"");
+}
+
 // a built-in name or file, in the world `uncertainty` names ("" = the scenario's; tools::in_world)
 core::Scenario scenario_of(const std::string& name_or_path, const std::string& uncertainty = "") {
   core::Scenario sc = core::load_scenario(name_or_path);
@@ -44,11 +51,12 @@ core::Scenario scenario_of(const std::string& name_or_path, const std::string& u
 class VecEnv {
  public:
   VecEnv(const std::string& scenario, int num_envs, uint64_t seed, int threads, const std::string& impl,
-         const std::string& uncertainty)
+         const std::string& uncertainty, const std::string& shield)
       : sec_(core::build_sector(scenario_of(scenario, uncertainty))),
         seed_(seed),
         threads_(threads),
-        impl_(parse_impl(impl)) {
+        impl_(parse_impl(impl)),
+        shield_(parse_shield(shield)) {
     if (num_envs < 1 || num_envs > (1 << 20))
       value_error("num_envs: expected 1 to 1048576, got " + std::to_string(num_envs));
     if (threads < 0) value_error("threads: expected >= 0 (0 = all cores)");
@@ -56,6 +64,7 @@ class VecEnv {
     kernels::init_batch(b_, sec_, num_envs_, seed_);
     actions_.assign(b_.n_lanes(), 1);
     truncated_.assign(b_.n_lanes(), 0.0f);
+    shielded_.assign(b_.n_lanes(), 0.0f);
   }
 
   py::tuple reset(py::object self, std::optional<uint64_t> seed) {
@@ -86,6 +95,7 @@ class VecEnv {
     read_actions(actions);
     {
       py::gil_scoped_release nogil;
+      if (shield_) apply_shield();
       kernels::step(b_, sec_, actions_.data(), impl_, threads_);
     }
     if (rec_) rec_->on_step(b_, actions_.data());
@@ -95,6 +105,9 @@ class VecEnv {
   }
 
   void close() { closed_ = true; }
+  bool shield() const { return shield_; }
+  int64_t interventions() const { return interventions_; }  // actions the shield replaced so far
+  int64_t decisions() const { return decisions_; }          // aircraft-decisions it saw
   int num_envs() const { return num_envs_; }
   int max_aircraft() const { return b_.n_slot; }
   int obs_dim() const { return b_.n_obs; }
@@ -172,6 +185,7 @@ class VecEnv {
     d["dep_advisories"] = slot_view<float>(self, b_.dep_adv.data());
     d["dep_delay_s"] = slot_view<float>(self, b_.dep_delay.data());
     d["los"] = slot_view<float>(self, b_.los_step.data());
+    if (shield_) d["shielded"] = slot_view<float>(self, shielded_.data());  // 1: the shield replaced its action
     d["nb_mask"] = slot_view<float>(self, b_.nb_mask.data(), b_.n_nb);
     d["episode"] = env_view<int32_t>(self, b_.episode.data());
     d["episode_done"] = env_view<uint8_t>(self, b_.episode_done.data());
@@ -212,6 +226,15 @@ class VecEnv {
     }
     if (any_bad)
       value_error("actions: expected values in {0, 1, 2} (slow, hold, fast), got " + std::to_string(int64_t(bad)));
+  }
+
+  // the rule's shield (kernels::shield_actions) over the actions given; shielded_ marks the
+  // slots whose action it replaced
+  void apply_shield() {
+    before_ = actions_;
+    interventions_ += kernels::shield_actions(b_, sec_, actions_.data());
+    for (std::size_t i = 0; i < actions_.size(); ++i) shielded_[i] = actions_[i] != before_[i] ? 1.0f : 0.0f;
+    for (int e = 0; e < b_.n_env; ++e) decisions_ += b_.n_active[e];
   }
 
   void read_actions(py::handle h) {
@@ -265,6 +288,10 @@ class VecEnv {
   uint64_t seed_;
   int num_envs_ = 0, threads_ = 0;
   kernels::Impl impl_;
+  bool shield_;
+  core::AlignedVec<int32_t> before_;  // the actions given, before the shield
+  core::AlignedVec<float> shielded_;
+  int64_t interventions_ = 0, decisions_ = 0;
   bool started_ = false, closed_ = false;
   std::unique_ptr<output::ReplayRecorder> rec_;
 };
@@ -340,25 +367,47 @@ class CallableController : public kernels::Controller {
   py::function f_;
 };
 
+// a Policy's episodes run without the GIL, spread over ranks (as train::evaluate_policy); a
+// callable's hold it (they call into Python)
+std::vector<kernels::EpisodeRecord> run(const core::Sector& sec, kernels::Controller& ctl,
+                                        const kernels::RunOptions& ro, py::handle policy) {
+  if (py::isinstance<PyPolicy>(policy)) {
+    py::gil_scoped_release nogil;
+    return train::run_episodes_spread(sec, ctl, ro);
+  }
+  return kernels::run_episodes(sec, ctl, ro);
+}
+
 // the same metrics as `airlane eval --json` (its controllers' entries)
 py::object evaluate(py::object policy, const std::string& scenario, int episodes, uint64_t seed, int threads,
-                    bool baselines, const std::string& uncertainty) {
+                    bool baselines, const std::string& uncertainty, const std::string& shield) {
   if (episodes < 1) value_error("episodes: expected at least 1");
+  const bool shielded = parse_shield(shield);
   core::Scenario sc = scenario_of(scenario, uncertainty);
   if (py::isinstance<PyPolicy>(policy)) sc = train::observed_by(sc, policy.cast<PyPolicy&>().policy().shape());
   core::Sector sec = core::build_sector(sc);
   std::vector<output::ControllerResult> res;
   kernels::RunOptions ro;
   ro.envs = episodes, ro.episodes = 1, ro.seed = seed, ro.threads = threads;
+  std::unique_ptr<kernels::Controller> ctl;
+  std::string name;
   if (py::isinstance<PyPolicy>(policy)) {
-    PyPolicy& p = policy.cast<PyPolicy&>();
-    py::gil_scoped_release nogil;
-    res.push_back({"learned (greedy)", train::evaluate_policy(sec, p.policy(), episodes, seed, true, threads)});
+    ctl = std::make_unique<train::PolicyController>(policy.cast<PyPolicy&>().policy(), true, seed);
+    name = "learned (greedy)";
   } else if (py::isinstance<py::function>(policy)) {
-    CallableController ctl(policy.cast<py::function>());
-    res.push_back({"policy", kernels::run_episodes(sec, ctl, ro)});
+    ctl = std::make_unique<CallableController>(policy.cast<py::function>());
+    name = "policy";
   } else {
     value_error("policy: expected an airlane.Policy or a callable obs, mask -> actions");
+  }
+  if (shielded) {  // the controller behind the rule's shield, as `airlane eval --shield rule` flies it
+    kernels::ShieldedController sh(std::move(ctl));
+    // named as `airlane eval --shield rule` names it
+    res.push_back(
+        {(name == "policy" ? name : std::string("learned")) + " + shield rule", run(sec, sh, ro, policy), 0.0});
+    res.back().shield_rate = sh.rate();
+  } else {
+    res.push_back({name, run(sec, *ctl, ro, policy)});
   }
   if (baselines) {
     py::gil_scoped_release nogil;
@@ -404,9 +453,10 @@ PYBIND11_MODULE(_airlane, m) {
   m.doc() = "airlane's C++ core: the batch sector simulator, policies and evaluation";
   py::register_exception_translator(&translate);
   py::class_<VecEnv>(m, "VecEnv")
-      .def(py::init<const std::string&, int, uint64_t, int, const std::string&, const std::string&>(),
+      .def(py::init<const std::string&, int, uint64_t, int, const std::string&, const std::string&,
+                    const std::string&>(),
            py::arg("scenario"), py::arg("num_envs") = 64, py::arg("seed") = 0, py::arg("threads") = 0,
-           py::arg("impl") = "simd", py::arg("uncertainty") = "")
+           py::arg("impl") = "simd", py::arg("uncertainty") = "", py::arg("shield") = "")
       .def(
           "reset", [](py::object self, std::optional<uint64_t> seed) { return self.cast<VecEnv&>().reset(self, seed); },
           py::arg("seed") = py::none())
@@ -418,6 +468,9 @@ PYBIND11_MODULE(_airlane, m) {
       .def("finished", &VecEnv::finished)
       .def("aircraft", &VecEnv::aircraft, py::arg("env"))
       .def("active", [](py::object self) { return self.cast<VecEnv&>().active(self); })
+      .def_property_readonly("shield", &VecEnv::shield)
+      .def_property_readonly("interventions", &VecEnv::interventions)
+      .def_property_readonly("decisions", &VecEnv::decisions)
       .def_property_readonly("num_envs", &VecEnv::num_envs)
       .def_property_readonly("max_aircraft", &VecEnv::max_aircraft)
       .def_property_readonly("obs_dim", &VecEnv::obs_dim)
@@ -433,7 +486,8 @@ PYBIND11_MODULE(_airlane, m) {
       .def_property_readonly("precision", &PyPolicy::precision)
       .def_property_readonly("scenario_json", &PyPolicy::scenario_json);
   m.def("evaluate", &evaluate, py::arg("policy"), py::arg("scenario"), py::arg("episodes") = 200,
-        py::arg("seed") = 2024, py::arg("threads") = 0, py::arg("baselines") = false, py::arg("uncertainty") = "");
+        py::arg("seed") = 2024, py::arg("threads") = 0, py::arg("baselines") = false, py::arg("uncertainty") = "",
+        py::arg("shield") = "");
   m.def("native_steps_per_s", &native_steps_per_s, py::arg("scenario"), py::arg("envs") = 4096, py::arg("steps") = 200,
         py::arg("threads") = 0, py::arg("seed") = 1);
   m.def(

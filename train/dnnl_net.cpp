@@ -114,7 +114,6 @@ struct DnnlNet::Impl {
   Act x, z, d_out, d_h2, d_h1, d_e;  // matmul inputs (with bf16 copies in bf16 mode)
   Act h1, h2;                        // hidden activations: in bf16 mode the matmuls write only their bf16 copies
   std::vector<float> e, out, d_z;    // only ever matmul outputs: fp32
-  MatX<float> xc;                    // attention: the chunk column-major, for Eigen
   Workspace<float> aws;              // attention: its activations
 
   Mm f_enc, f_fc1, f_fc2, f_head, g_head, b_h2, g_fc2, b_h1, g_fc1, b_z, g_enc;
@@ -134,7 +133,6 @@ struct DnnlNet::Impl {
     const memory::dim I = s.inputs(), NB = s.nb, EN = s.encoded(), Z = s.own + s.encoded(), H = s.hidden,
                       O = s.outputs(), m = M;
     if (attention) {
-      xc.resize(m, I);
       aws.resize(s, int(m));
     }
     x.resize(std::size_t(m) * I, bf16);
@@ -174,17 +172,17 @@ struct DnnlNet::Impl {
                 : static_cast<const float*>(base) + col;
   }
 
+  // the chunk's inputs as Eigen sees them (row-major, M x inputs)
+  Eigen::Map<const RowMatX<float>> chunk() const { return {x.f.data(), M, s.inputs()}; }
+
   void forward(const float* xin, int n, float* y) {
     const int I = s.inputs(), EN = s.encoded(), Z = s.own + EN, O = s.outputs();
     std::memcpy(x.f.data(), xin, sizeof(float) * std::size_t(n) * I);
     std::fill(x.f.begin() + std::size_t(n) * I, x.f.end(), 0.0f);  // padding rows: zeros
     void* sp = scratchpad.data();
     if (attention) {  // padding rows see no neighbour: e = 0 there
-      for (int c = 0; c < I; ++c)
-        for (int r = 0; r < M; ++r) xc(r, c) = x.f[std::size_t(r) * I + c];
-      attention_forward<float>(s, p, xc, aws, M);
-      for (int r = 0; r < M; ++r)
-        for (int c = 0; c < EN; ++c) e[std::size_t(r) * EN + c] = aws.e(r, c);
+      attention_forward<float>(s, p, chunk(), aws, M);
+      std::memcpy(e.data(), aws.att.data(), sizeof(float) * std::size_t(M) * EN);
     } else {
       f_enc.run(stream, x_at(x.mm(bf16), s.own), w(enc_w), p + enc_b, e.data(), sp);
     }
@@ -240,9 +238,10 @@ struct DnnlNet::Impl {
     // encoder: its part of dz, gated
     b_z.run(stream, dh1, w(fc1_w), nullptr, d_z.data(), sp);
     if (attention) {  // the encoder's gradients over Eigen, for the n real rows
-      for (int c = 0; c < EN; ++c)
-        for (int r = 0; r < n; ++r) aws.d_e(r, c) = d_z[std::size_t(r) * Z + s.own + c];
-      attention_backward<float>(s, p, xc, aws, n, g);
+      for (int r = 0; r < n; ++r)
+        std::memcpy(aws.d_att.data() + std::size_t(r) * EN, d_z.data() + std::size_t(r) * Z + s.own,
+                    sizeof(float) * EN);
+      attention_backward<float>(s, p, chunk(), aws, n, g);
       return;
     }
     {

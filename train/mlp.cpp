@@ -70,10 +70,11 @@ void Workspace<S>::resize(const NetShape& s, int rows) {
     d_hn.resize(RN, s.enc);
     q.resize(rows, A);
     d_q.resize(rows, A);
-    kn.resize(RN, A);
-    vn.resize(RN, A);
-    d_kn.resize(RN, A);
-    d_vn.resize(RN, A);
+    kv.resize(RN, 2 * A);
+    d_kv.resize(RN, 2 * A);
+    att.resize(rows, A);
+    d_att.resize(rows, A);
+    col_sum.resize(s.enc);
     alpha.resize(RN, s.heads);
     mask.resize(rows, s.neighbours());
   }
@@ -137,19 +138,20 @@ struct Offsets {
   }
 };
 
-// the attention encoder's forward: ws.e (rows x heads dk) = attention of own over the neighbours
-template <class S>
-void attend_forward(const NetShape& s, const S* p, const Offsets& off, const Eigen::Ref<const MatX<S>>& x,
-                    Workspace<S>& ws, int rows) {
+// the attention encoder's forward: ws.att (rows x heads dk) = attention of own over the neighbours.
+// X: the inputs, rows x inputs, either layout (the trunk's row-major chunk, or Eigen's column-major
+// batch). Keys and values come from one product: their weights are adjacent ([Wk; Wv], 2A x enc)
+template <class S, class X>
+void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& x, Workspace<S>& ws, int rows) {
   const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N;
-  RowMap<S> we(p + off.enc_w, s.enc, F), wq(p + off.q_w, A, s.own), wk(p + off.k_w, A, s.enc),
-      wv(p + off.v_w, A, s.enc);
+  RowMap<S> we(p + off.enc_w, s.enc, F), wq(p + off.q_w, A, s.own), wkv(p + off.k_w, 2 * A, s.enc);
   VecMap<S> be(p + off.enc_b, s.enc), bq(p + off.q_b, A);
   // one row per (sample, neighbour); valid = the separation feature is set
-  for (int j = 0; j < N; ++j) {
-    for (int f = 0; f < F; ++f)
-      for (int r = 0; r < rows; ++r) ws.xn(r * N + j, f) = x(r, s.own + F * j + f);
-    for (int r = 0; r < rows; ++r) ws.mask(r, j) = x(r, s.own + F * j + 1) > S(0) ? S(1) : S(0);
+  for (int r = 0; r < rows; ++r) {
+    for (int j = 0; j < N; ++j) {
+      for (int f = 0; f < F; ++f) ws.xn(r * N + j, f) = x(r, s.own + F * j + f);
+      ws.mask(r, j) = x(r, s.own + F * j + 1) > S(0) ? S(1) : S(0);
+    }
   }
   auto xn = ws.xn.topRows(RN);
   auto hn = ws.hn.topRows(RN);
@@ -159,9 +161,9 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const Eig
   auto q = ws.q.topRows(rows);
   q.noalias() = x.topLeftCorner(rows, s.own) * wq.transpose();
   q.rowwise() += bq;
-  ws.kn.topRows(RN).noalias() = hn * wk.transpose();
-  ws.vn.topRows(RN).noalias() = hn * wv.transpose();
+  ws.kv.topRows(RN).noalias() = hn * wkv.transpose();
   const S scale = S(1) / std::sqrt(S(dk));
+  const std::size_t KV = std::size_t(2 * A);
   for (int r = 0; r < rows; ++r) {
     for (int h = 0; h < H; ++h) {
       const S* qh = ws.q.data() + std::size_t(r) * A + std::size_t(h) * dk;
@@ -169,7 +171,7 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const Eig
       for (int j = 0; j < N; ++j) {
         S sc = 0;
         if (ws.mask(r, j) != S(0)) {
-          const S* kj = ws.kn.data() + std::size_t(r * N + j) * A + std::size_t(h) * dk;
+          const S* kj = ws.kv.data() + std::size_t(r * N + j) * KV + std::size_t(h) * dk;
           for (int c = 0; c < dk; ++c) sc += qh[c] * kj[c];
           sc *= scale;
           top = std::max(top, sc);
@@ -182,52 +184,53 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const Eig
         ws.alpha(r * N + j, h) = w;
         sum += w;
       }
-      for (int c = 0; c < dk; ++c) ws.e(r, h * dk + c) = S(0);
+      S* ah = ws.att.data() + std::size_t(r) * A + std::size_t(h) * dk;
+      for (int c = 0; c < dk; ++c) ah[c] = S(0);
       if (sum == S(0)) continue;  // no neighbour: a = 0
       for (int j = 0; j < N; ++j) {
         S w = ws.alpha(r * N + j, h) / sum;
         ws.alpha(r * N + j, h) = w;
-        const S* vj = ws.vn.data() + std::size_t(r * N + j) * A + std::size_t(h) * dk;
-        for (int c = 0; c < dk; ++c) ws.e(r, h * dk + c) += w * vj[c];
+        const S* vj = ws.kv.data() + std::size_t(r * N + j) * KV + std::size_t(A + h * dk);
+        for (int c = 0; c < dk; ++c) ah[c] += w * vj[c];
       }
     }
   }
 }
 
-// its backward: parameter gradients from ws.d_e (d loss / d a)
-template <class S>
-void attend_backward(const NetShape& s, const S* p, const Offsets& off, const Eigen::Ref<const MatX<S>>& x,
-                     Workspace<S>& ws, int rows, S* g) {
+// its backward: parameter gradients from ws.d_att (d loss / d a)
+template <class S, class X>
+void attend_backward(const NetShape& s, const S* p, const Offsets& off, const X& x, Workspace<S>& ws, int rows, S* g) {
   const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N;
-  RowMap<S> wk(p + off.k_w, A, s.enc), wv(p + off.v_w, A, s.enc);
-  RowMapMut<S> gwe(g + off.enc_w, s.enc, F), gwq(g + off.q_w, A, s.own), gwk(g + off.k_w, A, s.enc),
-      gwv(g + off.v_w, A, s.enc);
+  RowMap<S> wkv(p + off.k_w, 2 * A, s.enc);
+  RowMapMut<S> gwe(g + off.enc_w, s.enc, F), gwq(g + off.q_w, A, s.own), gwkv(g + off.k_w, 2 * A, s.enc);
   VecMapMut<S> gbe(g + off.enc_b, s.enc), gbq(g + off.q_b, A);
   const S scale = S(1) / std::sqrt(S(dk));
+  const std::size_t KV = std::size_t(2 * A);
   for (int r = 0; r < rows; ++r) {
     for (int h = 0; h < H; ++h) {
+      const S* dah = ws.d_att.data() + std::size_t(r) * A + std::size_t(h) * dk;
       S* dq = ws.d_q.data() + std::size_t(r) * A + std::size_t(h) * dk;
       const S* qh = ws.q.data() + std::size_t(r) * A + std::size_t(h) * dk;
       for (int c = 0; c < dk; ++c) dq[c] = S(0);
       // d alpha_j = da . v_j; d score_j = alpha_j (d alpha_j - sum_i alpha_i d alpha_i)
       S dot = 0;
       for (int j = 0; j < N; ++j) {
-        const std::size_t row = std::size_t(r * N + j) * A + std::size_t(h) * dk;
+        const std::size_t row = std::size_t(r * N + j) * KV, k0 = row + std::size_t(h) * dk, v0 = k0 + std::size_t(A);
         S da = 0, w = ws.alpha(r * N + j, h);
         for (int c = 0; c < dk; ++c) {
-          da += ws.d_e(r, h * dk + c) * ws.vn.data()[row + c];
-          ws.d_vn.data()[row + c] = w * ws.d_e(r, h * dk + c);
+          da += dah[c] * ws.kv.data()[v0 + c];
+          ws.d_kv.data()[v0 + c] = w * dah[c];
         }
-        ws.d_kn.data()[row] = da;  // d alpha_j, kept in the first slot until the dot is known
+        ws.d_kv.data()[k0] = da;  // d alpha_j, kept in the first slot until the dot is known
         dot += w * da;
       }
       for (int j = 0; j < N; ++j) {
-        const std::size_t row = std::size_t(r * N + j) * A + std::size_t(h) * dk;
-        S ds = ws.alpha(r * N + j, h) * (ws.d_kn.data()[row] - dot) * scale;
-        const S* kj = ws.kn.data() + row;
+        const std::size_t k0 = std::size_t(r * N + j) * KV + std::size_t(h) * dk;
+        S ds = ws.alpha(r * N + j, h) * (ws.d_kv.data()[k0] - dot) * scale;
+        const S* kj = ws.kv.data() + k0;
         for (int c = 0; c < dk; ++c) {
           dq[c] += ds * kj[c];
-          ws.d_kn.data()[row + c] = ds * qh[c];
+          ws.d_kv.data()[k0 + c] = ds * qh[c];
         }
       }
     }
@@ -239,20 +242,20 @@ void attend_backward(const NetShape& s, const S* p, const Offsets& off, const Ei
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < A; ++c) gbq[c] += ws.d_q(r, c);
   auto hn = ws.hn.topRows(RN);
-  auto d_kn = ws.d_kn.topRows(RN);
-  auto d_vn = ws.d_vn.topRows(RN);
-  gwk.noalias() += d_kn.transpose() * hn;
-  gwv.noalias() += d_vn.transpose() * hn;
+  auto d_kv = ws.d_kv.topRows(RN);
+  gwkv.noalias() += d_kv.transpose() * hn;
   auto d_hn = ws.d_hn.topRows(RN);
-  d_hn.noalias() = d_kn * wk;
-  d_hn.noalias() += d_vn * wv;
+  d_hn.noalias() = d_kv * wkv;
   d_hn = (hn.array() > S(0)).select(d_hn, S(0));
   gwe.noalias() += d_hn.transpose() * ws.xn.topRows(RN);
-  for (int c = 0; c < s.enc; ++c) {
-    S sum = 0;
-    for (int r = 0; r < RN; ++r) sum += d_hn(r, c);
-    gbe[c] += sum;
+  // each column summed over the rows in order, the rows walked in memory order (d_hn is row-major)
+  S* sum = ws.col_sum.data();
+  for (int c = 0; c < s.enc; ++c) sum[c] = S(0);
+  for (int r = 0; r < RN; ++r) {
+    const S* row = ws.d_hn.data() + std::size_t(r) * s.enc;
+    for (int c = 0; c < s.enc; ++c) sum[c] += row[c];
   }
+  for (int c = 0; c < s.enc; ++c) gbe[c] += sum[c];
 }
 
 }  // namespace
@@ -271,6 +274,7 @@ void forward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, 
   auto out = ws.out.topRows(rows);
   if (s.encoder == Encoder::kAttention) {
     attend_forward(s, p, off, x, ws, rows);
+    e = ws.att.topRows(rows);
   } else {
     // encoder: relu(nb We^T + be)
     RowMap<S> we(p + off.enc_w, s.enc, s.nb);
@@ -326,6 +330,7 @@ void backward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x,
   // encoder
   d_e.noalias() = d_h1 * w1.rightCols(E);
   if (s.encoder == Encoder::kAttention) {
+    ws.d_att.topRows(rows) = d_e;
     attend_backward(s, p, off, x, ws, rows, g);
     return;
   }
@@ -337,19 +342,20 @@ void backward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x,
 }
 
 template <class S>
-void attention_forward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows) {
+void attention_forward(const NetShape& s, const S* p, const Eigen::Ref<const RowMatX<S>>& x, Workspace<S>& ws,
+                       int rows) {
   attend_forward(s, p, Offsets(s), x, ws, rows);
 }
 
 template <class S>
-void attention_backward(const NetShape& s, const S* p, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows,
-                        S* g) {
+void attention_backward(const NetShape& s, const S* p, const Eigen::Ref<const RowMatX<S>>& x, Workspace<S>& ws,
+                        int rows, S* g) {
   attend_backward(s, p, Offsets(s), x, ws, rows, g);
 }
 
-template void attention_forward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&,
+template void attention_forward<float>(const NetShape&, const float*, const Eigen::Ref<const RowMatX<float>>&,
                                        Workspace<float>&, int);
-template void attention_backward<float>(const NetShape&, const float*, const Eigen::Ref<const MatX<float>>&,
+template void attention_backward<float>(const NetShape&, const float*, const Eigen::Ref<const RowMatX<float>>&,
                                         Workspace<float>&, int, float*);
 template struct Workspace<float>;
 template struct Workspace<double>;

@@ -76,9 +76,11 @@ using RowMatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor
 template <class S>
 struct Workspace {
   MatX<S> e, h1, h2, out, d_out, d_h2, d_h1, d_e;
-  MatX<S> xn, hn, d_hn;                   // (rows N x 8), (rows N x enc)
-  RowMatX<S> q, kn, vn, d_q, d_kn, d_vn;  // (rows x heads dk), (rows N x heads dk)
-  RowMatX<S> alpha, mask;                 // (rows N x heads) attention weights, (rows x N) 1 = valid
+  RowMatX<S> xn, hn, d_hn;                      // (rows N x 8), (rows N x enc)
+  RowMatX<S> q, kv, d_q, d_kv;                  // (rows x heads dk), (rows N x 2 heads dk): keys, then values
+  RowMatX<S> att, d_att;                        // (rows x heads dk): the attention's output and its gradient
+  Eigen::Matrix<S, 1, Eigen::Dynamic> col_sum;  // (enc): the embedding's bias gradient, summed
+  RowMatX<S> alpha, mask;                       // (rows N x heads) attention weights, (rows x N) 1 = valid
   void resize(const NetShape& s, int rows);
   int rows() const { return int(out.rows()); }
 };
@@ -95,14 +97,15 @@ template <class S>
 void backward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws, int rows,
               S* grad);
 
-// the attention encoder alone (s.encoder == kAttention): ws.e (rows x encoded()) = attention of the
-// ownship over x's neighbours; and, after it on the same rows, grad += its parameters' gradients
-// given d(loss)/d(e) in ws.d_e (oneDNN's trunk uses these: train/dnnl_net.hpp)
+// the attention encoder alone (s.encoder == kAttention): ws.att (rows x encoded(), row-major) =
+// attention of the ownship over x's neighbours (x: rows x inputs, row-major, as oneDNN's trunk
+// holds its chunk); and, after it on the same rows, grad += its parameters' gradients given
+// d(loss)/d(e) in ws.d_att (oneDNN's trunk uses these: train/dnnl_net.hpp)
 template <class S>
-void attention_forward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws,
+void attention_forward(const NetShape& s, const S* params, const Eigen::Ref<const RowMatX<S>>& x, Workspace<S>& ws,
                        int rows);
 template <class S>
-void attention_backward(const NetShape& s, const S* params, const Eigen::Ref<const MatX<S>>& x, Workspace<S>& ws,
+void attention_backward(const NetShape& s, const S* params, const Eigen::Ref<const RowMatX<S>>& x, Workspace<S>& ws,
                         int rows, S* grad);
 
 }  // namespace airlane::train

@@ -83,10 +83,14 @@ except ImportError:
 
 class VecEnv(_airlane.VecEnv):
     """The batch of sector instances. ``VecEnv(scenario, num_envs, seed, threads, impl="simd",
-    uncertainty="")``: scenario is a built-in name ("case1", "case2", "case1-dense", "case3",
+    uncertainty="", shield="")``: scenario is a built-in name ("case1", "case2", "case1-dense", "case3",
     "case1-rotated") or a scenario JSON file; uncertainty a named level ("exact", "realistic") or a
-    JSON object patched over the scenario's uncertainty block (docs/model.md). See the module
-    docstring for layout and semantics."""
+    JSON object patched over the scenario's uncertainty block (docs/model.md). ``shield="rule"``
+    passes every step's actions through the rule's shield (docs/model.md, "Shield") before they are
+    flown: ``info["shielded"]`` (E, S) marks the actions it replaced, ``interventions`` and
+    ``decisions`` count them. (The shield needs the sector's state, so it lives here and in
+    ``evaluate``, not in ``Policy.act``, which sees observations only.) See the module docstring for
+    layout and semantics."""
 
     @property
     def single_action_space(self):
@@ -130,12 +134,15 @@ class Policy(_airlane.Policy):
         return out.reshape(lead)
 
 
-def evaluate(policy, scenario, episodes=200, seed=2024, threads=0, baselines=False, uncertainty=""):
+def evaluate(policy, scenario, episodes=200, seed=2024, threads=0, baselines=False, uncertainty="", shield=""):
     """Greedy episodes (one per instance, seed ``seed``) of an ``airlane.Policy`` or of a callable
     ``f(obs (E, S, K), mask (E, S)) -> actions (E, S)``; returns the dict ``airlane eval --json``
     prints (controllers "learned (greedy)" for a Policy, "policy" for a callable, plus "rule" and
-    "hold" with ``baselines=True``), in the world ``uncertainty`` names (as ``VecEnv``)."""
-    return _airlane.evaluate(policy, scenario, episodes, seed, threads, baselines, uncertainty)
+    "hold" with ``baselines=True``), in the world ``uncertainty`` names (as ``VecEnv``).
+    ``shield="rule"`` flies the controller behind the rule's shield (``airlane eval --shield rule``):
+    its entry is then "learned + shield rule" ("policy + shield rule") with
+    ``shield_intervention_rate``, the actions it replaced per aircraft-decision."""
+    return _airlane.evaluate(policy, scenario, episodes, seed, threads, baselines, uncertainty, shield)
 
 
 def bench(scenario="case1", num_envs=4096, steps=200, threads=0, seed=1):

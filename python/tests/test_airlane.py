@@ -323,6 +323,43 @@ def test_evaluate_equals_airlane_eval_json(checkpoint):
         airlane.evaluate(42, "case2")
 
 
+def test_shield_in_evaluate_is_the_clis_and_vecenv_marks_what_it_replaced(checkpoint):
+    pol = airlane.Policy(checkpoint)
+    got = airlane.evaluate(pol, "case2", episodes=16, seed=2024, shield="rule")["controllers"]
+    cli = json.loads(run_cli("eval", "--policy", checkpoint, "--scenario", "case2", "--episodes", "16", "--seed",
+                             "2024", "--json", "--no-baselines", "--shield", "rule"))["controllers"]
+    sh = got["learned + shield rule"]
+    assert sh["shield_intervention_rate"] == pytest.approx(cli["learned + shield rule"]["shield_intervention_rate"])
+    assert sh["mean_goals"] == pytest.approx(cli["learned + shield rule"]["mean_goals"])
+    assert 0 < sh["shield_intervention_rate"] < 1
+    # a callable behind the shield: the same flight as the Policy behind it
+    call = airlane.evaluate(lambda obs, mask: pol.act(obs, mask), "case2", episodes=16, seed=2024, shield="rule")
+    assert call["controllers"]["policy + shield rule"]["shield_intervention_rate"] == pytest.approx(
+        sh["shield_intervention_rate"])
+    with pytest.raises(ValueError, match='shield: expected "" \\(none\\) or "rule"'):
+        airlane.evaluate(pol, "case2", episodes=2, shield="tcas")
+    # VecEnv: everyone told to speed up on the dense sector; the shield slows those that must yield
+    env = airlane.VecEnv("case1-dense", num_envs=8, seed=3, shield="rule")
+    plain = airlane.VecEnv("case1-dense", num_envs=8, seed=3)
+    obs, info = env.reset()
+    plain.reset()
+    replaced = 0
+    los = {"shield": 0.0, "plain": 0.0}
+    for _ in range(300):
+        fast = np.full((8, env.max_aircraft), 2, np.int32)
+        obs, rew, term, trunc, info = env.step(fast)
+        los["shield"] += float(info["los"].sum())
+        los["plain"] += float(plain.step(fast)[4]["los"].sum())
+        assert info["shielded"].shape == (8, env.max_aircraft)
+        replaced += int(info["shielded"].sum())
+    assert replaced == env.interventions > 0
+    assert env.decisions > env.interventions
+    assert "shielded" not in plain.step(fast)[4] and plain.interventions == 0
+    assert los["shield"] < los["plain"]
+    with pytest.raises(ValueError, match="shield: expected"):
+        airlane.VecEnv("case1", shield="tcas")
+
+
 def test_bench_reports_both_rates():
     r = airlane.bench("case1", num_envs=64, steps=10)
     assert r["native_agent_steps_per_s"] > 0 and r["python_agent_steps_per_s"] > 0

@@ -31,36 +31,36 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
 // checkpoint I/O, hashing and comparison. Each array is `rows` rows of n_env_pad lanes, element
 // [row * n_env_pad + env]; per-slot arrays have row = slot (index slot * n_env_pad + env).
 #define AIRLANE_SLOT_ARRAYS(X)                                                                           \
-  X(float, along, n_slot, 0.0f)      /* distance flown along the route [nm] */                           \
-  X(float, tas, n_slot, 0.0f)        /* true airspeed [kt] */                                            \
-  X(float, tas_cmd, n_slot, 0.0f)    /* commanded TAS [kt] */                                            \
-  X(float, x, n_slot, 0.0f)          /* position east [nm] */                                            \
-  X(float, y, n_slot, 0.0f)          /* position north [nm] */                                           \
-  X(float, accel, n_slot, 0.0f)      /* TAS change over the last sub-step [kt/s] */                      \
-  X(float, active, n_slot, 0.0f)     /* 1 = occupied */                                                  \
-  X(float, conflicted, n_slot, 0.0f) /* 1 = this aircraft was ever in LOS */                             \
-  X(float, acted, n_slot, 0.0f)      /* step output, see above */                                        \
-  X(float, departed, n_slot, 0.0f)                                                                       \
-  X(float, fresh, n_slot, 0.0f)                                                                          \
-  X(float, reward, n_slot, 0.0f)                                                                         \
+  X(float, along, n_slot, 0.0f)          /* distance flown along the route [nm] */                       \
+  X(float, tas, n_slot, 0.0f)            /* true airspeed [kt] */                                        \
+  X(float, tas_cmd, n_slot, 0.0f)        /* commanded TAS [kt] */                                        \
+  X(float, x, n_slot, 0.0f)              /* position east [nm] */                                        \
+  X(float, y, n_slot, 0.0f)              /* position north [nm] */                                       \
+  X(float, accel, n_slot, 0.0f)          /* TAS change over the last sub-step [kt/s] */                  \
+  X(float, active, n_slot, 0.0f)         /* 1 = occupied */                                              \
+  X(float, conflicted, n_slot, 0.0f)     /* 1 = this aircraft was ever in LOS */                         \
+  X(float, acted, n_slot, 0.0f)          /* step output, see above */                                    \
+  X(float, departed, n_slot, 0.0f)       /* 1 = its aircraft left during the step (header) */            \
+  X(float, fresh, n_slot, 0.0f)          /* 1 = a new aircraft entered the slot (header) */              \
+  X(float, reward, n_slot, 0.0f)         /* the acting aircraft's reward for the step */                 \
   X(float, closest, n_slot, kInfF)       /* distance to the closest aircraft, end of step / departure */ \
   X(float, closest_nb, n_slot, kInfF)    /* scratch: to the closest filtered neighbour, end of step */   \
   X(float, los_step, n_slot, 0.0f)       /* 1 = the acting aircraft was in LOS at some sub-step */       \
   X(float, pending_remove, n_slot, 0.0f) /* on_conflict = remove: leaves at the end of this sub-step */  \
   X(float, t_spawn, n_slot, 0.0f)        /* spawn time [s] */                                            \
   X(float, tas_init, n_slot, 0.0f)       /* initial TAS [kt], for the delay */                           \
-  X(float, dep_along, n_slot, 0.0f)                                                                      \
-  X(float, dep_x, n_slot, 0.0f)                                                                          \
+  X(float, dep_along, n_slot, 0.0f)      /* the departed aircraft's final state: along [nm], */          \
+  X(float, dep_x, n_slot, 0.0f)          /* x, y [nm], */                                                \
   X(float, dep_y, n_slot, 0.0f)                                                                          \
-  X(float, dep_tas, n_slot, 0.0f)                                                                        \
-  X(float, dep_conflicted, n_slot, 0.0f)                                                                 \
-  X(int32_t, ac_id, n_slot, 0) /* id unique within the episode, in spawn order */                        \
-  X(int32_t, dep_ac_id, n_slot, 0)                                                                       \
-  X(float, fuel_kg, n_slot, 0.0f)  /* fuel burnt so far this flight [kg] */                              \
-  X(float, n_adv, n_slot, 0.0f)    /* advisories so far this flight (changes of the command) */          \
-  X(float, dep_fuel, n_slot, 0.0f) /* the departed aircraft's fuel [kg], advisories, delay [s] */        \
-  X(float, dep_adv, n_slot, 0.0f)                                                                        \
-  X(float, dep_delay, n_slot, 0.0f) /* flight time - nominal [s]; NaN when removed */                    \
+  X(float, dep_tas, n_slot, 0.0f)        /* TAS [kt], */                                                 \
+  X(float, dep_conflicted, n_slot, 0.0f) /* ever in LOS (1), */                                          \
+  X(int32_t, ac_id, n_slot, 0)           /* id unique within the episode, in spawn order */              \
+  X(int32_t, dep_ac_id, n_slot, 0)       /* its id */                                                    \
+  X(float, fuel_kg, n_slot, 0.0f)        /* fuel burnt so far this flight [kg] */                        \
+  X(float, n_adv, n_slot, 0.0f)          /* advisories so far this flight (changes of the command) */    \
+  X(float, dep_fuel, n_slot, 0.0f)       /* the departed aircraft's fuel [kg], advisories, delay [s] */  \
+  X(float, dep_adv, n_slot, 0.0f)        /* advisories */                                                \
+  X(float, dep_delay, n_slot, 0.0f)      /* flight time - nominal [s]; NaN when removed */               \
   AIRLANE_KIND_ARRAYS(X)
 
 // a mixed fleet's per-slot type fields (Sector::kinds), set at spawn: empty (0 rows) unless the sector
@@ -86,20 +86,20 @@ inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
   AIRLANE_SLOT_ARRAYS(X)                                                                                     \
   /* observations, feature-major: obs[f * n_slot * n_env_pad + i] (a column-major (lanes x n_obs) matrix) */ \
   X(float, obs, n_obs* n_slot, 0.0f)                                                                         \
-  X(float, nb_mask, n_nb* n_slot, 0.0f)  /* 1 = neighbour k is real */                                       \
-  X(float, feat, kOwnFeat* n_slot, 0.0f) /* scratch: own features of every slot */                           \
-  X(float, sub_index, 1, 0.0f)           /* physics sub-steps elapsed in this episode */                     \
-  X(int32_t, episode, 1, 0)              /* episode counter of this instance */                              \
-  X(int32_t, n_active, 1, 0)                                                                                 \
-  X(int32_t, next_ac_id, 1, 0)            /* = aircraft spawned so far this episode */                       \
-  X(uint8_t, episode_done, 1, 0)          /* step output */                                                  \
-  X(double, t_end_s, 1, 0.0)              /* step output: time at the end of the step [s] */                 \
-  X(int32_t, los_cp_current, n_cp + 1, 0) /* LOS pairs per conflict point, last = along route */             \
-  X(int32_t, los_cp_finished, n_cp + 1, 0)                                                                   \
+  X(float, nb_mask, n_nb* n_slot, 0.0f)    /* 1 = neighbour k is real */                                     \
+  X(float, feat, kOwnFeat* n_slot, 0.0f)   /* scratch: own features of every slot */                         \
+  X(float, sub_index, 1, 0.0f)             /* physics sub-steps elapsed in this episode */                   \
+  X(int32_t, episode, 1, 0)                /* episode counter of this instance */                            \
+  X(int32_t, n_active, 1, 0)               /* occupied slots now */                                          \
+  X(int32_t, next_ac_id, 1, 0)             /* = aircraft spawned so far this episode */                      \
+  X(uint8_t, episode_done, 1, 0)           /* step output */                                                 \
+  X(double, t_end_s, 1, 0.0)               /* step output: time at the end of the step [s] */                \
+  X(int32_t, los_cp_current, n_cp + 1, 0)  /* LOS pairs per conflict point, last = along route */            \
+  X(int32_t, los_cp_finished, n_cp + 1, 0) /* the same of the episode that just ended */                     \
   X(float, next_spawn_sub, n_route, kInfF) /* next arrival as a sub-step index (+inf = none left) */         \
   X(double, next_spawn_t, n_route, 0.0)    /* its exact time [s] */                                          \
-  X(int32_t, route_spawned, n_route, 0)                                                                      \
-  X(uint8_t, pair_los, n_slot* n_slot, 0) /* LOS pairs already counted this episode, i < j */                \
+  X(int32_t, route_spawned, n_route, 0)    /* aircraft spawned on each route this episode */                 \
+  X(uint8_t, pair_los, n_slot* n_slot, 0)  /* LOS pairs already counted this episode, i < j */               \
   AIRLANE_UNCERTAINTY_ARRAYS(X)
 
 // the uncertain world's arrays: empty (0 rows) unless the scenario switches that part on, so a

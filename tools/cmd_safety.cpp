@@ -1,4 +1,5 @@
-// `airlane safety`: many episodes streamed through one batch in constant memory; loss-of-separation
+// `airlane safety`: many episodes streamed through one batch in constant memory (under mpirun
+// each rank streams its block of the instances); loss-of-separation
 // and NMAC-like rates per flight and per flight hour with exact 95 % intervals, the closest
 // approaches, and the worst encounters with what `airlane render` needs to replay each one.
 #include <fmt/format.h>
@@ -6,13 +7,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
+#include <type_traits>
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/signals.hpp"
 #include "core/stats.hpp"
 #include "tools/commands.hpp"
+#include "train/comm.hpp"
 #include "train/policy.hpp"
 
 namespace airlane::tools {
@@ -32,6 +36,13 @@ struct Tally {
   std::vector<Encounter> worst;  // ascending closest approach, at most `keep`
 };
 
+// the order of the worst encounters: closest first, ties by instance, then episode (a total order,
+// so each rank's first `keep` merge into one process's)
+bool closer(const Encounter& x, const Encounter& y) {
+  if (x.d_nm != y.d_nm) return x.d_nm < y.d_nm;
+  return x.instance != y.instance ? x.instance < y.instance : x.episode < y.episode;
+}
+
 // one finished episode of instance e into the tally
 void add_episode(Tally& t, const core::BatchState& b, int e, int keep) {
   const core::EpisodeMetrics& m = b.finished[e];
@@ -50,13 +61,53 @@ void add_episode(Tally& t, const core::BatchState& b, int e, int keep) {
                   b.episode[e] - 1,
                   b.worst_fin_a[e],
                   b.worst_fin_b[e]};
-    auto at = std::upper_bound(t.worst.begin(), t.worst.end(), enc,
-                               [](const Encounter& x, const Encounter& y) { return x.d_nm < y.d_nm; });
+    auto at = std::upper_bound(t.worst.begin(), t.worst.end(), enc, closer);
     if (int(at - t.worst.begin()) < keep) {
       t.worst.insert(at, enc);
       if (int(t.worst.size()) > keep) t.worst.pop_back();
     }
   }
+}
+
+// the worst encounters in that order, at most `keep`
+void keep_worst(std::vector<Encounter>& w, int keep) {
+  std::sort(w.begin(), w.end(), closer);
+  if (int(w.size()) > keep) w.resize(std::size_t(keep));
+}
+
+// every rank's tally summed (counts exactly; flight seconds in rank order), on every rank
+Tally merge_ranks(const Tally& mine, const train::Comm& comm, int keep) {
+  if (comm.size() == 1) return mine;
+  static_assert(std::is_trivially_copyable_v<Encounter>);
+  std::string bytes;
+  auto put = [&](const void* p, std::size_t n) { bytes.append(static_cast<const char*>(p), n); };
+  const int64_t counts[] = {mine.episodes,  mine.flights,       mine.goals,
+                            mine.los_pairs, mine.conflicted,    mine.nmac,
+                            mine.decisions, mine.interventions, int64_t(mine.worst.size())};
+  put(counts, sizeof counts);
+  put(&mine.flight_s, sizeof mine.flight_s);
+  put(mine.hist.data(), sizeof mine.hist);
+  put(mine.worst.data(), sizeof(Encounter) * mine.worst.size());
+  Tally t;
+  for (const std::string& b : comm.allgather_bytes(bytes)) {
+    int64_t c[9];
+    double fs;
+    std::array<int64_t, core::kWatchBins> h;
+    std::size_t pos = 0;
+    std::memcpy(c, b.data(), sizeof c), pos += sizeof c;
+    std::memcpy(&fs, b.data() + pos, sizeof fs), pos += sizeof fs;
+    std::memcpy(h.data(), b.data() + pos, sizeof h), pos += sizeof h;
+    t.episodes += c[0], t.flights += c[1], t.goals += c[2], t.los_pairs += c[3], t.conflicted += c[4];
+    t.nmac += c[5], t.decisions += c[6], t.interventions += c[7];
+    t.flight_s += fs;
+    for (int k = 0; k < core::kWatchBins; ++k) t.hist[k] += h[k];
+    const std::size_t n = std::size_t(c[8]);
+    std::size_t at = t.worst.size();
+    t.worst.resize(at + n);
+    std::memcpy(static_cast<void*>(t.worst.data() + at), b.data() + pos, sizeof(Encounter) * n);
+  }
+  keep_worst(t.worst, keep);
+  return t;
 }
 
 std::string clock(double s) {
@@ -216,44 +267,58 @@ void add_safety(CLI::App& app) {
     if (!o->shield.empty()) name += " + shield " + o->shield;
     sec.watch_nm = sec.scenario.separation_nm + 2.0;  // pairs within the separation + 2 nm are watched
     sec.nmac_nm = o->nmac_nm;
-    // instance e flies its episodes 0, 1, ... until its quota; the quotas sum to --episodes
+    // instance g flies its episodes 0, 1, ... until its quota; the quotas sum to --episodes. Under
+    // mpirun each rank flies its block of the instances (their draws are keyed by g, so the episodes
+    // are those of one process) and the tallies are summed
+    const train::Comm& comm = train::Comm::world();
     const int envs = int(std::min<int64_t>(o->episodes, o->envs));
-    std::vector<int64_t> quota(envs, o->episodes / envs), done(envs, 0);
-    for (int64_t e = 0; e < o->episodes % envs; ++e) quota[e]++;
-    core::BatchState b;
-    kernels::init_batch(b, sec, envs, o->seed);
-    kernels::observe_all(b, sec, kernels::Impl::kSimd);
-    core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
+    const int lo = train::block_lo(envs, comm.size(), comm.rank()),
+              n = train::block_lo(envs, comm.size(), comm.rank() + 1) - lo;
+    std::vector<int64_t> quota(static_cast<std::size_t>(n)), done(static_cast<std::size_t>(n), 0);
+    int64_t mine = 0;
+    for (int e = 0; e < n; ++e) mine += quota[e] = o->episodes / envs + (lo + e < o->episodes % envs ? 1 : 0);
     Tally t;
     core::StopSignals signals;
     const auto t0 = std::chrono::steady_clock::now();
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    core::BatchState b;
+    if (n > 0) {
+      kernels::init_batch(b, sec, n, o->seed, lo);
+      kernels::observe_all(b, sec, kernels::Impl::kSimd);
+    }
+    core::AlignedVec<int32_t> actions(std::max(b.n_lanes(), std::size_t(1)), 1);
     double last_print = 0;
     int64_t steps = 0;
-    while (t.episodes < o->episodes && !core::StopSignals::caught()) {
-      ctl->act(b, sec, actions.data());
-      kernels::step(b, sec, actions.data(), kernels::Impl::kSimd, o->threads);
+    // every rank steps until every rank's quotas are flown, as one process would (an instance past
+    // its quota keeps flying until the last one ends: the shield's counts include those decisions)
+    while (comm.max(t.episodes < mine ? 1 : 0) && !comm.max(core::StopSignals::caught())) {
+      if (n > 0) {
+        ctl->act(b, sec, actions.data());
+        kernels::step(b, sec, actions.data(), kernels::Impl::kSimd, o->threads);
+      }
       ++steps;
-      for (int e = 0; e < envs; ++e) {
+      for (int e = 0; e < n; ++e) {
         if (!b.episode_done[e] || done[e] >= quota[e]) continue;
         add_episode(t, b, e, o->worst);
         done[e]++;
       }
-      if (elapsed() - last_print >= 2.0) {
+      if (comm.root() && elapsed() - last_print >= 2.0) {  // rank 0's block stands for every rank's
         last_print = elapsed();
         double rate = double(t.episodes) / last_print;
-        std::fprintf(stderr, "\r  %lld / %lld episodes (%.1f %%), %.0f episodes/s, ETA %s   ", (long long)t.episodes,
-                     (long long)o->episodes, 100.0 * double(t.episodes) / double(o->episodes), rate,
-                     rate > 0 ? clock(double(o->episodes - t.episodes) / rate).c_str() : "?");
+        std::fprintf(stderr, "\r  %lld / %lld episodes (%.1f %%), %.0f episodes/s%s, ETA %s   ", (long long)t.episodes,
+                     (long long)mine, 100.0 * double(t.episodes) / double(mine), rate,
+                     comm.size() > 1 ? " on rank 0" : "",
+                     rate > 0 ? clock(double(mine - t.episodes) / rate).c_str() : "?");
       }
       if (steps > 200000L * (o->episodes / envs + 1)) throw std::runtime_error("safety: episodes did not end");
     }
     if (last_print > 0) std::fprintf(stderr, "\n");
-    const int sig = core::StopSignals::caught();
+    const int sig = int(comm.max(core::StopSignals::caught()));
     if (auto* sh = shield_of(ctl.get())) {  // over every decision flown (the last episodes' overrun included)
       t.decisions = sh->decisions();
       t.interventions = sh->interventions();
     }
+    t = merge_ranks(t, comm, o->worst);
     const bool complete = t.episodes >= o->episodes;
     // what `airlane render` needs to fly the same controller in the same world
     std::string flags = !o->policy.empty() ? " --policy " + o->policy

@@ -87,6 +87,14 @@ if [ "$set_name" = uncertainty ]; then
       -o "$R/safety-$c-shield-2e4.json" 2>/dev/null
   done
   "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
+  # case3 (LOS is common there: 2 x 10^4 episodes bound it tightly): the default preset's seed 1
+  # (tools/reproduce.sh build default trains it), with and without the shield, and the rule
+  for ctl in "learned:--policy runs/default-case3-seed1/ckpt_best.bin" \
+             "shield:--policy runs/default-case3-seed1/ckpt_best.bin --shield rule" "rule:--baseline rule"; do
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario case3 ${ctl#*:} --episodes 20000 --seed 2024 -o "$R/safety-case3-${ctl%%:*}-2e4.json" \
+      > "$R/safety-case3-${ctl%%:*}-2e4.txt" 2>/dev/null
+  done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0
 fi

@@ -10,7 +10,7 @@ import sys
 
 def short(controller):
     c = controller
-    for tag, name in (("u-robust", "robust"), ("u-exact", "exact-trained")):
+    for tag, name in (("u-robust", "robust"), ("u-exact", "exact-trained"), ("default-case", "default preset")):
         if tag in c:
             c = name + (" + shield" if "shield" in controller else "")
     return c

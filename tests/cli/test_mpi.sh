@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # MPI data parallelism on loopback (2 ranks): bitwise equality with one process for any
-# ranks x threads, resume across rank counts, eval and capacity spread over ranks, a stop signal
+# ranks x threads, resume across rank counts, eval, capacity and safety spread over ranks, a stop signal
 # on one rank, a killed rank.
 set -u
 B=$1
@@ -59,6 +59,26 @@ C=(capacity --scenario case2 --baseline rule --scales 1,0.6 --episodes 12 --seed
 "$B" "${C[@]}" >"$d/c1.json" 2>/dev/null
 "${M[@]}" "$B" "${C[@]}" --threads 1 >"$d/c2.json" 2>/dev/null
 [ -s "$d/c1.json" ] && cmp -s "$d/c1.json" "$d/c2.json" || { echo "FAIL: capacity under MPI differs"; fail=1; }
+# safety: each rank streams its block of the instances (uneven quotas: 40 episodes over 16); the
+# tallies, the shield's counts and the worst encounters are one process's (flight hours to rounding)
+S=(safety --scenario case2 --policy "$d/t1/ckpt_last.bin" --shield rule --episodes 40 --envs 16 --seed 3 --worst 5 --json)
+"$B" "${S[@]}" >"$d/s1.json" 2>/dev/null
+"${M[@]}" "$B" "${S[@]}" --threads 1 >"$d/s2.json" 2>/dev/null
+mpirun --oversubscribe --bind-to none -np 3 "$B" "${S[@]}" --threads 1 >"$d/s3.json" 2>/dev/null
+for r in s2 s3; do
+  python3 - "$d/s1.json" "$d/$r.json" <<'PY' || { echo "FAIL: safety under MPI ($r) differs from one process"; fail=1; }
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+for k in ("wall_s", "episodes_per_s"):
+    a.pop(k), b.pop(k)
+ha, hb = a.pop("flight_hours"), b.pop("flight_hours")
+for e in ("los", "nmac"):
+    for x in (a, b):
+        x[e] = x[e]["count"]
+assert a["episodes"] == 40 and a["shield_interventions"] > 0, a
+assert abs(ha - hb) <= 1e-9 * ha and a == b, (a, b)
+PY
+done
 
 # the pids of the ranks of the mpirun started last (its children)
 ranks() { pgrep -P "$1" -f "airlane train"; }

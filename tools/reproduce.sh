@@ -87,6 +87,15 @@ if [ "$set_name" = uncertainty ]; then
       -o "$R/safety-$c-shield-2e4.json" 2>/dev/null
   done
   "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
+  # the realistic level (docs/model.md): learned, learned + shield, rule on case1 and case2
+  for c in case1 case2; do
+    for ctl in "learned:--policy runs/u-exact-$c/ckpt_best.bin" "shield:--policy runs/u-exact-$c/ckpt_best.bin --shield rule" \
+               "rule:--baseline rule"; do
+      # shellcheck disable=SC2086
+      "$bin" safety --scenario "$c" ${ctl#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
+        -o "$R/safety-$c-${ctl%%:*}-realistic-2e4.json" > "$R/safety-$c-${ctl%%:*}-realistic-2e4.txt" 2>/dev/null
+    done
+  done
   # case3 (LOS is common there: 2 x 10^4 episodes bound it tightly): the default preset's seed 1
   # (tools/reproduce.sh build default trains it), with and without the shield, and the rule
   for ctl in "learned:--policy runs/default-case3-seed1/ckpt_best.bin" \

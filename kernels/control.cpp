@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "core/rng.hpp"
@@ -177,6 +178,113 @@ int shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, con
       int32_t& a = actions[b.slot_index(o.slot, e)];
       if (a != int32_t(Action::kSlow) && must_yield(sec, o, seen, rp)) {
         a = int32_t(Action::kSlow);
+        ++replaced;
+      }
+    }
+  });
+  return replaced;
+}
+
+Shield parse_shield(const std::string& name, const std::string& field) {
+  if (name == "rule") return Shield::kRule;
+  if (name == "cpa") return Shield::kCpa;
+  throw core::InputError(field + ": unknown shield \"" + name + "\" (expected rule or cpa)");
+}
+const char* shield_name(Shield s) { return s == Shield::kRule ? "rule" : "cpa"; }
+
+int shield_actions(Shield s, const BatchState& b, const Sector& sec, int32_t* actions) {
+  return s == Shield::kRule ? shield_actions(b, sec, actions) : cpa_shield_actions(b, sec, actions);
+}
+
+int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, const CpaParams& cp) {
+  const int K = std::max(1, int(std::ceil(cp.horizon_s / cp.sample_s)));  // segments
+  const double dt = cp.horizon_s / K;
+  const bool mixed = b.n_kind_rows > 0;
+  int replaced = 0;
+  // sampled positions: the others at their speeds now (NaN once past their exit), one row each;
+  // the ownship under each of the three actions
+  std::vector<double> ox, oy, px, py;
+  std::vector<int> near;
+  for_instances(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen) {
+    const std::size_t n = seen.size(), W = std::size_t(K) + 1;
+    px.assign(n * W, 0.0);
+    py.assign(n * W, 0.0);
+    auto sample = [&](const Ac& a, double along, double* x, double* y) {
+      if (along > sec.routes[a.route].length_nm) {
+        *x = *y = std::numeric_limits<double>::quiet_NaN();
+        return;
+      }
+      core::Point p = position(sec, a.route, along);
+      *x = p.x_nm;
+      *y = p.y_nm;
+    };
+    for (std::size_t j = 0; j < n; ++j)
+      for (int k = 0; k <= K; ++k)
+        sample(seen[j], seen[j].along + seen[j].tas_nms * k * dt, &px[j * W + k], &py[j * W + k]);
+    ox.assign(3 * W, 0.0);
+    oy.assign(3 * W, 0.0);
+    for (const Ac& o : own) {
+      const core::Kind& kd = sec.kinds[std::size_t(o.kind)];
+      const double lo = (mixed ? kd.tas_min_kt : sec.tas_min_kt) / 3600.0;
+      const double hi = (mixed ? kd.tas_max_kt : sec.tas_max_kt) / 3600.0;
+      const double acc = (mixed ? kd.accel_kt_s : sec.scenario.accel_kt_s) / 3600.0;  // nm/s^2
+      // the others that can come within reach over the look-ahead
+      near.clear();
+      core::Point po = position(sec, o.route, o.along);
+      for (std::size_t j = 0; j < n; ++j) {
+        if (seen[j].slot == o.slot || !sec.rule(o.route, seen[j].route).can_meet) continue;
+        double reach = (hi + seen[j].tas_nms) * cp.horizon_s + sec.pair_minimum_nm(o.kind, seen[j].kind) +
+                       cp.margin_nm * sec.pair_minimum_nm(o.kind, seen[j].kind) / 3.0;
+        if (std::hypot(px[j * W] - po.x_nm, py[j * W] - po.y_nm) < reach) near.push_back(int(j));
+      }
+      if (near.empty()) continue;
+      // the smallest predicted distance in units of each pair's need, flying action a
+      auto closest = [&](int a) {
+        const double target = a == int(Action::kSlow) ? lo : a == int(Action::kFast) ? hi : o.tas_nms;
+        const double t_reach = std::abs(target - o.tas_nms) / acc, sgn = target > o.tas_nms ? 1.0 : -1.0;
+        double* x = &ox[std::size_t(a) * W];
+        double* y = &oy[std::size_t(a) * W];
+        for (int k = 0; k <= K; ++k) {
+          double t = k * dt, ta = std::min(t, t_reach);
+          double along = o.along + o.tas_nms * ta + 0.5 * sgn * acc * ta * ta + target * (t - ta);
+          sample(o, along, &x[k], &y[k]);
+        }
+        double worst = std::numeric_limits<double>::infinity();
+        for (int j : near) {
+          const double pair_nm = sec.pair_minimum_nm(o.kind, seen[std::size_t(j)].kind);
+          const double need = pair_nm + cp.margin_nm * (pair_nm / 3.0);
+          const double* qx = &px[std::size_t(j) * W];
+          const double* qy = &py[std::size_t(j) * W];
+          for (int k = 0; k < K; ++k) {
+            // the closest approach of the two straight motions between samples k and k + 1
+            double rx = x[k] - qx[k], ry = y[k] - qy[k];
+            double wx = (x[k + 1] - qx[k + 1]) - rx, wy = (y[k + 1] - qy[k + 1]) - ry;
+            if (std::isnan(rx) || std::isnan(ry)) break;  // one of them has left
+            double d;
+            if (std::isnan(wx) || std::isnan(wy)) {
+              d = std::hypot(rx, ry);
+            } else {
+              double w2 = wx * wx + wy * wy;
+              double s = w2 > 0 ? std::clamp(-(rx * wx + ry * wy) / w2, 0.0, 1.0) : 0.0;
+              d = std::hypot(rx + s * wx, ry + s * wy);
+            }
+            worst = std::min(worst, d / need);
+          }
+        }
+        return worst;
+      };
+      int32_t& a = actions[b.slot_index(o.slot, e)];
+      const double mine = closest(int(a));
+      if (mine >= 1.0) continue;
+      int best = int(a);
+      double best_d = mine;
+      for (int c = 0; c < 3; ++c) {
+        if (c == int(a)) continue;
+        double d = closest(c);
+        if (d > best_d) best = c, best_d = d;
+      }
+      if (best != int(a)) {
+        a = int32_t(best);
         ++replaced;
       }
     }

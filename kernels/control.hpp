@@ -30,11 +30,26 @@ struct RuleParams {
 void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, int32_t* actions,
                       const RuleParams& rp = {});
 
-// the shield (runtime assurance): where the rule's conflict test says an aircraft must yield at a
-// conflict point (first come, first served by ETA; the predicted spacing below the separation plus
-// the margin), an action that does not slow it is replaced by the rule's slow-down. Returns how
-// many actions it replaced.
+// the shields (runtime assurance) a controller can fly behind (docs/model.md, "Shield"):
+//   rule: where the rule's conflict test says an aircraft must yield at a conflict point (first
+//         come, first served by ETA; the predicted spacing below the separation plus the margin),
+//         an action that does not slow it becomes the rule's slow-down;
+//   cpa:  each aircraft's closest approach to every other over a look-ahead, flying the advisory
+//         (to its speed at the acceleration limit) against the others at their speeds now; where
+//         it comes below the pair's minimum plus the margin, the action of the three with the
+//         largest predicted closest approach (in units of each pair's need) replaces it.
+// Each returns how many actions it replaced.
+enum class Shield { kRule, kCpa };
+Shield parse_shield(const std::string& name, const std::string& field);  // "rule" | "cpa"; InputError names field
+const char* shield_name(Shield s);
 int shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, const RuleParams& rp = {});
+struct CpaParams {
+  double margin_nm = 1.0;    // for a 3 nm pair, in proportion for other minima (as the rule's)
+  double horizon_s = 240.0;  // look-ahead (both chosen on held-out seed 7: docs/model.md, "Shield")
+  double sample_s = 6.0;     // the paths are sampled this often, the closest approach exact between samples
+};
+int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, const CpaParams& cp = {});
+int shield_actions(Shield s, const BatchState& b, const Sector& sec, int32_t* actions);
 
 // random actions keyed by (seed, instance, episode, decision step): 20 base-3 digits per
 // 32-bit Philox word

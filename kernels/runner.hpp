@@ -28,13 +28,13 @@ class BaselineController : public Controller {
   kernels::Baseline which_;
 };
 
-// another controller behind the rule's shield (kernels::shield_actions), counting what it does
+// another controller behind a shield (kernels::shield_actions), counting what it does
 class ShieldedController : public Controller {
  public:
-  explicit ShieldedController(std::unique_ptr<Controller> inner) : inner_(std::move(inner)) {}
+  ShieldedController(std::unique_ptr<Controller> inner, Shield shield) : inner_(std::move(inner)), shield_(shield) {}
   void act(const core::BatchState& b, const core::Sector& sec, int32_t* actions) override {
     inner_->act(b, sec, actions);
-    interventions_ += kernels::shield_actions(b, sec, actions);
+    interventions_ += kernels::shield_actions(shield_, b, sec, actions);
     for (int e = 0; e < b.n_env; ++e) decisions_ += b.n_active[e];
   }
   Controller& inner() { return *inner_; }
@@ -44,6 +44,7 @@ class ShieldedController : public Controller {
 
  private:
   std::unique_ptr<Controller> inner_;
+  Shield shield_;
   int64_t decisions_ = 0, interventions_ = 0;
 };
 

@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <optional>
 
 #include "core/atmosphere.hpp"
 #include "core/generate.hpp"
@@ -34,11 +35,12 @@ kernels::Impl parse_impl(const std::string& s) {
   value_error("impl: expected \"simd\" or \"scalar\", got \"" + s + "\"");
 }
 
-// "" (none) or "rule" (kernels::shield_actions; tools --shield)
-bool parse_shield(const std::string& s) {
-  if (s.empty()) return false;
-  if (s == "rule") return true;
-  value_error("shield: expected \"\" (none) or \"rule\", got \"" + s + "\"");
+// "" (none), "rule" or "cpa" (kernels::shield_actions; tools --shield)
+std::optional<kernels::Shield> parse_shield(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  if (s == "rule") return kernels::Shield::kRule;
+  if (s == "cpa") return kernels::Shield::kCpa;
+  value_error("shield: expected \"\" (none), \"rule\" or \"cpa\", got \"" + s + "\"");
 }
 
 // a built-in name or file, in the world `uncertainty` names ("" = the scenario's; tools::in_world)
@@ -105,7 +107,7 @@ class VecEnv {
   }
 
   void close() { closed_ = true; }
-  bool shield() const { return shield_; }
+  std::string shield() const { return shield_ ? kernels::shield_name(*shield_) : ""; }  // "" when none
   int64_t interventions() const { return interventions_; }  // actions the shield replaced so far
   int64_t decisions() const { return decisions_; }          // aircraft-decisions it saw
   int num_envs() const { return num_envs_; }
@@ -228,11 +230,11 @@ class VecEnv {
       value_error("actions: expected values in {0, 1, 2} (slow, hold, fast), got " + std::to_string(int64_t(bad)));
   }
 
-  // the rule's shield (kernels::shield_actions) over the actions given; shielded_ marks the
-  // slots whose action it replaced
+  // the shield (kernels::shield_actions) over the actions given; shielded_ marks the slots whose
+  // action it replaced
   void apply_shield() {
     before_ = actions_;
-    interventions_ += kernels::shield_actions(b_, sec_, actions_.data());
+    interventions_ += kernels::shield_actions(*shield_, b_, sec_, actions_.data());
     for (std::size_t i = 0; i < actions_.size(); ++i) shielded_[i] = actions_[i] != before_[i] ? 1.0f : 0.0f;
     for (int e = 0; e < b_.n_env; ++e) decisions_ += b_.n_active[e];
   }
@@ -288,7 +290,7 @@ class VecEnv {
   uint64_t seed_;
   int num_envs_ = 0, threads_ = 0;
   kernels::Impl impl_;
-  bool shield_;
+  std::optional<kernels::Shield> shield_;
   core::AlignedVec<int32_t> before_;  // the actions given, before the shield
   core::AlignedVec<float> shielded_;
   int64_t interventions_ = 0, decisions_ = 0;
@@ -382,7 +384,7 @@ std::vector<kernels::EpisodeRecord> run(const core::Sector& sec, kernels::Contro
 py::object evaluate(py::object policy, const std::string& scenario, int episodes, uint64_t seed, int threads,
                     bool baselines, const std::string& uncertainty, const std::string& shield) {
   if (episodes < 1) value_error("episodes: expected at least 1");
-  const bool shielded = parse_shield(shield);
+  const std::optional<kernels::Shield> shielded = parse_shield(shield);
   core::Scenario sc = scenario_of(scenario, uncertainty);
   if (py::isinstance<PyPolicy>(policy)) sc = train::observed_by(sc, policy.cast<PyPolicy&>().policy().shape());
   core::Sector sec = core::build_sector(sc);
@@ -400,11 +402,10 @@ py::object evaluate(py::object policy, const std::string& scenario, int episodes
   } else {
     value_error("policy: expected an airlane.Policy or a callable obs, mask -> actions");
   }
-  if (shielded) {  // the controller behind the rule's shield, as `airlane eval --shield rule` flies it
-    kernels::ShieldedController sh(std::move(ctl));
-    // named as `airlane eval --shield rule` names it
+  if (shielded) {  // the controller behind the shield, as `airlane eval --shield S` flies it and names it
+    kernels::ShieldedController sh(std::move(ctl), *shielded);
     res.push_back(
-        {(name == "policy" ? name : std::string("learned")) + " + shield rule", run(sec, sh, ro, policy), 0.0});
+        {(name == "policy" ? name : std::string("learned")) + " + shield " + shield, run(sec, sh, ro, policy), 0.0});
     res.back().shield_rate = sh.rate();
   } else {
     res.push_back({name, run(sec, *ctl, ro, policy)});

@@ -86,7 +86,7 @@ void add_capacity(CLI::App& app) {
       ->check(CLI::IsMember({"fp32", "bf16", "eigen"}))
       ->capture_default_str();
   add_shield_option(c, o->shield)
-      ->description("rule: every --policy also behind the rule's shield, as a controller of its own");
+      ->description("rule | cpa: every --policy also behind that shield, as a controller of its own");
   add_uncertainty_option(c, o->uncertainty);
   c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
   c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");

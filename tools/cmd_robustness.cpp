@@ -74,7 +74,7 @@ void add_robustness(CLI::App& app) {
                 "true/false; response_s=x means [0, x]). Default: position_sigma_nm, response_s, ignore, "
                 "uncooperative, wind_max_kt");
   add_shield_option(c, o->shield)
-      ->description("rule: every --policy also behind the rule's shield, as a controller of its own");
+      ->description("rule | cpa: every --policy also behind that shield, as a controller of its own");
   add_uncertainty_option(c, o->uncertainty)
       ->description("the level of every factor not swept: exact | realistic | a JSON object (default: the scenario's)");
   c->add_option("--episodes", o->episodes, "greedy episodes per point")

@@ -54,18 +54,18 @@ Flight unshielded(const std::string& policy, core::Scenario sc, bool greedy, uin
 
 Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, uint64_t seed, train::NetImpl impl,
                    const std::string& shield) {
-  if (!shield.empty() && shield != "rule") {
-    throw core::InputError("--shield: unknown shield \"" + shield + "\" (expected rule)");
-  }
+  const kernels::Shield which = shield.empty() ? kernels::Shield::kRule : kernels::parse_shield(shield, "--shield");
   Flight f = unshielded(policy, std::move(sc), greedy, seed, impl);
-  if (!shield.empty()) f.ctl = std::make_unique<kernels::ShieldedController>(std::move(f.ctl));
+  if (!shield.empty()) f.ctl = std::make_unique<kernels::ShieldedController>(std::move(f.ctl), which);
   return f;
 }
 
 CLI::Option* add_shield_option(CLI::App* c, std::string& into) {
   return c->add_option("--shield", into,
                        "rule: where the rule's conflict test says an aircraft must yield, an advisory that does not "
-                       "slow it is replaced by the rule's (runtime assurance; docs/model.md, \"Shield\")");
+                       "slow it is replaced by the rule's; cpa: where the advisory's predicted closest approach over "
+                       "240 s is below the minimum + 1 nm, the safest of the three actions replaces it (runtime "
+                       "assurance; docs/model.md, \"Shield\")");
 }
 
 kernels::ShieldedController* shield_of(kernels::Controller* c) { return dynamic_cast<kernels::ShieldedController*>(c); }

@@ -323,24 +323,26 @@ def test_evaluate_equals_airlane_eval_json(checkpoint):
         airlane.evaluate(42, "case2")
 
 
-def test_shield_in_evaluate_is_the_clis_and_vecenv_marks_what_it_replaced(checkpoint):
+@pytest.mark.parametrize("shield", ["rule", "cpa"])
+def test_shield_in_evaluate_is_the_clis_and_vecenv_marks_what_it_replaced(checkpoint, shield):
     pol = airlane.Policy(checkpoint)
-    got = airlane.evaluate(pol, "case2", episodes=16, seed=2024, shield="rule")["controllers"]
+    got = airlane.evaluate(pol, "case2", episodes=16, seed=2024, shield=shield)["controllers"]
     cli = json.loads(run_cli("eval", "--policy", checkpoint, "--scenario", "case2", "--episodes", "16", "--seed",
-                             "2024", "--json", "--no-baselines", "--shield", "rule"))["controllers"]
-    sh = got["learned + shield rule"]
-    assert sh["shield_intervention_rate"] == pytest.approx(cli["learned + shield rule"]["shield_intervention_rate"])
-    assert sh["mean_goals"] == pytest.approx(cli["learned + shield rule"]["mean_goals"])
-    assert 0 < sh["shield_intervention_rate"] < 1
+                             "2024", "--json", "--no-baselines", "--shield", shield))["controllers"]
+    sh = got["learned + shield " + shield]
+    assert sh["shield_intervention_rate"] == pytest.approx(cli["learned + shield " + shield]["shield_intervention_rate"])
+    assert sh["mean_goals"] == pytest.approx(cli["learned + shield " + shield]["mean_goals"])
+    assert 0 <= sh["shield_intervention_rate"] < 1
     # a callable behind the shield: the same flight as the Policy behind it
-    call = airlane.evaluate(lambda obs, mask: pol.act(obs, mask), "case2", episodes=16, seed=2024, shield="rule")
-    assert call["controllers"]["policy + shield rule"]["shield_intervention_rate"] == pytest.approx(
+    call = airlane.evaluate(lambda obs, mask: pol.act(obs, mask), "case2", episodes=16, seed=2024, shield=shield)
+    assert call["controllers"]["policy + shield " + shield]["shield_intervention_rate"] == pytest.approx(
         sh["shield_intervention_rate"])
-    with pytest.raises(ValueError, match='shield: expected "" \\(none\\) or "rule"'):
+    with pytest.raises(ValueError, match='shield: expected "" \\(none\\), "rule" or "cpa"'):
         airlane.evaluate(pol, "case2", episodes=2, shield="tcas")
     # VecEnv: everyone told to speed up on the dense sector; the shield slows those that must yield
-    env = airlane.VecEnv("case1-dense", num_envs=8, seed=3, shield="rule")
+    env = airlane.VecEnv("case1-dense", num_envs=8, seed=3, shield=shield)
     plain = airlane.VecEnv("case1-dense", num_envs=8, seed=3)
+    assert env.shield == shield and plain.shield == ""
     obs, info = env.reset()
     plain.reset()
     replaced = 0

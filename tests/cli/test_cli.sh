@@ -288,7 +288,7 @@ expect 2 "--episodes: expected 1 to 2^40, got 0" -- "$bin" safety --baseline rul
 expect 2 "--nmac-nm: expected 0 to the separation minimum (3 nm), got 4" -- "$bin" safety --baseline rule --episodes 5 --nmac-nm 4
 expect 2 "--nmac-nm: expected 0 to the separation minimum (3 nm), got -1" -- "$bin" safety --baseline rule --episodes 5 --nmac-nm -1
 expect 2 "--worst: expected 0 or more, got -2" -- "$bin" safety --baseline rule --episodes 5 --worst -2
-expect 2 "--shield: unknown shield \"magic\" (expected rule)" -- "$bin" safety --baseline rule --episodes 5 --shield magic
+expect 2 "--shield: unknown shield \"magic\" (expected rule or cpa)" -- "$bin" safety --baseline rule --episodes 5 --shield magic
 expect 2 "--shield: unknown shield \"magic\"" -- "$bin" sim --envs 1 --episodes 1 --shield magic
 "$bin" safety --scenario case1-dense --baseline hold --episodes 40 --envs 16 --seed 5 --worst 3 --json -o "$tmp/safety.html" > "$tmp/safety.json" \
   || { echo "FAIL: safety"; fail=1; }

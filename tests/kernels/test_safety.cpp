@@ -5,8 +5,10 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "kernels/control.hpp"
+#include "kernels/runner.hpp"
 #include "tests/helpers.hpp"
 
 using namespace airlane;
@@ -135,4 +137,91 @@ TEST_CASE("shield: an advisory into a predicted conflict is replaced by the rule
   core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
   CHECK(kernels::shield_actions(b, sec, act2.data()) == 0);
   CHECK(act2[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
+}
+
+TEST_CASE("cpa shield: the advisory into a predicted closest approach below the need becomes the safest one") {
+  core::Sector sec = crossing(0, 0);
+  core::BatchState b;
+  kernels::init_batch(b, sec, 1, 1);
+  const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
+  // the rule's case: both speeding up, B one nm further from the crossing; A going first at its
+  // fastest is already its safest action, B's is to slow down
+  test::place(b, sec, sa, 0, 40, 404.53);
+  test::place(b, sec, sb, 0, 39, 404.53);
+  core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 1);
+  CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
+  CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
+  CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 0);  // the safest stays
+  // B 40 nm from the crossing: at most 33 nm closer after 240 s, A long gone: nothing replaced
+  test::place(b, sec, sb, 0, 10, 404.53);
+  core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::cpa_shield_actions(b, sec, act2.data()) == 0);
+  // a shorter look-ahead than the conflict is away sees nothing either: A and B 10 and 11 nm out
+  // meet after ~90 s
+  test::place(b, sec, sb, 0, 39, 404.53);
+  kernels::CpaParams short_look;
+  short_look.horizon_s = 30;
+  CHECK(kernels::cpa_shield_actions(b, sec, act2.data(), short_look) == 0);
+}
+
+TEST_CASE("cpa shield: in trail the follower closing on its leader is slowed, the leader speeding away is left") {
+  // one straight route, two aircraft 60 s apart
+  core::Sector sec = core::build_sector(test::make_scenario({{{-100, 0}, {100, 0}}}, 2, 60));
+  core::BatchState b;
+  kernels::init_batch(b, sec, 1, 1);
+  const int lead = sec.routes[0].first_slot, follow = lead + 1;
+  for (int t = 0; t < 20 && b.active[b.slot_index(follow, 0)] == 0.0f; ++t)
+    test::step_all(b, sec, int(kernels::Action::kHold));
+  REQUIRE(b.active[b.slot_index(follow, 0)] == 1.0f);
+  // 7 nm apart, the follower 60 kt faster: 4 nm closer after 240 s, below the 4 nm needed
+  test::place(b, sec, lead, 0, 60, 380);
+  test::place(b, sec, follow, 0, 53, 440);
+  core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 1);
+  CHECK(act[b.slot_index(follow, 0)] == int32_t(kernels::Action::kSlow));
+  CHECK(act[b.slot_index(lead, 0)] == int32_t(kernels::Action::kFast));
+  // 12 nm apart the same closure leaves 8 nm: safe, left alone
+  test::place(b, sec, follow, 0, 48, 440);
+  core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::cpa_shield_actions(b, sec, act2.data()) == 0);
+}
+
+namespace {
+struct AllFast : kernels::Controller {
+  void act(const core::BatchState& b, const core::Sector&, int32_t* actions) override {
+    for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = int32_t(kernels::Action::kFast);
+  }
+};
+}  // namespace
+
+TEST_CASE("shields: deterministic, scalar == simd behind either, and the cpa shield cuts the losses it sees") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1-dense"));
+  kernels::RunOptions ro;
+  ro.envs = 16, ro.episodes = 1, ro.seed = 5, ro.threads = 1;
+  auto fly = [&](std::optional<kernels::Shield> sh, kernels::Impl impl, int64_t* replaced) {
+    std::unique_ptr<kernels::Controller> c = std::make_unique<AllFast>();
+    if (sh) c = std::make_unique<kernels::ShieldedController>(std::move(c), *sh);
+    ro.impl = impl;
+    auto rec = kernels::run_episodes(sec, *c, ro);
+    if (sh) *replaced = static_cast<kernels::ShieldedController&>(*c).interventions();
+    int los = 0;
+    for (const auto& r : rec) los += r.m.los_pairs;
+    return los;
+  };
+  int64_t r1 = 0, r2 = 0, r3 = 0;
+  const int plain = fly(std::nullopt, kernels::Impl::kSimd, nullptr);
+  const int cpa = fly(kernels::Shield::kCpa, kernels::Impl::kSimd, &r1);
+  CHECK(fly(kernels::Shield::kCpa, kernels::Impl::kScalar, &r2) == cpa);
+  CHECK(r1 == r2);
+  CHECK(r1 > 0);
+  CHECK(fly(kernels::Shield::kCpa, kernels::Impl::kSimd, &r3) == cpa);
+  CHECK(r3 == r1);
+  CHECK(cpa < plain);  // everyone at full speed loses pairs; the shield slows the followers
+  int64_t q1 = 0, q2 = 0;
+  CHECK(fly(kernels::Shield::kRule, kernels::Impl::kSimd, &q1) ==
+        fly(kernels::Shield::kRule, kernels::Impl::kScalar, &q2));
+  CHECK(q1 == q2);
+  CHECK_THROWS_WITH_AS(kernels::parse_shield("tcas", "--shield"),
+                       "--shield: unknown shield \"tcas\" (expected rule or cpa)", core::InputError);
 }

@@ -8,8 +8,9 @@
 #        tools/reproduce.sh BUILD_DIR default     (issue 27: the default preset, 3 seeds of each experiments/default-*.json)
 #        tools/reproduce.sh BUILD_DIR attention   (issue 11's attention-encoder specialists, 15 min each)
 #        tools/reproduce.sh BUILD_DIR timing      (the same with the timing observation, and its generalist)
-#        tools/reproduce.sh BUILD_DIR uncertainty (issues 28 and 30: exact- and robust-trained policies, the
-#                                                 realistic level, the sweeps, the safety runs; ~35 minutes)
+#        tools/reproduce.sh BUILD_DIR uncertainty (issues 28 and 30: exact- and robust-trained policies, three
+#                                                 seeds, the generalist, the realistic level, the sweeps, the
+#                                                 shields, the safety runs; ~3 hours)
 #        tools/reproduce.sh BUILD_DIR fleet       (issue 29: mixed fleets and the cost of a flight: the four mixed
 #                                                 sectors, fuel-aware training, single-type re-reports; ~65 minutes)
 set -euo pipefail
@@ -64,45 +65,75 @@ fi
 if [ "$set_name" = uncertainty ]; then
   R=docs/results/uncertainty
   mkdir -p "$R"
-  # one exact-trained and one robust-trained policy per sector (the timing preset; robust: the
-  # levels of experiments/robust-CASE.json drawn per episode)
+  # exact- and robust-trained policies per sector (the timing preset; robust: the levels of
+  # experiments/robust-CASE.json drawn per episode), three seeds: seed 1 by the clock, seeds 2 and 3
+  # for as many iterations as seed 1 ran (so they do not depend on the machine's load)
+  G=runs/u-generalist/ckpt_best.bin
+  "$bin" train --scenario-family generated --preset timing --max-minutes 15 --eval-episodes 0 --seed 1 --out runs/u-generalist | tail -1
   for c in case1 case2; do
     minutes=2.5; [ "$c" = case2 ] && minutes=1.5
     "$bin" train --scenario "$c" --preset timing --max-minutes "$minutes" --seed 1 --out "runs/u-exact-$c" | tail -1
     "$bin" train --preset timing --experiment "experiments/robust-$c.json" --max-minutes 4 --seed 1 --out "runs/u-robust-$c" | tail -1
-    for p in exact robust; do
-      for w in exact realistic; do
-        "$bin" eval --policy "runs/u-$p-$c/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --uncertainty "$w" \
-          --shield rule --json > "$R/eval-$p-$c-$w.json"
+    ne=170 nr=247; [ "$c" = case2 ] && ne=109 nr=219
+    for seed in 2 3; do
+      "$bin" train --scenario "$c" --preset timing --iterations "$ne" --seed "$seed" --out "runs/u-exact-$c-seed$seed" | tail -1
+      "$bin" train --preset timing --experiment "experiments/robust-$c.json" --iterations "$nr" --seed "$seed" \
+        --out "runs/u-robust-$c-seed$seed" | tail -1
+    done
+    for seed in 1 2 3; do
+      sfx="-seed$seed"; [ "$seed" = 1 ] && sfx=""
+      for p in exact robust; do
+        for w in exact realistic; do
+          "$bin" eval --policy "runs/u-$p-$c$sfx/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --uncertainty "$w" \
+            --shield cpa --json > "$R/eval-$p-s$seed-$c-$w.json"
+        done
       done
     done
-    "$bin" robustness --scenario "$c" --policy "runs/u-robust-$c/ckpt_best.bin" --policy "runs/u-exact-$c/ckpt_best.bin" \
+    "$bin" robustness --scenario "$c" --policy "runs/u-exact-$c/ckpt_best.bin" --policy "runs/u-exact-$c-seed2/ckpt_best.bin" \
+      --policy "runs/u-exact-$c-seed3/ckpt_best.bin" --policy "runs/u-robust-$c/ckpt_best.bin" \
+      --policy "runs/u-robust-$c-seed2/ckpt_best.bin" --policy "runs/u-robust-$c-seed3/ckpt_best.bin" --policy "$G" \
       --baseline rule --baseline hold --episodes 200 --seed 2024 --json -o "$R/robustness-$c.svg" > "$R/robustness-$c.json"
   done
-  # safety: the rule over a million case1 episodes; the learned policy with and without the shield
-  "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null
-  for c in case1 case2; do
-    "$bin" safety --scenario "$c" --policy "runs/u-exact-$c/ckpt_best.bin" --episodes 20000 --seed 2024 -o "$R/safety-$c-learned-2e4.json" 2>/dev/null
-    "$bin" safety --scenario "$c" --policy "runs/u-exact-$c/ckpt_best.bin" --shield rule --episodes 20000 --seed 2024 \
-      -o "$R/safety-$c-shield-2e4.json" 2>/dev/null
-  done
-  "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
-  # the realistic level (docs/model.md): learned, learned + shield, rule on case1 and case2
-  for c in case1 case2; do
-    for ctl in "learned:--policy runs/u-exact-$c/ckpt_best.bin" "shield:--policy runs/u-exact-$c/ckpt_best.bin --shield rule" \
-               "rule:--baseline rule"; do
-      # shellcheck disable=SC2086
-      "$bin" safety --scenario "$c" ${ctl#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
-        -o "$R/safety-$c-${ctl%%:*}-realistic-2e4.json" > "$R/safety-$c-${ctl%%:*}-realistic-2e4.txt" 2>/dev/null
+  # case1-dense and case3: the default preset's policies (tools/reproduce.sh build default trains
+  # case3's three seeds; case1-dense's seed 1 here), and the generalist zero-shot everywhere
+  D=runs/default-case1-dense-seed1/ckpt_best.bin
+  [ -f "$D" ] || "$bin" train --experiment experiments/default-case1-dense.json --seed 1 --out runs/default-case1-dense-seed1 | tail -1
+  for w in exact realistic; do
+    "$bin" eval --policy "$D" --scenario case1-dense --episodes 200 --seed 2024 --uncertainty "$w" --shield cpa --json \
+      > "$R/eval-default-s1-case1-dense-$w.json"
+    for s in 1 2 3; do
+      "$bin" eval --policy "runs/default-case3-seed$s/ckpt_best.bin" --scenario case3 --episodes 200 --seed 2024 \
+        --uncertainty "$w" --shield cpa --json > "$R/eval-default-s$s-case3-$w.json"
+    done
+    for c in case1 case2 case3 case1-dense; do
+      "$bin" eval --policy "$G" --scenario "$c" --episodes 200 --seed 2024 --uncertainty "$w" --shield cpa --json \
+        > "$R/eval-generalist-$c-$w.json"
     done
   done
-  # case3 (LOS is common there: 2 x 10^4 episodes bound it tightly): the default preset's seed 1
-  # (tools/reproduce.sh build default trains it), with and without the shield, and the rule
-  for ctl in "learned:--policy runs/default-case3-seed1/ckpt_best.bin" \
-             "shield:--policy runs/default-case3-seed1/ckpt_best.bin --shield rule" "rule:--baseline rule"; do
-    # shellcheck disable=SC2086
-    "$bin" safety --scenario case3 ${ctl#*:} --episodes 20000 --seed 2024 -o "$R/safety-case3-${ctl%%:*}-2e4.json" \
-      > "$R/safety-case3-${ctl%%:*}-2e4.txt" 2>/dev/null
+  "$bin" robustness --scenario case1-dense --policy "$D" --policy "$G" --shield cpa --baseline rule --baseline hold \
+    --episodes 200 --seed 2024 --json -o "$R/robustness-case1-dense.svg" > "$R/robustness-case1-dense.json"
+  "$bin" robustness --scenario case3 --policy runs/default-case3-seed1/ckpt_best.bin \
+    --policy runs/default-case3-seed2/ckpt_best.bin --policy runs/default-case3-seed3/ckpt_best.bin --policy "$G" \
+    --baseline rule --baseline hold --episodes 200 --seed 2024 --json -o "$R/robustness-case3.svg" > "$R/robustness-case3.json"
+  # safety: the rule over a million case1 episodes; the learned policies alone, behind each
+  # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
+  "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null
+  "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
+  P3=runs/default-case3-seed1/ckpt_best.bin
+  for c in case1 case2 case1-dense case3; do
+    P="runs/u-exact-$c/ckpt_best.bin"
+    [ "$c" = case1-dense ] && P=$D
+    [ "$c" = case3 ] && P=$P3
+    worlds="exact realistic"; [ "$c" = case1-dense ] && worlds=exact
+    for w in $worlds; do
+      sfx="-realistic"; [ "$w" = exact ] && sfx=""
+      for ctl in "learned:--policy $P" "shield:--policy $P --shield rule" "cpa:--policy $P --shield cpa" "rule:--baseline rule"; do
+        case "$c:$w:${ctl%%:*}" in case1:exact:rule | case2:exact:rule | case1-dense:*:shield | case3:realistic:shield) continue ;; esac
+        # shellcheck disable=SC2086
+        "$bin" safety --scenario "$c" ${ctl#*:} --uncertainty "$w" --episodes 20000 --seed 2024 \
+          -o "$R/safety-$c-${ctl%%:*}$sfx-2e4.json" > "$R/safety-$c-${ctl%%:*}$sfx-2e4.txt" 2>/dev/null
+      done
+    done
   done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0

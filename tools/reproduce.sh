@@ -97,10 +97,15 @@ if [ "$set_name" = uncertainty ]; then
   # case1-dense and case3: the default preset's policies (tools/reproduce.sh build default trains
   # case3's three seeds; case1-dense's seed 1 here), and the generalist zero-shot everywhere
   D=runs/default-case1-dense-seed1/ckpt_best.bin
-  [ -f "$D" ] || "$bin" train --experiment experiments/default-case1-dense.json --seed 1 --out runs/default-case1-dense-seed1 | tail -1
+  for s in 1 2 3; do
+    [ -f "runs/default-case1-dense-seed$s/ckpt_best.bin" ] || "$bin" train --experiment experiments/default-case1-dense.json \
+      --seed "$s" --out "runs/default-case1-dense-seed$s" | tail -1
+  done
   for w in exact realistic; do
-    "$bin" eval --policy "$D" --scenario case1-dense --episodes 200 --seed 2024 --uncertainty "$w" --shield cpa --json \
-      > "$R/eval-default-s1-case1-dense-$w.json"
+    for s in 1 2 3; do
+      "$bin" eval --policy "runs/default-case1-dense-seed$s/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed 2024 \
+        --uncertainty "$w" --shield cpa --json > "$R/eval-default-s$s-case1-dense-$w.json"
+    done
     for s in 1 2 3; do
       "$bin" eval --policy "runs/default-case3-seed$s/ckpt_best.bin" --scenario case3 --episodes 200 --seed 2024 \
         --uncertainty "$w" --shield cpa --json > "$R/eval-default-s$s-case3-$w.json"
@@ -110,7 +115,8 @@ if [ "$set_name" = uncertainty ]; then
         > "$R/eval-generalist-$c-$w.json"
     done
   done
-  "$bin" robustness --scenario case1-dense --policy "$D" --policy "$G" --shield cpa --baseline rule --baseline hold \
+  "$bin" robustness --scenario case1-dense --policy "$D" --policy runs/default-case1-dense-seed2/ckpt_best.bin \
+    --policy runs/default-case1-dense-seed3/ckpt_best.bin --policy "$G" --shield cpa --baseline rule --baseline hold \
     --episodes 200 --seed 2024 --json -o "$R/robustness-case1-dense.svg" > "$R/robustness-case1-dense.json"
   "$bin" robustness --scenario case3 --policy runs/default-case3-seed1/ckpt_best.bin \
     --policy runs/default-case3-seed2/ckpt_best.bin --policy runs/default-case3-seed3/ckpt_best.bin --policy "$G" \

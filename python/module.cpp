@@ -35,12 +35,10 @@ kernels::Impl parse_impl(const std::string& s) {
   value_error("impl: expected \"simd\" or \"scalar\", got \"" + s + "\"");
 }
 
-// "" (none), "rule" or "cpa" (kernels::shield_actions; tools --shield)
+// "" (none) or a shield's name (kernels::parse_shield, as tools --shield; InputError -> ValueError)
 std::optional<kernels::Shield> parse_shield(const std::string& s) {
   if (s.empty()) return std::nullopt;
-  if (s == "rule") return kernels::Shield::kRule;
-  if (s == "cpa") return kernels::Shield::kCpa;
-  value_error("shield: expected \"\" (none), \"rule\" or \"cpa\", got \"" + s + "\"");
+  return kernels::parse_shield(s, "shield");
 }
 
 // a built-in name or file, in the world `uncertainty` names ("" = the scenario's; tools::in_world)

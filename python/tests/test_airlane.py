@@ -337,7 +337,7 @@ def test_shield_in_evaluate_is_the_clis_and_vecenv_marks_what_it_replaced(checkp
     call = airlane.evaluate(lambda obs, mask: pol.act(obs, mask), "case2", episodes=16, seed=2024, shield=shield)
     assert call["controllers"]["policy + shield " + shield]["shield_intervention_rate"] == pytest.approx(
         sh["shield_intervention_rate"])
-    with pytest.raises(ValueError, match='shield: expected "" \\(none\\), "rule" or "cpa"'):
+    with pytest.raises(ValueError, match='shield: unknown shield "tcas" \\(expected rule or cpa\\)'):
         airlane.evaluate(pol, "case2", episodes=2, shield="tcas")
     # VecEnv: everyone told to speed up on the dense sector; the shield slows those that must yield
     env = airlane.VecEnv("case1-dense", num_envs=8, seed=3, shield=shield)
@@ -358,7 +358,7 @@ def test_shield_in_evaluate_is_the_clis_and_vecenv_marks_what_it_replaced(checkp
     assert env.decisions > env.interventions
     assert "shielded" not in plain.step(fast)[4] and plain.interventions == 0
     assert los["shield"] < los["plain"]
-    with pytest.raises(ValueError, match="shield: expected"):
+    with pytest.raises(ValueError, match='shield: unknown shield "tcas"'):
         airlane.VecEnv("case1", shield="tcas")
 
 

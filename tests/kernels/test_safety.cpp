@@ -117,52 +117,37 @@ TEST_CASE("safety watch: an instance replayed alone reproduces the encounter the
   }
 }
 
-TEST_CASE("shield: an advisory into a predicted conflict is replaced by the rule's, a safe one is left") {
-  core::Sector sec = crossing(0, 0);
-  core::BatchState b;
-  kernels::init_batch(b, sec, 1, 1);
-  const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
-  // A 10 nm before the crossing, B 11 nm before it at the same speed: B is second there and the
-  // two would pass 0.7 nm apart, so B must yield; A goes first
-  test::place(b, sec, sa, 0, 40, 404.53);
-  test::place(b, sec, sb, 0, 39, 404.53);
-  core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
-  CHECK(kernels::shield_actions(b, sec, act.data()) == 1);
-  CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
-  CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
-  // already slowing: nothing to replace
-  CHECK(kernels::shield_actions(b, sec, act.data()) == 0);
-  // B far behind (40 nm): no conflict predicted, every advisory stays
-  test::place(b, sec, sb, 0, 10, 404.53);
-  core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
-  CHECK(kernels::shield_actions(b, sec, act2.data()) == 0);
-  CHECK(act2[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
-}
-
-TEST_CASE("cpa shield: the advisory into a predicted closest approach below the need becomes the safest one") {
-  core::Sector sec = crossing(0, 0);
-  core::BatchState b;
-  kernels::init_batch(b, sec, 1, 1);
-  const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
-  // the rule's case: both speeding up, B one nm further from the crossing; A going first at its
-  // fastest is already its safest action, B's is to slow down
-  test::place(b, sec, sa, 0, 40, 404.53);
-  test::place(b, sec, sb, 0, 39, 404.53);
-  core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
-  CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 1);
-  CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
-  CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
-  CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 0);  // the safest stays
-  // B 40 nm from the crossing: at most 33 nm closer after 240 s, A long gone: nothing replaced
-  test::place(b, sec, sb, 0, 10, 404.53);
-  core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
-  CHECK(kernels::cpa_shield_actions(b, sec, act2.data()) == 0);
-  // a shorter look-ahead than the conflict is away sees nothing either: A and B 10 and 11 nm out
-  // meet after ~90 s
-  test::place(b, sec, sb, 0, 39, 404.53);
-  kernels::CpaParams short_look;
-  short_look.horizon_s = 30;
-  CHECK(kernels::cpa_shield_actions(b, sec, act2.data(), short_look) == 0);
+TEST_CASE("shields: an advisory into a predicted conflict is replaced, a safe one is left") {
+  for (kernels::Shield shield : {kernels::Shield::kRule, kernels::Shield::kCpa}) {
+    CAPTURE(kernels::shield_name(shield));
+    core::Sector sec = crossing(0, 0);
+    core::BatchState b;
+    kernels::init_batch(b, sec, 1, 1);
+    const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
+    // A 10 nm before the crossing, B 11 nm before it at the same speed, both speeding up: B is
+    // second there and the two would pass 0.7 nm apart, so B must yield (rule) / B's safest action
+    // is to slow down (cpa); A goes first, at its fastest already its safest action
+    test::place(b, sec, sa, 0, 40, 404.53);
+    test::place(b, sec, sb, 0, 39, 404.53);
+    core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
+    CHECK(kernels::shield_actions(shield, b, sec, act.data()) == 1);
+    CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
+    CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
+    // already slowing, the safest: nothing to replace
+    CHECK(kernels::shield_actions(shield, b, sec, act.data()) == 0);
+    // B 40 nm from the crossing (at most 33 nm closer after 240 s, A long gone): every advisory stays
+    test::place(b, sec, sb, 0, 10, 404.53);
+    core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
+    CHECK(kernels::shield_actions(shield, b, sec, act2.data()) == 0);
+    CHECK(act2[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
+    if (shield != kernels::Shield::kCpa) continue;
+    // a shorter look-ahead than the conflict is away sees nothing either: A and B 10 and 11 nm out
+    // meet after ~90 s
+    test::place(b, sec, sb, 0, 39, 404.53);
+    kernels::CpaParams short_look;
+    short_look.horizon_s = 30;
+    CHECK(kernels::cpa_shield_actions(b, sec, act2.data(), short_look) == 0);
+  }
 }
 
 TEST_CASE("cpa shield: in trail the follower closing on its leader is slowed, the leader speeding away is left") {

@@ -60,8 +60,8 @@ void BM_Kernel(benchmark::State& st, K kernel) {
   World& w = world();
   double active = w.active();
   for (auto _ : st) {
-    for (int e0 = 0; e0 < w.b.n_env_pad; e0 += kernels::kBlockEnvs) {
-      kernel(w.b, w.sec, kernels::Block{e0, std::min(w.b.n_env_pad, e0 + kernels::kBlockEnvs)});
+    for (int e0 = 0; e0 < core::live_envs(w.b.n_env); e0 += kernels::kBlockEnvs) {
+      kernel(w.b, w.sec, kernels::Block{e0, std::min(core::live_envs(w.b.n_env), e0 + kernels::kBlockEnvs)});
     }
   }
   st.SetItemsProcessed(int64_t(active) * int64_t(st.iterations()));

@@ -20,7 +20,7 @@ void reserve_scratch(BatchState& b, const Sector& sec, int threads) {
 void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, int first_env) {
   b.n_env = n_env;
   b.first_env = first_env;
-  b.n_env_pad = (n_env + kEnvAlign - 1) / kEnvAlign * kEnvAlign;
+  b.n_env_pad = padded_envs(n_env);
   b.n_slot = sec.n_slot;
   b.n_route = sec.n_route();
   b.n_cp = int(sec.conflict_points.size());

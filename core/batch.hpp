@@ -27,6 +27,17 @@ namespace airlane::core {
 
 inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
 
+// instances rounded up to whole lane groups: the lanes the step runs over
+inline int live_envs(int n_env) { return (n_env + kEnvAlign - 1) / kEnvAlign * kEnvAlign; }
+// ... and the row length of every array: an odd number of 64-byte lines. A power-of-two row (4096
+// instances: 16 KiB) puts one block's rows of every slot in the same few cache sets, which evict
+// each other; case1 at 4096 instances stepped 1.9x slower for it (2.65 M against 4.93 M at 4112
+// instances, one thread). The extra group of lanes is never stepped.
+inline int padded_envs(int n_env) {
+  int live = live_envs(n_env);
+  return (live / kEnvAlign) % 2 == 0 ? live + kEnvAlign : live;
+}
+
 // Every array of the state, one list (type, name, rows, initial value): it drives allocation,
 // checkpoint I/O, hashing and comparison. Each array is `rows` rows of n_env_pad lanes, element
 // [row * n_env_pad + env]; per-slot arrays have row = slot (index slot * n_env_pad + env).
@@ -157,7 +168,7 @@ inline constexpr int kWatchBins = 50;  // the closest-approach histogram of the 
 
 struct BatchState {
   int n_env = 0;      // sector instances in use
-  int n_env_pad = 0;  // n_env rounded up to kEnvAlign; padding lanes never hold aircraft
+  int n_env_pad = 0;  // padded_envs(n_env); padding lanes never hold aircraft
   int n_slot = 0;
   int n_route = 0;
   int n_cp = 0;

@@ -61,11 +61,12 @@ void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block b
 
 template <class F>
 void for_blocks(const BatchState& b, int threads, F&& f) {
-  const int n_block = (b.n_env_pad + kBlockEnvs - 1) / kBlockEnvs;
+  const int live = core::live_envs(b.n_env);  // the padding past it is never stepped
+  const int n_block = (live + kBlockEnvs - 1) / kBlockEnvs;
   const int n_threads = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(static) num_threads(n_threads)
   for (int k = 0; k < n_block; ++k) {
-    f(Block{k * kBlockEnvs, std::min(b.n_env_pad, (k + 1) * kBlockEnvs)}, omp_get_thread_num());
+    f(Block{k * kBlockEnvs, std::min(live, (k + 1) * kBlockEnvs)}, omp_get_thread_num());
   }
 }
 

@@ -28,7 +28,7 @@ def test_shapes_strides_and_zero_copy():
     obs, info = env.reset()
     E, S, K = 20, env.max_aircraft, env.obs_dim
     assert obs.shape == (E, S, K) and obs.dtype == np.float32 and K == 30
-    P = 32  # 20 instances padded to 16-lane multiples
+    P = 48  # 20 instances padded to 16-lane groups, an odd number of them (core/batch.hpp, padded_envs)
     assert obs.strides == (4, 4 * P, 4 * P * S)
     assert info["active"].shape == (E, S) and info["episode_done"].shape == (E,)
     ptr = obs.__array_interface__["data"][0]

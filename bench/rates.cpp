@@ -19,16 +19,28 @@ using namespace train;
 // agent-steps/s over whole episodes: every run starts all instances from reset and steps them
 // `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
 // over `reps` runs is reported. Actions come from the random policy, outside the timed region.
+namespace {
+// from reset, `warmup` decision steps of random actions, untimed
+void start(core::BatchState& b, const core::Sector& sec, int envs, int threads, kernels::Impl impl, uint64_t seed,
+           int warmup, core::AlignedVec<int32_t>& actions) {
+  kernels::init_batch(b, sec, envs, seed);
+  kernels::observe_all(b, sec, impl);
+  actions.assign(b.n_lanes(), 1);
+  for (int t = 0; t < warmup; ++t) {
+    kernels::random_actions(b, sec, actions.data());
+    kernels::step(b, sec, actions.data(), impl, threads);
+  }
+}
+}  // namespace
+
 StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
-                      uint64_t seed) {
+                      uint64_t seed, int warmup) {
   core::BatchState b;
   core::AlignedVec<int32_t> actions;
   std::vector<double> rates;
   double agents = 0;
   for (int r = 0; r < reps; ++r) {
-    kernels::init_batch(b, sec, envs, seed);
-    kernels::observe_all(b, sec, impl);
-    actions.assign(b.n_lanes(), 1);
+    start(b, sec, envs, threads, impl, seed, warmup, actions);
     double secs = 0, acted = 0;
     for (int t = 0; t < steps; ++t) {
       kernels::random_actions(b, sec, actions.data());
@@ -46,11 +58,10 @@ StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::I
 }
 
 kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps,
-                                     uint64_t seed) {
+                                     uint64_t seed, int warmup) {
   core::BatchState b;
-  kernels::init_batch(b, sec, envs, seed);
-  kernels::observe_all(b, sec, impl);
-  core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
+  core::AlignedVec<int32_t> actions;
+  start(b, sec, envs, threads, impl, seed, warmup, actions);
   kernels::StageSeconds out;
   for (int t = 0; t < steps; ++t) {
     kernels::random_actions(b, sec, actions.data());

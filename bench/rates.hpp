@@ -16,12 +16,13 @@ struct StepRate {
 // where the vectorized step's time goes: one more run of measure_step's work with every stage
 // timed (seconds summed over threads, so they add up to about threads x the step's wall time)
 kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps,
-                                     uint64_t seed);
+                                     uint64_t seed, int warmup = 0);
 
 // agent-steps/s over whole episodes: every run starts all instances from reset and steps them
 // `steps` decision steps; the median over `reps` runs. Random actions, outside the timed region.
+// warmup > 0: that many decision steps are flown untimed first (a sector measured full, not filling)
 StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
-                      uint64_t seed);
+                      uint64_t seed, int warmup = 0);
 
 // FLOPs per sample of the paper's network (multiply-adds x 2): forward; forward + backward
 inline constexpr double kForwardFlop = 154e3, kUpdateFlop = 458e3;

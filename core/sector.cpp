@@ -299,6 +299,7 @@ Sector build_sector(const Scenario& s) {
       RoutePairRule& ab = sec.pair_rule[a * nr + b];
       RoutePairRule& ba = sec.pair_rule[b * nr + a];
       ab.can_meet = ba.can_meet = min_dist < sec.max_separation_nm;
+      ab.min_dist_nm = ba.min_dist_nm = min_dist;
       for (ConflictPoint& c : found) {
         c.id = int(sec.conflict_points.size());
         if (c.merge) {

@@ -37,7 +37,8 @@ struct RoutePairRule {
   float shared_from_own_nm = 0, shared_from_other_nm = 0;
   // crossings: allowed while ownship along < a_along and intruder along < b_along
   std::vector<float> cross_along_own_nm, cross_along_other_nm;
-  bool can_meet = true;  // false: the polylines never come within the separation minimum
+  bool can_meet = true;    // false: the polylines never come within the separation minimum
+  double min_dist_nm = 0;  // the closest the two polylines come (0 for the same route, or crossing)
 };
 
 // one kind of aircraft flown in a sector: kind 0 is the scenario's own `aircraft` when a route has no
@@ -63,8 +64,9 @@ struct Sector {
   std::vector<int> slot_route;                   // (n_slot): every slot belongs to one route for life
   std::vector<std::pair<int, int>> los_pairs;    // slot pairs i < j whose routes can come within the minimum
   std::vector<std::vector<int>> slot_los_pairs;  // (n_slot): indices into los_pairs that involve the slot
-  // skip, for a whole decision step, pairs too far apart to lose separation within it (exact: a
-  // distance bound); tests turn it off to prove it changes nothing
+  // skip, for a whole decision step, pairs too far apart to lose separation within it, and in the
+  // observation routes too far to hold anyone's closest aircraft (exact: distance bounds); tests
+  // turn it off to prove it changes nothing
   bool prune_pairs = true;
   // the safety watch (airlane safety; 0 = off): every pair's closest approach within watch_nm is
   // tracked at every sub-step, pairs closer than nmac_nm counted

@@ -1,5 +1,6 @@
 // Observation (paper 3.1): own features, the N closest allowed neighbours, the packed
 // observation and its mask; it also leaves each aircraft's closest distances for the reward stage.
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/block.hpp"
@@ -32,6 +33,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   // pair's minimum
   const bool mixed = b.n_kind_rows > 0, scaled = sec.scaled;
   const T scale0(sec.pair_scale2[0]);
+  const float min_scale2 = scaled ? *std::min_element(sec.pair_scale2.begin(), sec.pair_scale2.end()) : 1.0f;
   const T half_per_nm(float(0.5 / sec.sep_scale_nm)), n_kind(float(sec.n_kind()));
 
   const bool timing = sc.observation == core::Observation::kTiming;
@@ -111,17 +113,23 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         T xo = ld<T>(own_x, io), yo = ld<T>(own_y, io), ao = ld<T>(own_along, io);
         T vo = vmax(ld<T>(own_tas, io), min_tas);  // free lanes hold 0 kt
         T ko = mixed ? ld<T>(b.kind, io) : zero;
-        for (int j = 0; j < b.n_slot; ++j) {
-          if (j == o || !used[j]) continue;
-          std::size_t ij = b.slot_index(j, e);
+        auto own_live = ld<T>(b.active, io) == one;  // the lanes whose closest distance is kept
+        // the closest aircraft of any route (for the reward), over the slots of route r
+        auto closest_on = [&](int j, std::size_t ij) {
           auto aj = Lanes<T>::load(pactive + ij) == one;
           T d2t = dist2_lane(xt, yt, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
           T d2c = d2t;
           if (scaled)
             d2c = d2t * (mixed ? gather_table(sec.pair_scale2.data(), ko * n_kind + ld<T>(b.kind, ij)) : scale0);
           c2 = select(mask_and(aj, d2c < c2), d2c, c2);
+          return d2t;
+        };
+        for (int j = 0; j < b.n_slot; ++j) {
+          if (j == o || !used[j]) continue;
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
           if (!rule.always && rule.cross_along_own_nm.empty()) continue;
+          std::size_t ij = b.slot_index(j, e);
+          T d2t = closest_on(j, ij);
           T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
           auto allow = Lanes<T>::load(qseen + ij) == one;
           if (!rule.always) {
@@ -159,7 +167,11 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
             tc = vmin(t_own * inv_time, two) - one;
             gc = vmax(vmin((t_own - t_other) * inv_gap, one), -one);
           }
-          for (int k = 0; k < N; ++k) {
+          // the list is sorted: no lane goes in above the first place some lane beats, so the
+          // places before it are left as they are (the same result as walking them, far fewer selects)
+          int k0 = N - 1;
+          while (k0 > 0 && any(dc < nd[k0 - 1])) --k0;
+          for (int k = k0; k < N; ++k) {
             auto closer = dc < nd[k];
             T kd = nd[k], kj = nj[k];
             nd[k] = select(closer, dc, kd);
@@ -174,6 +186,18 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
               gc = select(closer, kg, gc);
             }
           }
+        }
+        // routes whose aircraft are never observed count only for the closest distance: they are
+        // visited last, and skipped where no lane's closest can be beaten from their polyline (the
+        // minimum of the same values in another order: the same result)
+        for (int r = 0; r < sec.n_route(); ++r) {
+          const core::RoutePairRule& rule = sec.rule(ro, r);
+          if (rule.always || !rule.cross_along_own_nm.empty()) continue;
+          const float gap = float(rule.min_dist_nm) - 1e-3f;  // float positions lie within 1e-3 nm of it
+          if (sec.prune_pairs && gap > 0.0f && !any(mask_and(own_live, c2 > T(gap * gap * min_scale2)))) continue;
+          const core::RouteGeom& gr = sec.routes[r];
+          for (int j = gr.first_slot; j < gr.first_slot + gr.n_slot; ++j)
+            if (j != o && used[j]) closest_on(j, b.slot_index(j, e));
         }
       }
       // neighbour blocks: (distance, separation minimum, the neighbour's I), zero when missing

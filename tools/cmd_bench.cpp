@@ -64,6 +64,8 @@ void add_bench(CLI::App& app) {
     uint64_t seed = 1;
     bool json = false, no_learner = false, contend = false;
     int train_iterations = 40;
+    std::string dense = "uam-dense";  // issue 31: a sector with ~256 aircraft in the air at once
+    int dense_envs = 128, dense_warmup = 600, dense_steps = 200;
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("bench", "agent-steps/s of the scalar and vectorized step (and the learner)");
@@ -85,6 +87,17 @@ void add_bench(CLI::App& app) {
   c->add_flag("--contend", o->contend,
               "measure again with another process busy on one core: the step and the training on --threads "
               "and on 1 thread (needs at least 2 cores)");
+  c->add_option("--dense", o->dense, "the dense sector measured beside --scenario, full (after --dense-warmup steps)")
+      ->capture_default_str();
+  c->add_option("--dense-envs", o->dense_envs, "its instances (0: skip it)")
+      ->check(CLI::Range(0, 1 << 16))
+      ->capture_default_str();
+  c->add_option("--dense-warmup", o->dense_warmup, "decision steps flown untimed before its timed runs")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c->add_option("--dense-steps", o->dense_steps, "decision steps per timed run of it")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
     if (o->contend && sysconf(_SC_NPROCESSORS_ONLN) < 2) {
@@ -124,14 +137,36 @@ void add_bench(CLI::App& app) {
     j["step_scalar_agent_steps_per_s"] = scalar.agent_steps_per_s;
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
+    auto stage_json = [](const kernels::StageSeconds& st) {
+      return nlohmann::json{{"begin_step", st.begin_step}, {"near_pairs", st.near_pairs},
+                            {"kinematics", st.kinematics}, {"spawn_exit", st.spawn_exit},
+                            {"separation", st.separation}, {"finish_episodes", st.finish},
+                            {"observe", st.observe},       {"reward", st.reward}};
+    };
     {
       kernels::StageSeconds st =
           bench::measure_stages(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->seed);
-      j["step_stage_seconds"] = {{"begin_step", st.begin_step}, {"near_pairs", st.near_pairs},
-                                 {"kinematics", st.kinematics}, {"spawn_exit", st.spawn_exit},
-                                 {"separation", st.separation}, {"finish_episodes", st.finish},
-                                 {"observe", st.observe},       {"reward", st.reward}};
+      j["step_stage_seconds"] = stage_json(st);
       j["step_stage_note"] = "seconds summed over threads for one run of steps_per_rep steps, vectorized step";
+    }
+    if (o->dense_envs > 0) {
+      // the dense sector measured full: its rate per agent beside --scenario's, same threads, same run
+      core::Sector dsec = core::build_sector(core::load_scenario(o->dense));
+      auto d = bench::measure_step(dsec, o->dense_envs, o->threads, kernels::Impl::kSimd, o->dense_steps, o->reps,
+                                   o->seed, o->dense_warmup);
+      j["dense"] = {
+          {"scenario", dsec.scenario.name},
+          {"envs", o->dense_envs},
+          {"slots", dsec.n_slot},
+          {"warmup_steps", o->dense_warmup},
+          {"steps_per_rep", o->dense_steps},
+          {"substep_s", dsec.scenario.substep_s},
+          {"decision_interval_s", dsec.scenario.decision_interval_s},
+          {"mean_aircraft_in_air", d.agent_steps_per_step},
+          {"step_simd_agent_steps_per_s", d.agent_steps_per_s},
+          {"over_scenario", d.agent_steps_per_s / simd.agent_steps_per_s},
+          {"step_stage_seconds", stage_json(bench::measure_stages(dsec, o->dense_envs, o->threads, kernels::Impl::kSimd,
+                                                                  o->dense_steps, o->seed, o->dense_warmup))}};
     }
     if (!o->no_learner) {
       // every implementation on the same inputs in this one run; the unsuffixed keys are the default (fp32)
@@ -204,6 +239,13 @@ void add_bench(CLI::App& app) {
       for (auto& [k, v] : j["step_stage_seconds"].items())
         line += fmt::format(" {} {:.0f} %", k, 100 * double(v) / total);
       fmt::print("  step stages :{}\n", line);
+    }
+    if (j.contains("dense")) {
+      const auto& d = j["dense"];
+      fmt::print(
+          "  dense sector {} ({} instances, {} slots, {:.0f} aircraft in the air): {:.0f} agent-steps/s, {:.2f}x {}\n",
+          std::string(d["scenario"]), o->dense_envs, int(d["slots"]), double(d["mean_aircraft_in_air"]),
+          double(d["step_simd_agent_steps_per_s"]), double(d["over_scenario"]), sec.scenario.name);
     }
     if (!o->no_learner) {
       for (const char* name : {"eigen", "fp32", "bf16"}) {

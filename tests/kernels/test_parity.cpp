@@ -9,8 +9,9 @@ using namespace airlane;
 
 namespace {
 
-// runs `steps` decision steps of random actions on scalar and simd side by side, seed by seed
-void check_parity(const core::Scenario& s, int seeds, int envs, int steps) {
+// runs `steps` decision steps of random actions on scalar and simd side by side, seed by seed,
+// compared every `every` steps; whole episodes (auto-reset included) unless `partial`
+void check_parity(const core::Scenario& s, int seeds, int envs, int steps, int every = 1, bool partial = false) {
   const std::string scenario = s.name + (s.observation == core::Observation::kTiming ? " (timing)" : "");
   core::Sector sec = core::build_sector(s);
   seeds = test::sanitized_seeds(seeds);
@@ -26,15 +27,16 @@ void check_parity(const core::Scenario& s, int seeds, int envs, int steps) {
       kernels::random_actions(sc, sec, a.data());
       kernels::step(sc, sec, a.data(), kernels::Impl::kScalar, 1);
       kernels::step(vc, sec, a.data(), kernels::Impl::kSimd, 1);
+      for (int e = 0; e < envs; ++e) episodes += sc.episode_done[e];
+      if ((t + 1) % every != 0 && t + 1 != steps) continue;
       std::string d = core::first_difference(sc, vc);
       if (!d.empty()) {
         FAIL_CHECK(scenario << " seed " << seed << " step " << t << ": " << d);
         return;
       }
-      for (int e = 0; e < envs; ++e) episodes += sc.episode_done[e];
     }
     CHECK(core::hash_state(sc) == core::hash_state(vc));
-    CHECK(episodes >= envs);  // whole episodes, auto-reset included
+    if (!partial) CHECK(episodes >= envs);  // whole episodes, auto-reset included
   }
 }
 
@@ -114,23 +116,41 @@ TEST_CASE("scalar == simd, bitwise, with mixed fleets") {
   check_parity(uam, 4, 16, 1100);
 }
 
+// the dense sector (issue 31): 656 slots, about 270 aircraft in the air after the first 2,000 s
+TEST_CASE("scalar == simd, bitwise, on the dense sector, full") {
+  check_parity(timing("uam-dense", 8), 1, 4, 700, 50, true);
+  core::BatchState b;
+  core::Sector sec = core::build_sector(core::load_scenario("uam-dense"));
+  kernels::init_batch(b, sec, 4, 1);
+  core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+  for (int t = 0; t < 600; ++t) {
+    kernels::random_actions(b, sec, a.data());
+    kernels::step(b, sec, a.data(), kernels::Impl::kSimd, 1);
+  }
+  CHECK(b.n_active[0] > 240);  // it is the dense sector it claims to be
+}
+
 TEST_CASE("results do not depend on thread count or batch size") {
   check_threads_and_batch(core::build_sector(core::load_scenario("case1")), 123);
 }
 
 TEST_CASE("pair pruning by distance bound changes nothing") {
-  for (const char* name : {"case1", "case1-dense", "case3"}) {
+  // (uam-dense: parallel corridors 2.5 nm apart, so the observation skips most routes once full)
+  for (const char* name : {"case1", "case1-dense", "case3", "uam-dense"}) {
+    const bool dense = std::string(name) == "uam-dense";
     core::Sector pruned = core::build_sector(core::load_scenario(name));
     core::Sector full = pruned;
     full.prune_pairs = false;
     core::BatchState a, b;
-    kernels::init_batch(a, pruned, 32, 5);
-    kernels::init_batch(b, full, 32, 5);
+    const int envs = dense ? 16 : 32, steps = dense ? 700 : 500;
+    kernels::init_batch(a, pruned, envs, 5);
+    kernels::init_batch(b, full, envs, 5);
     core::AlignedVec<int32_t> act(a.n_lanes(), 1);
-    for (int t = 0; t < 500; ++t) {
+    for (int t = 0; t < steps; ++t) {
       kernels::random_actions(a, pruned, act.data());
       kernels::step(a, pruned, act.data(), kernels::Impl::kSimd, 1);
-      kernels::step(b, full, act.data(), kernels::Impl::kScalar, 1);
+      kernels::step(b, full, act.data(), dense ? kernels::Impl::kSimd : kernels::Impl::kScalar, 1);
+      if (dense && (t + 1) % 100 != 0) continue;
       REQUIRE(core::first_difference(a, b) == "");
     }
   }

@@ -32,3 +32,32 @@ for title, name in rows:
               f"| {c['mean_delay_s']:.1f} | {s['early_mean_s']:.1f} / {fmt(s['early_p95_s'], '.0f')} "
               f"| {s['late_mean_s']:.1f} / {fmt(s['late_p95_s'], '.0f')} | {c['mean_advisories']:.2f} "
               f"| {fmt(c['mean_fuel_kg'], '.1f')} |")
+
+# three training seeds of the default preset on each mixed sector (seed 1: eval-mixed-X.json, seeds 2
+# and 3 for as many iterations as seed 1 ran: eval-mixed-X-seedN.json), against the issue's targets
+print()
+print("| sector | seed | goals | resolution | LOS pairs | delay [s] | advisories / aircraft | fuel / aircraft [kg] "
+      "| vs rule: resolution >=, LOS <=, fuel <=, advisories <= 2x |")
+print("|---|---|---|---|---|---|---|---|---|")
+for sector in ("case1", "case2", "case3", "uam"):
+    files = [d / f"eval-mixed-{sector}.json"] + [d / f"eval-mixed-{sector}-seed{k}.json" for k in (2, 3)]
+    if not all(f.exists() for f in files):
+        continue
+    docs = [json.loads(f.read_text())["controllers"] for f in files]
+    rule = docs[0]["rule"]
+    name = sector if sector == "uam" else sector + "-mixed"
+    keys = ("mean_goals", "resolution_rate", "los_pairs", "mean_delay_s", "mean_advisories", "mean_fuel_kg")
+
+    def row(label, c):
+        fuel = c["mean_fuel_kg"]
+        met = [c["resolution_rate"] >= rule["resolution_rate"], c["los_pairs"] <= rule["los_pairs"],
+               fuel is not None and fuel <= rule["mean_fuel_kg"], c["mean_advisories"] <= 2 * rule["mean_advisories"]]
+        print(f"| {name} | {label} | {c['mean_goals']:.3f} | {c['resolution_rate']:.4f} | {c['los_pairs']:.3f} "
+              f"| {c['mean_delay_s']:.1f} | {c['mean_advisories']:.2f} | {fmt(fuel, '.1f')} "
+              f"| {' / '.join('yes' if m else 'no' for m in met) if label != 'rule' else ''} |")
+
+    for k, c in enumerate(docs):
+        row(str(k + 1), c["learned (greedy)"])
+    mean = {key: sum(c["learned (greedy)"][key] for c in docs) / 3 for key in keys}
+    row("mean of 3", mean)
+    row("rule", rule)

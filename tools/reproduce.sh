@@ -12,7 +12,10 @@
 #                                                 seeds, the generalist, the realistic level, the sweeps, the
 #                                                 shields, the safety runs; ~3 hours)
 #        tools/reproduce.sh BUILD_DIR fleet       (issue 29: mixed fleets and the cost of a flight: the four mixed
-#                                                 sectors, fuel-aware training, single-type re-reports; ~65 minutes)
+#                                                 sectors, three seeds, fuel-aware training, single-type re-reports;
+#                                                 ~2 hours)
+#        tools/reproduce.sh BUILD_DIR dense       (issue 31: uam-dense, ~296 drones in the air: a 10-minute policy,
+#                                                 the uam policy zero-shot, rule, hold, capacity; ~25 minutes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build}/airlane"
@@ -50,16 +53,37 @@ if [ "$set_name" = fleet ]; then
   R=docs/results/fleet
   mkdir -p "$R"
   # the default preset on each mixed sector, and fuel-aware training (reward.fuel_per_kg, no delay term)
-  for x in mixed-case1 mixed-case2 mixed-case3 mixed-uam fuel-case1 fuel-case1-mixed; do
+  for x in mixed-case1 mixed-case2 mixed-case3 mixed-uam fuel-case1 fuel-case1-mixed fuel-adv-case1 fuel-ring-case1; do
     "$bin" train --experiment "experiments/$x.json" --seed 1 --out "runs/$x" | tail -1
     sc=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["scenario"])' "experiments/$x.json")
     "$bin" eval --policy "runs/$x/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json > "$R/eval-$x.json"
+  done
+  # seeds 2 and 3 of the mixed sectors, for as many iterations as seed 1 ran (load-independent)
+  for x in mixed-case1:271:case1-mixed mixed-case2:287:case2-mixed mixed-case3:155:case3-mixed mixed-uam:141:uam; do
+    IFS=: read -r name n sc <<< "$x"
+    for seed in 2 3; do
+      "$bin" train --experiment "experiments/$name.json" --seed "$seed" --iterations "$n" --max-minutes 0 \
+        --out "runs/$name-seed$seed" | tail -1
+      "$bin" eval --policy "runs/$name-seed$seed/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json \
+        > "$R/eval-$name-seed$seed.json"
+    done
   done
   # today's single-type controllers (the uncertainty set's exact-trained ones) with fuel, advisories, early/late
   for c in case1 case2; do
     "$bin" eval --policy "runs/u-exact-$c/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --json > "$R/eval-$c-single.json"
   done
   python3 tools/fleet_tables.py "$R" > "$R/tables.md"
+  exit 0
+fi
+if [ "$set_name" = dense ]; then
+  R=docs/results/dense
+  mkdir -p "$R"
+  "$bin" train --experiment experiments/dense-uam.json --seed 1 --out runs/dense-uam | tail -1
+  "$bin" eval --policy runs/dense-uam/ckpt_best.bin --scenario uam-dense --episodes 16 --seed 2024 --json > "$R/eval-dense-uam.json"
+  "$bin" eval --policy runs/mixed-uam/ckpt_best.bin --scenario uam-dense --episodes 16 --seed 2024 --json > "$R/eval-uam-zero-shot.json"
+  "$bin" capacity --scenario uam-dense --policy runs/dense-uam/ckpt_best.bin --policy runs/mixed-uam/ckpt_best.bin \
+    --baseline rule --baseline hold --scales 8,4,2,1 --episodes 4 --seed 2024 --json -o "$R/capacity-uam-dense.svg" \
+    > "$R/capacity-uam-dense.json"
   exit 0
 fi
 if [ "$set_name" = uncertainty ]; then

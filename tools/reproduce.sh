@@ -82,7 +82,7 @@ if [ "$set_name" = dense ]; then
   "$bin" eval --policy runs/dense-uam/ckpt_best.bin --scenario uam-dense --episodes 16 --seed 2024 --json > "$R/eval-dense-uam.json"
   "$bin" eval --policy runs/mixed-uam/ckpt_best.bin --scenario uam-dense --episodes 16 --seed 2024 --json > "$R/eval-uam-zero-shot.json"
   "$bin" capacity --scenario uam-dense --policy runs/dense-uam/ckpt_best.bin --policy runs/mixed-uam/ckpt_best.bin \
-    --baseline rule --baseline hold --scales 8,4,2,1 --episodes 4 --seed 2024 --json -o "$R/capacity-uam-dense.svg" \
+    --baseline rule --baseline hold --scales 4,2,1 --episodes 4 --seed 2024 --json -o "$R/capacity-uam-dense.svg" \
     > "$R/capacity-uam-dense.json"
   exit 0
 fi

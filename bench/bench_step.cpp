@@ -60,8 +60,9 @@ void BM_Kernel(benchmark::State& st, K kernel) {
   World& w = world();
   double active = w.active();
   for (auto _ : st) {
-    for (int e0 = 0; e0 < core::live_envs(w.b.n_env); e0 += kernels::kBlockEnvs) {
-      kernel(w.b, w.sec, kernels::Block{e0, std::min(core::live_envs(w.b.n_env), e0 + kernels::kBlockEnvs)});
+    const int live = core::live_envs(w.b.n_env);  // the lanes the step runs over
+    for (int e0 = 0; e0 < live; e0 += kernels::kBlockEnvs) {
+      kernel(w.b, w.sec, kernels::Block{e0, std::min(live, e0 + kernels::kBlockEnvs)});
     }
   }
   st.SetItemsProcessed(int64_t(active) * int64_t(st.iterations()));

@@ -16,9 +16,6 @@ namespace airlane::bench {
 
 using namespace train;
 
-// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
-// `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
-// over `reps` runs is reported. Actions come from the random policy, outside the timed region.
 namespace {
 // from reset, `warmup` decision steps of random actions, untimed
 void start(core::BatchState& b, const core::Sector& sec, int envs, int threads, kernels::Impl impl, uint64_t seed,
@@ -33,6 +30,9 @@ void start(core::BatchState& b, const core::Sector& sec, int envs, int threads, 
 }
 }  // namespace
 
+// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
+// `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
+// over `reps` runs is reported. Actions come from the random policy, outside the timed region.
 StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
                       uint64_t seed, int warmup) {
   core::BatchState b;

@@ -114,8 +114,8 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         T vo = vmax(ld<T>(own_tas, io), min_tas);  // free lanes hold 0 kt
         T ko = mixed ? ld<T>(b.kind, io) : zero;
         auto own_live = ld<T>(b.active, io) == one;  // the lanes whose closest distance is kept
-        // the closest aircraft of any route (for the reward), over the slots of route r
-        auto closest_on = [&](int j, std::size_t ij) {
+        // folds lane group ij into the closest aircraft of any route (for the reward); its true squared distance
+        auto closest_on = [&](std::size_t ij) {
           auto aj = Lanes<T>::load(pactive + ij) == one;
           T d2t = dist2_lane(xt, yt, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
           T d2c = d2t;
@@ -129,7 +129,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
           if (!rule.always && rule.cross_along_own_nm.empty()) continue;
           std::size_t ij = b.slot_index(j, e);
-          T d2t = closest_on(j, ij);
+          T d2t = closest_on(ij);
           T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
           auto allow = Lanes<T>::load(qseen + ij) == one;
           if (!rule.always) {
@@ -197,7 +197,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           if (sec.prune_pairs && gap > 0.0f && !any(mask_and(own_live, c2 > T(gap * gap * min_scale2)))) continue;
           const core::RouteGeom& gr = sec.routes[r];
           for (int j = gr.first_slot; j < gr.first_slot + gr.n_slot; ++j)
-            if (j != o && used[j]) closest_on(j, b.slot_index(j, e));
+            if (j != o && used[j]) closest_on(b.slot_index(j, e));
         }
       }
       // neighbour blocks: (distance, separation minimum, the neighbour's I), zero when missing

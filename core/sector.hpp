@@ -39,6 +39,8 @@ struct RoutePairRule {
   std::vector<float> cross_along_own_nm, cross_along_other_nm;
   bool can_meet = true;    // false: the polylines never come within the separation minimum
   double min_dist_nm = 0;  // the closest the two polylines come (0 for the same route, or crossing)
+  // an aircraft of the own route may ever observe one of the other (else it counts only as the closest)
+  bool observes() const { return always || !cross_along_own_nm.empty(); }
 };
 
 // one kind of aircraft flown in a sector: kind 0 is the scenario's own `aircraft` when a route has no

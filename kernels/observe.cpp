@@ -127,7 +127,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         for (int j = 0; j < b.n_slot; ++j) {
           if (j == o || !used[j]) continue;
           const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
-          if (!rule.always && rule.cross_along_own_nm.empty()) continue;
+          if (!rule.observes()) continue;
           std::size_t ij = b.slot_index(j, e);
           T d2t = closest_on(ij);
           T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
@@ -192,7 +192,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
         // minimum of the same values in another order: the same result)
         for (int r = 0; r < sec.n_route(); ++r) {
           const core::RoutePairRule& rule = sec.rule(ro, r);
-          if (rule.always || !rule.cross_along_own_nm.empty()) continue;
+          if (rule.observes()) continue;
           const float gap = float(rule.min_dist_nm) - 1e-3f;  // float positions lie within 1e-3 nm of it
           if (sec.prune_pairs && gap > 0.0f && !any(mask_and(own_live, c2 > T(gap * gap * min_scale2)))) continue;
           const core::RouteGeom& gr = sec.routes[r];

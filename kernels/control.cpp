@@ -127,37 +127,49 @@ int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, cons
   return int(Action::kHold);
 }
 
-// calls f(e, own, seen) per instance: the aircraft as they know themselves and as the others see them
-template <class F>
-void for_instances(const BatchState& b, const Sector& sec, F&& f) {
+struct NoScratch {};
+
+// calls f(e, own, seen, scratch) per instance, the aircraft as they know themselves and as the
+// others see them, and returns the sum of what f returns. The instances are spread over the OpenMP
+// threads: f writes only its own instance's actions, so the result does not depend on the thread
+// count; scratch is one Scratch per thread, for buffers f reuses
+template <class Scratch, class F>
+int for_instances(const BatchState& b, const Sector& sec, F&& f) {
   // under surveillance error the rule sees the others as reported (and itself too with
   // uncertainty.own), like the policy's observation
   const bool surv = b.n_surv > 0, own_rep = surv && sec.scenario.uncertainty.own;
-  std::vector<Ac> own, seen;
-  own.reserve(b.n_slot);
-  seen.reserve(b.n_slot);
-  for (int e = 0; e < b.n_env; ++e) {
-    own.clear();
-    seen.clear();
-    for (int s = 0; s < b.n_slot; ++s) {
-      std::size_t i = b.slot_index(s, e);
-      if (b.active[i] == 0.0f) continue;
-      Ac truth{s,
-               sec.slot_route[s],
-               double(b.along[i]),
-               double(b.tas[i]) / 3600.0,
-               double(b.ac_id[i]),
-               b.n_kind_rows ? int(b.kind[i]) : 0};
-      Ac rep = truth;
-      if (surv) {
-        rep.along = double(b.rep_along[i]);
-        rep.tas_nms = std::max(1.0, double(b.rep_tas[i])) / 3600.0;
+  int total = 0;
+#pragma omp parallel reduction(+ : total)
+  {
+    std::vector<Ac> own, seen;
+    own.reserve(b.n_slot);
+    seen.reserve(b.n_slot);
+    Scratch scratch;
+#pragma omp for schedule(dynamic, 16)
+    for (int e = 0; e < b.n_env; ++e) {
+      own.clear();
+      seen.clear();
+      for (int s = 0; s < b.n_slot; ++s) {
+        std::size_t i = b.slot_index(s, e);
+        if (b.active[i] == 0.0f) continue;
+        Ac truth{s,
+                 sec.slot_route[s],
+                 double(b.along[i]),
+                 double(b.tas[i]) / 3600.0,
+                 double(b.ac_id[i]),
+                 b.n_kind_rows ? int(b.kind[i]) : 0};
+        Ac rep = truth;
+        if (surv) {
+          rep.along = double(b.rep_along[i]);
+          rep.tas_nms = std::max(1.0, double(b.rep_tas[i])) / 3600.0;
+        }
+        own.push_back(own_rep ? rep : truth);
+        if (!surv || b.rep_seen[i] != 0.0f) seen.push_back(rep);
       }
-      own.push_back(own_rep ? rep : truth);
-      if (!surv || b.rep_seen[i] != 0.0f) seen.push_back(rep);
+      total += f(e, own, seen, scratch);
     }
-    f(e, own, seen);
   }
+  return total;
 }
 
 }  // namespace
@@ -166,23 +178,25 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
   for (std::size_t i = 0; i < b.n_lanes(); ++i) actions[i] = int32_t(Action::kHold);
   if (which == Baseline::kHold) return;
   if (which == Baseline::kRandom) return random_actions(b, sec, actions);
-  for_instances(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen) {
+  for_instances<NoScratch>(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen, NoScratch&) {
     for (const Ac& o : own) actions[b.slot_index(o.slot, e)] = rule_action(b, sec, e, o, seen, rp);
+    return 0;
   });
 }
 
 int shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, const RuleParams& rp) {
-  int replaced = 0;
-  for_instances(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen) {
-    for (const Ac& o : own) {
-      int32_t& a = actions[b.slot_index(o.slot, e)];
-      if (a != int32_t(Action::kSlow) && must_yield(sec, o, seen, rp)) {
-        a = int32_t(Action::kSlow);
-        ++replaced;
-      }
-    }
-  });
-  return replaced;
+  return for_instances<NoScratch>(b, sec,
+                                  [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen, NoScratch&) {
+                                    int replaced = 0;
+                                    for (const Ac& o : own) {
+                                      int32_t& a = actions[b.slot_index(o.slot, e)];
+                                      if (a != int32_t(Action::kSlow) && must_yield(sec, o, seen, rp)) {
+                                        a = int32_t(Action::kSlow);
+                                        ++replaced;
+                                      }
+                                    }
+                                    return replaced;
+                                  });
 }
 
 Shield parse_shield(const std::string& name, const std::string& field) {
@@ -200,12 +214,16 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
   const int K = std::max(1, int(std::ceil(cp.horizon_s / cp.sample_s)));  // segments
   const double dt = cp.horizon_s / K;
   const bool mixed = b.n_kind_rows > 0;
-  int replaced = 0;
   // sampled positions: the others at their speeds now (NaN once past their exit), one row each;
   // the ownship under each of the three actions
-  std::vector<double> ox, oy, px, py;
-  std::vector<int> near;
-  for_instances(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen) {
+  struct Paths {
+    std::vector<double> ox, oy, px, py;
+    std::vector<int> near;
+  };
+  return for_instances<Paths>(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen, Paths& w) {
+    auto &ox = w.ox, &oy = w.oy, &px = w.px, &py = w.py;
+    auto& near = w.near;
+    int replaced = 0;
     const std::size_t n = seen.size(), W = std::size_t(K) + 1;
     px.assign(n * W, 0.0);
     py.assign(n * W, 0.0);
@@ -288,8 +306,8 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
         ++replaced;
       }
     }
+    return replaced;
   });
-  return replaced;
 }
 
 }  // namespace airlane::kernels

@@ -38,7 +38,8 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
 //         (to its speed at the acceleration limit) against the others at their speeds now; where
 //         it comes below the pair's minimum plus the margin, the action of the three with the
 //         largest predicted closest approach (in units of each pair's need) replaces it.
-// Each returns how many actions it replaced.
+// Each returns how many actions it replaced. The rule and both shields spread the instances over
+// the OpenMP threads (omp_get_max_threads()); each instance's actions do not depend on how many.
 enum class Shield { kRule, kCpa };
 Shield parse_shield(const std::string& name, const std::string& field);  // "rule" | "cpa"; InputError names field
 const char* shield_name(Shield s);

@@ -11,7 +11,9 @@ function(airlane_test name label cores)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE airlane_test_main ${AIRLANE_TEST_LIBS})
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS "${label}" PROCESSORS ${cores} TIMEOUT 900)
+  # OpenMP's default team (the controllers' and shields' loops over instances) is that many threads too
+  set_tests_properties(${name} PROPERTIES LABELS "${label}" PROCESSORS ${cores} TIMEOUT 900
+                       ENVIRONMENT OMP_NUM_THREADS=${cores})
 endfunction()
 
 airlane_test(test_core unit 1 core/test_atmosphere.cpp core/test_rng.cpp core/test_scenario.cpp core/test_sector.cpp

@@ -70,8 +70,11 @@ void Workspace<S>::resize(const NetShape& s, int rows) {
     d_hn.resize(RN, s.enc);
     q.resize(rows, A);
     d_q.resize(rows, A);
-    kv.resize(RN, 2 * A);
-    d_kv.resize(RN, 2 * A);
+    g.resize(rows, s.heads * s.enc);
+    u.resize(rows, s.heads * s.enc);
+    d_g.resize(rows, s.heads * s.enc);
+    d_u.resize(rows, s.heads * s.enc);
+    d_alpha.resize(RN);
     att.resize(rows, A);
     d_att.resize(rows, A);
     col_sum.resize(s.enc);
@@ -138,14 +141,34 @@ struct Offsets {
   }
 };
 
+// a . b over n, in 16 interleaved partial sums added pairwise: a fixed order (the same bits on any
+// thread) that the compiler can vectorise, where one running sum forces n dependent scalar adds
+template <class S>
+[[gnu::always_inline]] inline S dot_product(const S* __restrict a, const S* __restrict b, int n) {
+  constexpr int L = 16;
+  S acc[L] = {};
+  int c = 0;
+  for (; c + L <= n; c += L)
+    for (int k = 0; k < L; ++k) acc[k] += a[c + k] * b[c + k];
+  for (int k = 0; c < n; ++c, ++k) acc[k] += a[c] * b[c];
+  for (int w = L / 2; w >= 1; w /= 2)
+    for (int k = 0; k < w; ++k) acc[k] += acc[k + w];
+  return acc[0];
+}
+
 // the attention encoder's forward: ws.att (rows x heads dk) = attention of own over the neighbours.
 // X: the inputs, rows x inputs, either layout (the trunk's row-major chunk, or Eigen's column-major
-// batch). Keys and values come from one product: their weights are adjacent ([Wk; Wv], 2A x enc)
+// batch). Keys and values are never formed: per head, q . (Wk h_j) = (Wk^T q) . h_j and
+// sum_j alpha_j Wv h_j = Wv (sum_j alpha_j h_j), so each sample's query is taken into the embedding
+// space once (g = Wk^T q) and its weighted embeddings u summed before one product with Wv. Per
+// sample that is N heads enc + 2 heads dk enc multiply-adds where keys and values cost 2 N heads dk enc
+// (8 neighbours, 2 x 16 heads, enc 32: 3.1 k against 16.4 k)
 template <class S, class X>
 void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& x, Workspace<S>& ws, int rows) {
-  const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N;
-  RowMap<S> we(p + off.enc_w, s.enc, F), wq(p + off.q_w, A, s.own), wkv(p + off.k_w, 2 * A, s.enc);
-  VecMap<S> be(p + off.enc_b, s.enc), bq(p + off.q_b, A);
+  const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N,
+            E = s.enc;
+  RowMap<S> we(p + off.enc_w, E, F), wq(p + off.q_w, A, s.own), wk(p + off.k_w, A, E), wv(p + off.v_w, A, E);
+  VecMap<S> be(p + off.enc_b, E), bq(p + off.q_b, A);
   // one row per (sample, neighbour); valid = the separation feature is set
   for (int r = 0; r < rows; ++r) {
     for (int j = 0; j < N; ++j) {
@@ -161,19 +184,18 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& 
   auto q = ws.q.topRows(rows);
   q.noalias() = x.topLeftCorner(rows, s.own) * wq.transpose();
   q.rowwise() += bq;
-  ws.kv.topRows(RN).noalias() = hn * wkv.transpose();
+  for (int h = 0; h < H; ++h)
+    ws.g.block(0, h * E, rows, E).noalias() = q.middleCols(h * dk, dk) * wk.middleRows(h * dk, dk);
   const S scale = S(1) / std::sqrt(S(dk));
-  const std::size_t KV = std::size_t(2 * A);
+  const std::size_t HE = std::size_t(H) * E;
   for (int r = 0; r < rows; ++r) {
     for (int h = 0; h < H; ++h) {
-      const S* qh = ws.q.data() + std::size_t(r) * A + std::size_t(h) * dk;
+      const S* gh = ws.g.data() + std::size_t(r) * HE + std::size_t(h) * E;
       S top = -std::numeric_limits<S>::infinity();
       for (int j = 0; j < N; ++j) {
         S sc = 0;
         if (ws.mask(r, j) != S(0)) {
-          const S* kj = ws.kv.data() + std::size_t(r * N + j) * KV + std::size_t(h) * dk;
-          for (int c = 0; c < dk; ++c) sc += qh[c] * kj[c];
-          sc *= scale;
+          sc = dot_product(gh, ws.hn.data() + std::size_t(r * N + j) * E, E) * scale;
           top = std::max(top, sc);
         }
         ws.alpha(r * N + j, h) = sc;
@@ -184,78 +206,94 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& 
         ws.alpha(r * N + j, h) = w;
         sum += w;
       }
-      S* ah = ws.att.data() + std::size_t(r) * A + std::size_t(h) * dk;
-      for (int c = 0; c < dk; ++c) ah[c] = S(0);
-      if (sum == S(0)) continue;  // no neighbour: a = 0
+      S* uh = ws.u.data() + std::size_t(r) * HE + std::size_t(h) * E;
+      for (int c = 0; c < E; ++c) uh[c] = S(0);
+      if (sum == S(0)) continue;  // no neighbour: u = 0, so a = 0
       for (int j = 0; j < N; ++j) {
         S w = ws.alpha(r * N + j, h) / sum;
         ws.alpha(r * N + j, h) = w;
-        const S* vj = ws.kv.data() + std::size_t(r * N + j) * KV + std::size_t(A + h * dk);
-        for (int c = 0; c < dk; ++c) ah[c] += w * vj[c];
+        if (ws.mask(r, j) == S(0)) continue;
+        const S* hj = ws.hn.data() + std::size_t(r * N + j) * E;
+        for (int c = 0; c < E; ++c) uh[c] += w * hj[c];
       }
     }
   }
+  for (int h = 0; h < H; ++h)
+    ws.att.block(0, h * dk, rows, dk).noalias() = ws.u.block(0, h * E, rows, E) * wv.middleRows(h * dk, dk).transpose();
 }
 
 // its backward: parameter gradients from ws.d_att (d loss / d a)
 template <class S, class X>
 void attend_backward(const NetShape& s, const S* p, const Offsets& off, const X& x, Workspace<S>& ws, int rows, S* g) {
-  const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N;
-  RowMap<S> wkv(p + off.k_w, 2 * A, s.enc);
-  RowMapMut<S> gwe(g + off.enc_w, s.enc, F), gwq(g + off.q_w, A, s.own), gwkv(g + off.k_w, 2 * A, s.enc);
-  VecMapMut<S> gbe(g + off.enc_b, s.enc), gbq(g + off.q_b, A);
+  const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N,
+            E = s.enc;
+  RowMap<S> wk(p + off.k_w, A, E), wv(p + off.v_w, A, E);
+  RowMapMut<S> gwe(g + off.enc_w, E, F), gwq(g + off.q_w, A, s.own), gwk(g + off.k_w, A, E), gwv(g + off.v_w, A, E);
+  VecMapMut<S> gbe(g + off.enc_b, E), gbq(g + off.q_b, A);
   const S scale = S(1) / std::sqrt(S(dk));
-  const std::size_t KV = std::size_t(2 * A);
+  const std::size_t HE = std::size_t(H) * E;
+  // a = Wv u: Wv's gradient and d u
+  for (int h = 0; h < H; ++h) {
+    auto d_ah = ws.d_att.block(0, h * dk, rows, dk);
+    gwv.middleRows(h * dk, dk).noalias() += d_ah.transpose() * ws.u.block(0, h * E, rows, E);
+    ws.d_u.block(0, h * E, rows, E).noalias() = d_ah * wv.middleRows(h * dk, dk);
+  }
+  // through the softmax: d alpha_j = du . h_j; d score_j = alpha_j (d alpha_j - sum_i alpha_i d alpha_i);
+  // d h_j = alpha_j du + scale d score_j g, d g = scale sum_j d score_j h_j
   for (int r = 0; r < rows; ++r) {
+    for (int j = 0; j < N; ++j) {
+      S* dhj = ws.d_hn.data() + std::size_t(r * N + j) * E;
+      for (int c = 0; c < E; ++c) dhj[c] = S(0);
+    }
     for (int h = 0; h < H; ++h) {
-      const S* dah = ws.d_att.data() + std::size_t(r) * A + std::size_t(h) * dk;
-      S* dq = ws.d_q.data() + std::size_t(r) * A + std::size_t(h) * dk;
-      const S* qh = ws.q.data() + std::size_t(r) * A + std::size_t(h) * dk;
-      for (int c = 0; c < dk; ++c) dq[c] = S(0);
-      // d alpha_j = da . v_j; d score_j = alpha_j (d alpha_j - sum_i alpha_i d alpha_i)
+      const S* duh = ws.d_u.data() + std::size_t(r) * HE + std::size_t(h) * E;
+      const S* gh = ws.g.data() + std::size_t(r) * HE + std::size_t(h) * E;
+      S* dgh = ws.d_g.data() + std::size_t(r) * HE + std::size_t(h) * E;
+      for (int c = 0; c < E; ++c) dgh[c] = S(0);
       S dot = 0;
       for (int j = 0; j < N; ++j) {
-        const std::size_t row = std::size_t(r * N + j) * KV, k0 = row + std::size_t(h) * dk, v0 = k0 + std::size_t(A);
-        S da = 0, w = ws.alpha(r * N + j, h);
-        for (int c = 0; c < dk; ++c) {
-          da += dah[c] * ws.kv.data()[v0 + c];
-          ws.d_kv.data()[v0 + c] = w * dah[c];
-        }
-        ws.d_kv.data()[k0] = da;  // d alpha_j, kept in the first slot until the dot is known
-        dot += w * da;
+        S da = 0;
+        if (ws.mask(r, j) != S(0)) da = dot_product(duh, ws.hn.data() + std::size_t(r * N + j) * E, E);
+        ws.d_alpha(r * N + j) = da;
+        dot += ws.alpha(r * N + j, h) * da;
       }
       for (int j = 0; j < N; ++j) {
-        const std::size_t k0 = std::size_t(r * N + j) * KV + std::size_t(h) * dk;
-        S ds = ws.alpha(r * N + j, h) * (ws.d_kv.data()[k0] - dot) * scale;
-        const S* kj = ws.kv.data() + k0;
-        for (int c = 0; c < dk; ++c) {
-          dq[c] += ds * kj[c];
-          ws.d_kv.data()[k0 + c] = ds * qh[c];
+        if (ws.mask(r, j) == S(0)) continue;
+        const S w = ws.alpha(r * N + j, h), ds = w * (ws.d_alpha(r * N + j) - dot) * scale;
+        const S* hj = ws.hn.data() + std::size_t(r * N + j) * E;
+        S* dhj = ws.d_hn.data() + std::size_t(r * N + j) * E;
+        for (int c = 0; c < E; ++c) {
+          dgh[c] += ds * hj[c];
+          dhj[c] += w * duh[c] + ds * gh[c];
         }
       }
     }
   }
+  // g = Wk^T q per head: Wk's gradient and d q
   auto d_q = ws.d_q.topRows(rows);
+  auto q = ws.q.topRows(rows);
+  for (int h = 0; h < H; ++h) {
+    auto d_gh = ws.d_g.block(0, h * E, rows, E);
+    gwk.middleRows(h * dk, dk).noalias() += q.middleCols(h * dk, dk).transpose() * d_gh;
+    d_q.middleCols(h * dk, dk).noalias() = d_gh * wk.middleRows(h * dk, dk).transpose();
+  }
   gwq.noalias() += d_q.transpose() * x.topLeftCorner(rows, s.own);
   // bias sums as plain loops: Eigen's vectorised colwise().sum() of a row-major block into a Map
   // peels by the destination's alignment, so the rounding would depend on where grad lies
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < A; ++c) gbq[c] += ws.d_q(r, c);
   auto hn = ws.hn.topRows(RN);
-  auto d_kv = ws.d_kv.topRows(RN);
-  gwkv.noalias() += d_kv.transpose() * hn;
   auto d_hn = ws.d_hn.topRows(RN);
-  d_hn.noalias() = d_kv * wkv;
   d_hn = (hn.array() > S(0)).select(d_hn, S(0));
   gwe.noalias() += d_hn.transpose() * ws.xn.topRows(RN);
   // each column summed over the rows in order, the rows walked in memory order (d_hn is row-major)
   S* sum = ws.col_sum.data();
-  for (int c = 0; c < s.enc; ++c) sum[c] = S(0);
+  for (int c = 0; c < E; ++c) sum[c] = S(0);
   for (int r = 0; r < RN; ++r) {
-    const S* row = ws.d_hn.data() + std::size_t(r) * s.enc;
-    for (int c = 0; c < s.enc; ++c) sum[c] += row[c];
+    const S* row = ws.d_hn.data() + std::size_t(r) * E;
+    for (int c = 0; c < E; ++c) sum[c] += row[c];
   }
-  for (int c = 0; c < s.enc; ++c) gbe[c] += sum[c];
+  for (int c = 0; c < E; ++c) gbe[c] += sum[c];
 }
 
 }  // namespace

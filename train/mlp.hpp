@@ -10,7 +10,8 @@
 // no bias), per head a_h = sum_j softmax_j(q_h . k_hj / sqrt(dk)) v_hj over the valid neighbours
 // (a missing neighbour's block is all zeros; its separation feature, the block's second, is > 0
 // for every real one), a = 0 when there is none; fc1 takes [own, a_1 .. a_heads]. Its weights do
-// not depend on N.
+// not depend on N. The keys and values are never formed (train/mlp.cpp: the products regrouped,
+// 3.6x fewer multiply-adds at the default shape).
 // Parameters live in one flat array (PyTorch nn.Linear layout: weight [out, in] row-major, then
 // bias), so Adam, clipping, checkpoints and export all see one buffer. Batches are samples-as-rows:
 // X is (B x 30) column-major, ownship features first. Templated on the scalar so a double path
@@ -77,7 +78,9 @@ template <class S>
 struct Workspace {
   MatX<S> e, h1, h2, out, d_out, d_h2, d_h1, d_e;
   RowMatX<S> xn, hn, d_hn;                      // (rows N x 8), (rows N x enc)
-  RowMatX<S> q, kv, d_q, d_kv;                  // (rows x heads dk), (rows N x 2 heads dk): keys, then values
+  RowMatX<S> q, d_q;                            // (rows x heads dk): the queries
+  RowMatX<S> g, u, d_g, d_u;                    // (rows x heads enc): per head Wk^T q, sum_j alpha_j h_j
+  Eigen::Matrix<S, Eigen::Dynamic, 1> d_alpha;  // (rows N): one head's d loss / d alpha
   RowMatX<S> att, d_att;                        // (rows x heads dk): the attention's output and its gradient
   Eigen::Matrix<S, 1, Eigen::Dynamic> col_sum;  // (enc): the embedding's bias gradient, summed
   RowMatX<S> alpha, mask;                       // (rows N x heads) attention weights, (rows x N) 1 = valid

@@ -3,6 +3,7 @@
 // reproduces the encounter a large batch recorded; the shield replaces an unsafe advisory and
 // leaves a safe one; the watch never changes the flight and scalar == SIMD with it on.
 #include <doctest/doctest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <optional>
@@ -209,4 +210,38 @@ TEST_CASE("shields: deterministic, scalar == simd behind either, and the cpa shi
   CHECK(q1 == q2);
   CHECK_THROWS_WITH_AS(kernels::parse_shield("tcas", "--shield"),
                        "--shield: unknown shield \"tcas\" (expected rule or cpa)", core::InputError);
+}
+
+TEST_CASE("the rule and the shields spread instances over threads: the same actions on one thread and on two") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1-dense"));
+  core::BatchState b;
+  kernels::init_batch(b, sec, 64, 9);
+  std::vector<int32_t> act(b.n_lanes());
+  for (int t = 0; t < 60; ++t) {
+    kernels::random_actions(b, sec, act.data());
+    kernels::step(b, sec, act.data(), kernels::Impl::kSimd, 1);
+  }
+  // random advisories, then what each one does to them
+  auto on = [&](int threads, int which) {
+    omp_set_num_threads(threads);
+    std::vector<int32_t> a(b.n_lanes());
+    kernels::random_actions(b, sec, a.data());
+    int replaced = 0;
+    if (which == 0) kernels::baseline_actions(b, sec, kernels::Baseline::kRule, a.data());
+    if (which == 1) replaced = kernels::shield_actions(kernels::Shield::kRule, b, sec, a.data());
+    if (which == 2) replaced = kernels::shield_actions(kernels::Shield::kCpa, b, sec, a.data());
+    return std::make_pair(a, replaced);
+  };
+  const int saved = omp_get_max_threads();
+  for (int which = 0; which < 3; ++which) {
+    CAPTURE(which);
+    auto one = on(1, which), two = on(2, which);
+    CHECK(one.first == two.first);
+    CHECK(one.second == two.second);
+    if (which > 0) CHECK(one.second > 0);
+  }
+  int slowed = 0;
+  for (int32_t a : on(2, 0).first) slowed += a == int32_t(kernels::Action::kSlow);
+  CHECK(slowed > 0);  // the rule had work to do
+  omp_set_num_threads(saved);
 }

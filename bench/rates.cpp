@@ -70,6 +70,21 @@ kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int thre
   return out;
 }
 
+EpisodeRate measure_episodes(const core::Sector& sec, kernels::Controller& ctl, int envs, int threads, uint64_t seed) {
+  core::Sector watched = sec;
+  watched.watch_nm = sec.scenario.separation_nm + 2.0;
+  watched.nmac_nm = 1.0;
+  kernels::RunOptions ro;
+  ro.envs = envs, ro.episodes = 1, ro.seed = seed, ro.threads = threads, ro.flights = false;
+  double agent_steps = 0;
+  auto t0 = std::chrono::steady_clock::now();
+  kernels::run_episodes(watched, ctl, ro, [&](const core::BatchState& b, const int32_t*) {
+    for (int e = 0; e < b.n_env; ++e) agent_steps += b.n_active[e];
+  });
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {double(envs) / s, agent_steps / s};
+}
+
 LearnerRates measure_learner(const core::Sector& sec, int batch, int threads, uint64_t seed, NetImpl impl, int reps) {
   return measure_learner(shape_for(sec), batch, threads, seed, impl, reps);
 }

@@ -3,6 +3,7 @@
 #include <cstdint>
 
 #include "core/sector.hpp"
+#include "kernels/runner.hpp"
 #include "kernels/step.hpp"
 #include "train/policy.hpp"
 
@@ -26,6 +27,15 @@ StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::I
 
 // FLOPs per sample of the paper's network (multiply-adds x 2): forward; forward + backward
 inline constexpr double kForwardFlop = 154e3, kUpdateFlop = 458e3;
+
+// whole episodes as `airlane safety` flies them (the watch on: pairs within the separation + 2 nm,
+// NMAC at 1 nm): `envs` instances one episode each under the controller, timed from reset to the
+// last episode's end; one run
+struct EpisodeRate {
+  double episodes_per_s = 0;
+  double agent_steps_per_s = 0;
+};
+EpisodeRate measure_episodes(const core::Sector& sec, kernels::Controller& ctl, int envs, int threads, uint64_t seed);
 
 struct LearnerRates {
   double inference_samples_per_s = 0;

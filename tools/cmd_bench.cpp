@@ -66,6 +66,7 @@ void add_bench(CLI::App& app) {
     int train_iterations = 40;
     std::string dense = "uam-dense";  // issue 31: a sector with ~256 aircraft in the air at once
     int dense_envs = 128, dense_warmup = 600, dense_steps = 200;
+    int safety_envs = 2048;
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand("bench", "agent-steps/s of the scalar and vectorized step (and the learner)");
@@ -97,6 +98,11 @@ void add_bench(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--dense-steps", o->dense_steps, "decision steps per timed run of it")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c->add_option("--safety-envs", o->safety_envs,
+                "episodes of --scenario flown as `airlane safety` flies them, with the rule and with the "
+                "configuration's network (initial weights), one per instance (0: skip)")
+      ->check(CLI::Range(0, 1 << 20))
       ->capture_default_str();
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
@@ -205,6 +211,25 @@ void add_bench(CLI::App& app) {
         j["config"]["train_agent_steps_per_s"] = j["train_agent_steps_per_s"];
       }
     }
+    if (o->safety_envs > 0) {
+      // issue 30: how fast a safety run goes, for the rule and for a network of the configuration's
+      // shape (its initial weights: what the speed depends on, not what it learned)
+      kernels::BaselineController rule(kernels::Baseline::kRule);
+      auto r = bench::measure_episodes(sec, rule, o->safety_envs, o->threads, o->seed);
+      j["safety"] = {{"envs", o->safety_envs},
+                     {"rule_episodes_per_s", r.episodes_per_s},
+                     {"rule_agent_steps_per_s", r.agent_steps_per_s}};
+      if (!o->no_learner) {
+        train::NetShape shape = train::shape_for(core::build_sector(train::training_scenarios(run_cfg, 0)[0]), run_cfg);
+        core::Sector psec = core::build_sector(train::observed_by(sec.scenario, shape));
+        train::Policy pol(shape, o->threads, train::runnable(train::parse_net_impl(run_cfg.precision)));
+        train::init_params(shape, pol.params.data(), o->seed);
+        train::PolicyController ctl(pol, true, o->seed);
+        auto l = bench::measure_episodes(psec, ctl, o->safety_envs, o->threads, o->seed);
+        j["safety"]["policy_episodes_per_s"] = l.episodes_per_s;
+        j["safety"]["policy_agent_steps_per_s"] = l.agent_steps_per_s;
+      }
+    }
     j["omp_wait_policy"] = core::omp_wait_policy();
     if (o->contend) {
       // the same measurements with one core taken: never slower than one thread (issue 31)
@@ -264,6 +289,15 @@ void add_bench(CLI::App& app) {
         fmt::print(
             "  training     : {:>12.0f} agent-steps/s end to end ({} iterations of preset {}, evaluations included)\n",
             double(j["train_agent_steps_per_s"]), o->train_iterations, std::string(k["preset"]));
+    }
+    if (j.contains("safety")) {
+      const auto& k = j["safety"];
+      fmt::print("  safety run  : rule {:.0f} episodes/s ({:.0f} agent-steps/s)", double(k["rule_episodes_per_s"]),
+                 double(k["rule_agent_steps_per_s"]));
+      if (k.contains("policy_episodes_per_s"))
+        fmt::print(", the configuration's network {:.0f} episodes/s ({:.0f} agent-steps/s)",
+                   double(k["policy_episodes_per_s"]), double(k["policy_agent_steps_per_s"]));
+      fmt::print(" ({} episodes each)\n", o->safety_envs);
     }
     fmt::print("  OpenMP waiting: {}\n", std::string(j["omp_wait_policy"]));
     if (o->contend) {

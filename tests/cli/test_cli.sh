@@ -188,13 +188,17 @@ touch "$tmp/afile"
 expect 1 "$tmp/afile: cannot create the run directory (Not a directory)" -- "$bin" train --scenario case2 --iterations 1 --out "$tmp/afile"
 
 # the bench reports every figure in one run (a tiny run: keys and sanity, not speed)
-"$bin" bench --envs 16 --steps 5 --reps 1 --batch 512 --train-iterations 2 --json > "$tmp/bench.json" \
+"$bin" bench --envs 16 --steps 5 --reps 1 --batch 512 --train-iterations 2 --safety-envs 32 --json > "$tmp/bench.json" \
   || { echo "FAIL: bench"; fail=1; }
 for k in step_simd_agent_steps_per_s step_scalar_agent_steps_per_s inference_samples_per_s_eigen \
          inference_samples_per_s_fp32 inference_samples_per_s_bf16 update_samples_per_s_eigen update_samples_per_s_fp32 \
          update_samples_per_s_bf16 inference_samples_per_s update_samples_per_s train_agent_steps_per_s; do
   python3 -c "import json,sys; v=json.load(open(sys.argv[1]))[sys.argv[2]]; sys.exit(0 if v > 0 else 1)" "$tmp/bench.json" "$k" \
     || { echo "FAIL: bench --json: $k missing or not positive"; fail=1; }
+done
+for k in rule_episodes_per_s rule_agent_steps_per_s policy_episodes_per_s policy_agent_steps_per_s; do
+  python3 -c "import json,sys; v=json.load(open(sys.argv[1]))['safety'][sys.argv[2]]; sys.exit(0 if v > 0 else 1)" "$tmp/bench.json" "$k" \
+    || { echo "FAIL: bench --json: safety.$k missing or not positive"; fail=1; }
 done
 
 # scenario generate: a valid file, the same for the same seed, named errors for bad families

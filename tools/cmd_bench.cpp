@@ -117,6 +117,10 @@ void add_bench(CLI::App& app) {
     if (o->experiment.empty() || !o->preset.empty()) file["preset"] = o->preset.empty() ? "default" : o->preset;
     train::TrainConfig run_cfg = train::experiment_config(file, o->experiment.empty() ? "--preset" : o->experiment);
     run_cfg.scenario = o->scenario;
+    // that configuration's network: its shape, on the sector it trains on, and its implementation
+    const core::Sector csec = core::build_sector(train::training_scenarios(run_cfg, 0)[0]);
+    const train::NetShape cfg_shape = train::shape_for(csec, run_cfg);
+    const train::NetImpl cfg_impl = train::runnable(train::parse_net_impl(run_cfg.precision));
     auto train_rate = [&](int threads) {
       train::TrainConfig cfg = run_cfg;
       cfg.scenario = o->scenario;
@@ -193,13 +197,10 @@ void add_bench(CLI::App& app) {
       j["update_bf16_over_eigen"] = double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]);
       {
         // the configuration's own network (the keys above are the paper MLP's)
-        core::Sector csec = core::build_sector(train::training_scenarios(run_cfg, 0)[0]);
-        train::NetShape shape = train::shape_for(csec, run_cfg);
-        train::NetImpl impl = train::runnable(train::parse_net_impl(run_cfg.precision));
-        bench::LearnerRates lr = bench::measure_learner(shape, o->batch, o->threads, o->seed, impl);
+        bench::LearnerRates lr = bench::measure_learner(cfg_shape, o->batch, o->threads, o->seed, cfg_impl);
         j["config"] = {{"preset", run_cfg.preset},
                        {"encoder", run_cfg.encoder},
-                       {"precision", train::net_impl_name(impl)},
+                       {"precision", train::net_impl_name(cfg_impl)},
                        {"observation", core::observation_name(csec.scenario.observation)},
                        {"neighbours", csec.scenario.neighbours},
                        {"inference_samples_per_s", lr.inference_samples_per_s},
@@ -220,10 +221,9 @@ void add_bench(CLI::App& app) {
                      {"rule_episodes_per_s", r.episodes_per_s},
                      {"rule_agent_steps_per_s", r.agent_steps_per_s}};
       if (!o->no_learner) {
-        train::NetShape shape = train::shape_for(core::build_sector(train::training_scenarios(run_cfg, 0)[0]), run_cfg);
-        core::Sector psec = core::build_sector(train::observed_by(sec.scenario, shape));
-        train::Policy pol(shape, o->threads, train::runnable(train::parse_net_impl(run_cfg.precision)));
-        train::init_params(shape, pol.params.data(), o->seed);
+        core::Sector psec = core::build_sector(train::observed_by(sec.scenario, cfg_shape));
+        train::Policy pol(cfg_shape, o->threads, cfg_impl);
+        train::init_params(cfg_shape, pol.params.data(), o->seed);
         train::PolicyController ctl(pol, true, o->seed);
         auto l = bench::measure_episodes(psec, ctl, o->safety_envs, o->threads, o->seed);
         j["safety"]["policy_episodes_per_s"] = l.episodes_per_s;

@@ -161,8 +161,8 @@ template <class S>
 // batch). Keys and values are never formed: per head, q . (Wk h_j) = (Wk^T q) . h_j and
 // sum_j alpha_j Wv h_j = Wv (sum_j alpha_j h_j), so each sample's query is taken into the embedding
 // space once (g = Wk^T q) and its weighted embeddings u summed before one product with Wv. Per
-// sample that is N heads enc + 2 heads dk enc multiply-adds where keys and values cost 2 N heads dk enc
-// (8 neighbours, 2 x 16 heads, enc 32: 3.1 k against 16.4 k)
+// sample: 2 N heads enc (scores, weighted sums) + 2 heads dk enc (g, Wv u) multiply-adds, where
+// keys and values cost 2 N heads dk enc (8 neighbours, 2 x 16 heads, enc 32: 3.1 k against 16.4 k)
 template <class S, class X>
 void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& x, Workspace<S>& ws, int rows) {
   const int N = s.neighbours(), F = NetShape::kNbFeatures, H = s.heads, dk = s.head_dim, A = H * dk, RN = rows * N,

@@ -96,7 +96,7 @@ configure_file(output/render_template.cpp.in ${PROJECT_BINARY_DIR}/render_templa
 add_library(airlane_core STATIC
   core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp core/fleet.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
-target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 # output formats that the trainer, the command and the Python module write (output/: SVG plots,
 # tables, the HTML replay)

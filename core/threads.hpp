@@ -16,4 +16,13 @@ void ensure_passive_waiting(char** argv);
 // the wait policy in force: "passive", "active", or "spin N" / "default"
 const char* omp_wait_policy();
 
+// Passive waiting is not enough on its own. When a woken thread finds both cores busy, Linux
+// queues it on its waker's core (wake-affine): with one core taken by another process, both
+// OpenMP threads shared the other, and 2 threads ran no faster than 1. So a command that runs
+// one thread per CPU of its mask pins thread k to the k-th CPU; the dynamic schedules then let the
+// thread with a core of its own take more of the work. Nothing is pinned for fewer threads (two
+// one-thread processes must not share CPU 0) or when the user binds (OMP_PROC_BIND, OMP_PLACES,
+// GOMP_CPU_AFFINITY). threads as --threads gives it (0: omp_get_max_threads()); returns the threads pinned.
+int spread_threads(int threads);
+
 }  // namespace airlane::core

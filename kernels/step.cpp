@@ -64,7 +64,9 @@ void for_blocks(const BatchState& b, int threads, F&& f) {
   const int live = core::live_envs(b.n_env);  // the padding past it is never stepped
   const int n_block = (live + kBlockEnvs - 1) / kBlockEnvs;
   const int n_threads = threads > 0 ? threads : omp_get_max_threads();
-#pragma omp parallel for schedule(static) num_threads(n_threads)
+  // dynamic: a thread whose core another process shares takes fewer blocks (issue 31); a block's
+  // result does not depend on the thread that steps it
+#pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
   for (int k = 0; k < n_block; ++k) {
     f(Block{k * kBlockEnvs, std::min(live, (k + 1) * kBlockEnvs)}, omp_get_thread_num());
   }

@@ -106,6 +106,7 @@ void add_bench(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] {
+    core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
     if (o->contend && sysconf(_SC_NPROCESSORS_ONLN) < 2) {
       throw core::InputError("--contend: needs at least 2 cores (this machine has 1): one is kept busy");
     }

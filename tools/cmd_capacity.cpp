@@ -8,6 +8,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "core/threads.hpp"
 #include "output/svg.hpp"
 #include "tools/commands.hpp"
 #include "train/evaluate.hpp"
@@ -91,6 +92,7 @@ void add_capacity(CLI::App& app) {
   c->add_flag("--json", o->json, "print JSON (one object per controller; an array of them for several)");
   c->add_option("-o,--out", o->svg, "write the curves of all controllers, overlaid, as SVG");
   c->callback([o] {
+    core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
     std::vector<std::string> controllers = controller_list(o->policies, o->baselines, o->shield, "capacity");
     std::vector<double> scales = core::parse_arrival_scales(o->scales, "--scales");
     core::Scenario base = in_world(core::load_scenario(o->scenario), o->uncertainty);

@@ -5,6 +5,7 @@
 
 #include "core/generate.hpp"
 #include "core/scenario.hpp"
+#include "core/threads.hpp"
 #include "tools/commands.hpp"
 #include "train/evaluate.hpp"
 
@@ -105,6 +106,7 @@ void add_eval(CLI::App& app) {
                 "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
       ->check(CLI::Range(1, 10000));
   c->callback([o] {
+    core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
     auto lp =
         train::load_policy(o->policy, o->threads, train::runnable(train::parse_net_impl(o->precision, "--precision")));
     if (o->generated > 0) {

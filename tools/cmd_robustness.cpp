@@ -8,6 +8,7 @@
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
+#include "core/threads.hpp"
 #include "output/svg.hpp"
 #include "tools/commands.hpp"
 
@@ -90,6 +91,7 @@ void add_robustness(CLI::App& app) {
               "conflicted, mean_delay_s}]}]");
   c->add_option("-o,--out", o->svg, "write one SVG panel per factor, controllers overlaid");
   c->callback([o] {
+    core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
     std::vector<std::string> controllers = controller_list(o->policies, o->baselines, o->shield, "robustness");
     std::vector<Sweep> sweeps;
     if (o->sweeps.empty())

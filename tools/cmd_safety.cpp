@@ -15,6 +15,7 @@
 #include "core/scenario.hpp"
 #include "core/signals.hpp"
 #include "core/stats.hpp"
+#include "core/threads.hpp"
 #include "tools/commands.hpp"
 #include "train/comm.hpp"
 #include "train/policy.hpp"
@@ -250,6 +251,7 @@ void add_safety(CLI::App& app) {
   c->add_flag("--json", o->json, "print the tally as JSON");
   c->add_option("-o,--out", o->out, "write the figures as an HTML page (.html) or JSON (.json)");
   c->callback([o] {
+    core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
     if (o->episodes < 1 || o->episodes > (int64_t(1) << 40)) {
       throw core::InputError(fmt::format("--episodes: expected 1 to 2^40, got {}", o->episodes));
     }

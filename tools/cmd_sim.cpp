@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include "core/scenario.hpp"
+#include "core/threads.hpp"
 #include "tools/commands.hpp"
 #include "train/policy.hpp"
 
@@ -39,6 +40,7 @@ void add_sim(CLI::App& app) {
   add_shield_option(c, o->shield);
   c->add_flag("--json", o->json, "print the metrics as JSON");
   c->callback([o] {
+    core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
     auto [sec, ctl] =
         make_flight(o->policy, in_world(core::load_scenario(o->scenario), o->uncertainty), !o->sample, o->seed,
                     train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <xsimd/xsimd.hpp>
+
 namespace airlane::train {
 
 double global_norm(const float* g, std::size_t n, int threads) {
@@ -11,7 +13,7 @@ double global_norm(const float* g, std::size_t n, int threads) {
   constexpr int kParts = 64, kLanes = 8;
   const std::size_t part = (n + kParts - 1) / kParts;
   double partial[kParts];
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads) if (threads > 1 && n >= kParallelMinParams)
   for (int k = 0; k < kParts; ++k) {
     const std::size_t lo = std::min(n, std::size_t(k) * part), hi = std::min(n, lo + part);
     double acc[kLanes] = {};
@@ -48,14 +50,31 @@ void adam_step(const AdamConfig& cfg, AdamState& st, float* p, const float* g, s
   const float bc1 = 1.0f - float(std::pow(double(b1), double(st.t)));
   const float bc2 = 1.0f - float(std::pow(double(b2), double(st.t)));
   const float step = lr / bc1, inv_sqrt_bc2 = 1.0f / std::sqrt(bc2);
+  // in blocks, xsimd lanes then a scalar tail: the same operations in the same order as one element
+  // at a time (std::sqrt in a plain loop stays scalar, for errno; Eigen's array sqrt is approximate)
+  using V = xsimd::batch<float>;
+  constexpr std::ptrdiff_t kBlock = 4096, W = std::ptrdiff_t(V::size);
+  const std::ptrdiff_t N = std::ptrdiff_t(n), nb = (N + kBlock - 1) / kBlock;
+  const float eps = cfg.eps;
   float* m = st.m.data();
   float* v = st.v.data();
-  const std::ptrdiff_t N = std::ptrdiff_t(n);
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-  for (std::ptrdiff_t i = 0; i < N; ++i) {
-    m[i] = b1 * m[i] + (1.0f - b1) * g[i];
-    v[i] = b2 * v[i] + (1.0f - b2) * g[i] * g[i];
-    p[i] -= step * m[i] / (std::sqrt(v[i]) * inv_sqrt_bc2 + cfg.eps);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && n >= kParallelMinParams)
+  for (std::ptrdiff_t k = 0; k < nb; ++k) {
+    const std::ptrdiff_t lo = k * kBlock, hi = std::min(N, lo + kBlock);
+    std::ptrdiff_t i = lo;
+    for (; i + W <= hi; i += W) {
+      const V gi = V::load_unaligned(g + i);
+      const V mi = V(b1) * V::load_unaligned(m + i) + V(1.0f - b1) * gi;
+      const V vi = V(b2) * V::load_unaligned(v + i) + V(1.0f - b2) * gi * gi;
+      mi.store_unaligned(m + i);
+      vi.store_unaligned(v + i);
+      (V::load_unaligned(p + i) - V(step) * mi / (xsimd::sqrt(vi) * V(inv_sqrt_bc2) + V(eps))).store_unaligned(p + i);
+    }
+    for (; i < hi; ++i) {
+      m[i] = b1 * m[i] + (1.0f - b1) * g[i];
+      v[i] = b2 * v[i] + (1.0f - b2) * g[i] * g[i];
+      p[i] -= step * m[i] / (std::sqrt(v[i]) * inv_sqrt_bc2 + eps);
+    }
   }
 }
 

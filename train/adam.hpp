@@ -20,6 +20,12 @@ struct AdamState {
   }
 };
 
+// below this many parameters the passes over the flat buffers (norm, Adam, the learner's gradient
+// sum) run on one thread: a parallel region waits for its partner thread to wake, 0.7 ms and more
+// when another process holds that core (issue 31), longer than a pass takes on one thread
+// (79 k parameters, the default network: norm 0.03 ms, gradient sum 0.12 ms, Adam 0.2 ms)
+inline constexpr std::size_t kParallelMinParams = std::size_t(1) << 18;
+
 // sqrt(sum g^2), accumulated in double in a fixed order (the same bits on any number of threads)
 double global_norm(const float* g, std::size_t n, int threads = 1);
 // scales g so its global norm is at most max_norm (torch.nn.utils.clip_grad_norm_: factor

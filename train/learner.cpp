@@ -42,12 +42,12 @@ bool tree_node(int lo, int hi, int a, int b) {
   return false;
 }
 
-// runs f(e0, e1) over [0, n) in blocks on T threads
+// runs f(e0, e1) over [0, n) in blocks on T threads (one below kParallelMinParams: train/adam.hpp)
 template <class F>
 void blocks(std::size_t n, int T, const F& f) {
   constexpr std::size_t kBlock = 4096;
   const std::ptrdiff_t nb = std::ptrdiff_t((n + kBlock - 1) / kBlock);
-#pragma omp parallel for schedule(static) num_threads(T)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(T) if (T > 1 && n >= kParallelMinParams)
   for (std::ptrdiff_t k = 0; k < nb; ++k) f(std::size_t(k) * kBlock, std::min(n, std::size_t(k + 1) * kBlock));
 }
 
@@ -237,7 +237,7 @@ UpdateStats Learner::update(Rollout& ro, const UpdateConfig& cfg, float lr, floa
   const std::size_t P = grad_.size();
   for (int ep = 0; ep < cfg.epochs; ++ep) {
     // each shard's own Fisher-Yates, counter-based draws keyed by (shard, iteration, epoch)
-#pragma omp parallel for schedule(static) num_threads(T)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(T)
     for (int j = 0; j < local_; ++j) {
       std::vector<int32_t>& r = rows_[std::size_t(j)];
       std::sort(r.begin(), r.end());

@@ -58,7 +58,8 @@ void Policy::infer(const MatX<float>& x, int rows, MatX<float>& out) {
     omp_set_num_threads(1);
     const int t = omp_get_thread_num();
     if (!nets_.empty()) nets_[t].set_params(params.data());
-#pragma omp for schedule(static)
+      // dynamic, as in the step: a chunk's outputs do not depend on the thread (each runs the same net)
+#pragma omp for schedule(dynamic, 1)
     for (int c = 0; c < n_chunk; ++c) {
       int r0 = c * kChunk, n = std::min(kChunk, rows - r0);
       if (nets_.empty()) {

@@ -17,6 +17,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/signals.hpp"
+#include "core/threads.hpp"
 #include "train/checkpoint.hpp"
 #include "train/comm.hpp"
 #include "train/evaluate.hpp"
@@ -433,6 +434,7 @@ TrainResult run_training(const TrainConfig& cfg, const std::string& out, bool re
   if (cfg.iterations == 0 && cfg.max_minutes <= 0) {
     throw core::InputError("iterations, max_minutes: expected at least one limit (0 is none)");
   }
+  core::spread_threads(cfg.threads);  // core/threads.hpp: a busy machine
   std::error_code ec;
   const bool fresh = !std::filesystem::exists(out, ec);
   std::filesystem::create_directories(out, ec);

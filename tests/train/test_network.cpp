@@ -278,7 +278,9 @@ TEST_CASE("global-norm clipping") {
 }
 
 TEST_CASE("global norm: a long-double reference, the same bits on one and two threads") {
-  for (std::size_t n : {std::size_t(1), std::size_t(63), std::size_t(1000), std::size_t(78755)}) {
+  // the last above kParallelMinParams, where two threads run
+  for (std::size_t n :
+       {std::size_t(1), std::size_t(63), std::size_t(1000), std::size_t(78755), kParallelMinParams + 77}) {
     std::vector<float> g(n);
     long double ref = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -291,18 +293,31 @@ TEST_CASE("global norm: a long-double reference, the same bits on one and two th
   }
 }
 
-TEST_CASE("Adam on two threads gives the bits of one") {
-  const std::size_t n = 10007;  // not a multiple of any vector width or block
+TEST_CASE("Adam in SIMD blocks on one and two threads gives the bits of a plain element loop") {
+  // above kParallelMinParams (two threads run) and not a multiple of any vector width or block
+  const std::size_t n = kParallelMinParams + 10007;
   std::vector<float> p1(n), g(n);
   for (std::size_t i = 0; i < n; ++i) p1[i] = float(std::sin(double(i))), g[i] = float(std::cos(0.3 * double(i)));
-  std::vector<float> p2 = p1;
+  std::vector<float> p2 = p1, pr = p1, mr(n, 0.0f), vr(n, 0.0f);
   AdamConfig cfg;
   AdamState a, b;
   a.resize(n), b.resize(n);
   for (int k = 0; k < 3; ++k) {
     adam_step(cfg, a, p1.data(), g.data(), n, 1e-3f, 1);
     adam_step(cfg, b, p2.data(), g.data(), n, 1e-3f, 2);
+    const float b1 = cfg.beta1, b2 = cfg.beta2;
+    const float bc1 = 1.0f - float(std::pow(double(b1), double(k + 1)));
+    const float bc2 = 1.0f - float(std::pow(double(b2), double(k + 1)));
+    const float step = 1e-3f / bc1, inv_sqrt_bc2 = 1.0f / std::sqrt(bc2);
+    for (std::size_t i = 0; i < n; ++i) {
+      mr[i] = b1 * mr[i] + (1.0f - b1) * g[i];
+      vr[i] = b2 * vr[i] + (1.0f - b2) * g[i] * g[i];
+      pr[i] -= step * mr[i] / (std::sqrt(vr[i]) * inv_sqrt_bc2 + cfg.eps);
+    }
   }
+  CHECK(p1 == pr);
+  CHECK(a.m == mr);
+  CHECK(a.v == vr);
   CHECK(p1 == p2);
   CHECK(a.m == b.m);
   CHECK(a.v == b.v);

@@ -53,73 +53,88 @@ void direction_before(const Sector& sec, int r, double along, double& ux, double
   uy = g.uy[k];
 }
 
-// first-come-first-served at every conflict point by estimated time of arrival: the later
-// aircraft slows while the predicted spacing is below the minimum plus a margin, then resumes
-bool must_yield(const Sector& sec, const Ac& o, const std::vector<Ac>& all, const RuleParams& rp) {
+// first-come-first-served at every conflict point by estimated time of arrival: o must yield to
+// j (slow down) while o is the later and the predicted spacing is below the minimum plus a margin
+bool yields_to(const Sector& sec, const Ac& o, const Ac& j, const RuleParams& rp) {
+  if (j.slot == o.slot) return false;
   bool slow = false;
-  for (const Ac& j : all) {
-    if (j.slot == o.slot || slow) continue;
-    // the pair's minimum plus the margin, in proportion to it (a 3 nm pair keeps 3 + margin_nm)
-    const double pair_nm = sec.pair_minimum_nm(o.kind, j.kind);
-    const double need = pair_nm + rp.margin_nm * (pair_nm / 3.0);
-    const core::RoutePairRule& rule = sec.rule(o.route, j.route);
-    // in trail on one path (same route, or both past the merge of merging routes)
-    double merge_o = 0, merge_j = 0;
-    bool common = o.route == j.route;
-    if (!common && rule.always) {
-      for (const core::ConflictPoint& c : sec.conflict_points) {
-        if (!c.merge) continue;
-        if (c.route_a == o.route && c.route_b == j.route) {
-          merge_o = c.along_a_nm;
-          merge_j = c.along_b_nm;
-        } else if (c.route_b == o.route && c.route_a == j.route) {
-          merge_o = c.along_b_nm;
-          merge_j = c.along_a_nm;
-        } else {
-          continue;
-        }
-        common = o.along >= merge_o && j.along >= merge_j;
-        if (!common && o.along < merge_o && j.along < merge_j) {
-          // both before the merge: first come, first served at M
-          double eta_o = (merge_o - o.along) / o.tas_nms, eta_j = (merge_j - j.along) / j.tas_nms;
-          bool j_first = eta_j < eta_o || (eta_j == eta_o && j.id < o.id);
-          if (j_first && (eta_o - eta_j) * o.tas_nms < need) slow = true;
-        }
+  // the pair's minimum plus the margin, in proportion to it (a 3 nm pair keeps 3 + margin_nm)
+  const double pair_nm = sec.pair_minimum_nm(o.kind, j.kind);
+  const double need = pair_nm + rp.margin_nm * (pair_nm / 3.0);
+  const core::RoutePairRule& rule = sec.rule(o.route, j.route);
+  // in trail on one path (same route, or both past the merge of merging routes)
+  double merge_o = 0, merge_j = 0;
+  bool common = o.route == j.route;
+  if (!common && rule.always) {
+    for (const core::ConflictPoint& c : sec.conflict_points) {
+      if (!c.merge) continue;
+      if (c.route_a == o.route && c.route_b == j.route) {
+        merge_o = c.along_a_nm;
+        merge_j = c.along_b_nm;
+      } else if (c.route_b == o.route && c.route_a == j.route) {
+        merge_o = c.along_b_nm;
+        merge_j = c.along_a_nm;
+      } else {
+        continue;
+      }
+      common = o.along >= merge_o && j.along >= merge_j;
+      if (!common && o.along < merge_o && j.along < merge_j) {
+        // both before the merge: first come, first served at M
+        double eta_o = (merge_o - o.along) / o.tas_nms, eta_j = (merge_j - j.along) / j.tas_nms;
+        bool j_first = eta_j < eta_o || (eta_j == eta_o && j.id < o.id);
+        if (j_first && (eta_o - eta_j) * o.tas_nms < need) slow = true;
       }
     }
-    if (common) {
-      double gap = (j.along - merge_j) - (o.along - merge_o);
-      if (gap > 0) {
-        double closing = std::max(0.0, o.tas_nms - j.tas_nms);
-        if (gap - closing * rp.lookahead_s < need) slow = true;
-      }
-      continue;
+  }
+  if (common) {
+    double gap = (j.along - merge_j) - (o.along - merge_o);
+    if (gap > 0) {
+      double closing = std::max(0.0, o.tas_nms - j.tas_nms);
+      if (gap - closing * rp.lookahead_s < need) slow = true;
     }
-    // crossings ahead of both: predicted closest approach on straight lines through the point
-    for (std::size_t c = 0; c < rule.cross_along_own_nm.size(); ++c) {
-      double co = rule.cross_along_own_nm[c], cj = rule.cross_along_other_nm[c];
-      if (o.along >= co || j.along >= cj) continue;
-      double eta_o = (co - o.along) / o.tas_nms, eta_j = (cj - j.along) / j.tas_nms;
-      bool j_first = eta_j < eta_o || (eta_j == eta_o && j.id < o.id);
-      if (!j_first) continue;
-      double uox, uoy, ujx, ujy;
-      direction_before(sec, o.route, co, uox, uoy);
-      direction_before(sec, j.route, cj, ujx, ujy);
-      double rx = -(cj - j.along) * ujx + (co - o.along) * uox;
-      double ry = -(cj - j.along) * ujy + (co - o.along) * uoy;
-      double wx = j.tas_nms * ujx - o.tas_nms * uox, wy = j.tas_nms * ujy - o.tas_nms * uoy;
-      double w2 = wx * wx + wy * wy;
-      double t = w2 > 0 ? std::max(0.0, -(rx * wx + ry * wy) / w2) : 0.0;
-      if (std::hypot(rx + wx * t, ry + wy * t) < need) slow = true;
-    }
+    return slow;
+  }
+  // crossings ahead of both: predicted closest approach on straight lines through the point
+  for (std::size_t c = 0; c < rule.cross_along_own_nm.size(); ++c) {
+    double co = rule.cross_along_own_nm[c], cj = rule.cross_along_other_nm[c];
+    if (o.along >= co || j.along >= cj) continue;
+    double eta_o = (co - o.along) / o.tas_nms, eta_j = (cj - j.along) / j.tas_nms;
+    bool j_first = eta_j < eta_o || (eta_j == eta_o && j.id < o.id);
+    if (!j_first) continue;
+    double uox, uoy, ujx, ujy;
+    direction_before(sec, o.route, co, uox, uoy);
+    direction_before(sec, j.route, cj, ujx, ujy);
+    double rx = -(cj - j.along) * ujx + (co - o.along) * uox;
+    double ry = -(cj - j.along) * ujy + (co - o.along) * uoy;
+    double wx = j.tas_nms * ujx - o.tas_nms * uox, wy = j.tas_nms * ujy - o.tas_nms * uoy;
+    double w2 = wx * wx + wy * wy;
+    double t = w2 > 0 ? std::max(0.0, -(rx * wx + ry * wy) / w2) : 0.0;
+    if (std::hypot(rx + wx * t, ry + wy * t) < need) slow = true;
   }
   return slow;
 }
 
-// yield: slow to minimum cruise; otherwise back to the initial speed
+bool must_yield(const Sector& sec, const Ac& o, const std::vector<Ac>& all, const RuleParams& rp) {
+  for (const Ac& j : all)
+    if (yields_to(sec, o, j, rp)) return true;
+  return false;
+}
+
+// yield: slow to minimum cruise; give way (where pilots may not follow): speed up; otherwise back
+// to the initial speed
 int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, const std::vector<Ac>& all,
                 const RuleParams& rp) {
   if (must_yield(sec, o, all, rp)) return int(Action::kSlow);
+  // where pilots may not follow (uncertainty.ignore, .uncooperative), one that should yield to o
+  // and is not down to its minimum speed may never slow: o, which has the right of way, speeds up
+  const core::Uncertainty& u = sec.scenario.uncertainty;
+  if (u.ignore.on() || u.uncooperative.on()) {
+    for (const Ac& j : all) {
+      const std::size_t ij = b.slot_index(j.slot, e);
+      const double j_min_kt = b.n_kind_rows ? double(b.k_tas_min[ij]) : sec.tas_min_kt;
+      if (j.tas_nms * 3600.0 > j_min_kt + rp.deadband_kt && yields_to(sec, j, o, rp)) return int(Action::kFast);
+    }
+  }
   double nominal_kt = double(b.tas_init[b.slot_index(o.slot, e)]);
   double tas_kt = o.tas_nms * 3600.0;
   if (tas_kt < nominal_kt - rp.deadband_kt) return int(Action::kFast);

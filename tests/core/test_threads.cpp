@@ -45,7 +45,7 @@ TEST_CASE("spread_threads pins OpenMP thread k to the k-th CPU only when the tea
     seen[std::size_t(omp_get_thread_num())] = cpus_of(mine);
   }
   for (int k = 0; k < n; ++k) CHECK(seen[std::size_t(k)] == std::vector<int>{cpus[std::size_t(k)]});
-  // the later tests of this binary run unpinned again
+    // the later tests of this binary run unpinned again
 #pragma omp parallel num_threads(n)
   pthread_setaffinity_np(pthread_self(), sizeof mask, &mask);
 }

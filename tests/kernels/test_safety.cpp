@@ -151,6 +151,33 @@ TEST_CASE("shields: an advisory into a predicted conflict is replaced, a safe on
   }
 }
 
+TEST_CASE("the rule gives way where pilots may not follow: right of way speeds up while the other has not slowed") {
+  // A 10 nm before the crossing, B 11 nm before it at the same speed: B must yield (slow down)
+  for (bool non_compliance : {false, true}) {
+    CAPTURE(non_compliance);
+    core::Scenario sc = test::make_scenario({{{-50, 0}, {50, 0}}, {{0, -50}, {0, 50}}}, 2);
+    if (non_compliance) sc.uncertainty.uncooperative = {0.05, 0.05};
+    core::Sector sec = core::build_sector(sc);
+    core::BatchState b;
+    kernels::init_batch(b, sec, 1, 1);
+    const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
+    const double nominal = double(b.tas_init[b.slot_index(sa, 0)]);
+    test::place(b, sec, sa, 0, 40, nominal);
+    test::place(b, sec, sb, 0, 39, nominal);
+    core::AlignedVec<int32_t> act(b.n_lanes(), -1);
+    kernels::baseline_actions(b, sec, kernels::Baseline::kRule, act.data());
+    CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
+    // A at its initial speed holds it in a world where every advisory is followed; where some
+    // pilots do not, B has not slowed yet, so A speeds up
+    CHECK(act[b.slot_index(sa, 0)] == int32_t(non_compliance ? kernels::Action::kFast : kernels::Action::kHold));
+    // B down to its minimum speed (and 0.1 nm from A's distance out, still in conflict) is complying: A holds again
+    test::place(b, sec, sb, 0, 39.9, sec.tas_min_kt);
+    kernels::baseline_actions(b, sec, kernels::Baseline::kRule, act.data());
+    CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));  // still in conflict
+    CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kHold));
+  }
+}
+
 TEST_CASE("cpa shield: in trail the follower closing on its leader is slowed, the leader speeding away is left") {
   // one straight route, two aircraft 60 s apart
   core::Sector sec = core::build_sector(test::make_scenario({{{-100, 0}, {100, 0}}}, 2, 60));

@@ -149,9 +149,11 @@ if [ "$set_name" = uncertainty ]; then
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null
   "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
-  # the learned case1 policy behind the rule's shield over a million episodes (~40 minutes on 2 cores)
+  # the learned case1 and case2 policies behind the rule's shield over a million episodes (~40-50 minutes each on 2 cores)
   "$bin" safety --scenario case1 --policy runs/u-exact-case1/ckpt_best.bin --shield rule --episodes 1000000 \
     --seed 2024 -o "$R/safety-case1-shield-1e6.json" > "$R/safety-case1-shield-1e6.txt" 2>/dev/null
+  "$bin" safety --scenario case2 --policy runs/u-exact-case2/ckpt_best.bin --shield rule --episodes 1000000 \
+    --seed 2024 -o "$R/safety-case2-shield-1e6.json" > "$R/safety-case2-shield-1e6.txt" 2>/dev/null
   P3=runs/default-case3-seed1/ckpt_best.bin
   for c in case1 case2 case1-dense case3; do
     P="runs/u-exact-$c/ckpt_best.bin"

@@ -26,7 +26,7 @@ airlane_test(test_extremes unit 1 kernels/test_extremes.cpp)
 airlane_test(test_threads unit ${AIRLANE_TEST_CORES} core/test_threads.cpp)
 add_test(NAME test_threads_bound COMMAND test_threads)
 set_tests_properties(test_threads_bound PROPERTIES LABELS unit PROCESSORS ${AIRLANE_TEST_CORES} TIMEOUT 300
-                     ENVIRONMENT "OMP_NUM_THREADS=${AIRLANE_TEST_CORES};OMP_PROC_BIND=true;OMP_PLACES=cores")
+                     ENVIRONMENT "OMP_NUM_THREADS=${AIRLANE_TEST_CORES};OMP_PROC_BIND=true;OMP_PLACES=threads")
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:airlane> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES LABELS cli PROCESSORS ${AIRLANE_TEST_CORES} TIMEOUT 1200)

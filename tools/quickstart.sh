@@ -72,7 +72,7 @@ done
 echo "== ASan + UBSan (clang): the unit tests and the replay of the committed fuzz corpus"
 CC=clang CXX=clang++ cmake -S . -B "$build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAIRLANE_FUZZ=ON \
   -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_PYTHON=OFF -DAIRLANE_WERROR=$werror > /dev/null
-cmake --build "$build-fuzz" -j "$jobs" --target fuzz_all test_core test_kernels test_parity test_golden test_extremes test_train
+cmake --build "$build-fuzz" -j "$jobs" --target fuzz_all test_core test_kernels test_parity test_golden test_extremes test_train test_threads
 (cd "$build-fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -j "$jobs" -L "unit|parity|train|fuzz")
 

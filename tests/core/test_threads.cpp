@@ -52,7 +52,8 @@ TEST_CASE("spread_threads pins OpenMP thread k to the k-th CPU only when the tea
 
 TEST_CASE("under OMP_PROC_BIND the exec for passive waiting keeps every CPU as a place") {
   // libgomp binds the first thread before main; the program exec'd again used to inherit that one
-  // CPU as its whole mask (tests/CMakeLists.txt runs this binary once more with OMP_PLACES=cores)
+  // CPU as its whole mask (tests/CMakeLists.txt runs this binary once more with OMP_PLACES=threads:
+  // one place per CPU on libgomp and libomp alike; libomp sees this VM's two CPUs as one core)
   if (!std::getenv("OMP_PLACES")) return;
   const long online = sysconf(_SC_NPROCESSORS_ONLN);
   if (online < 2) return;

@@ -17,8 +17,10 @@ using namespace airlane;
 namespace {
 
 // two routes crossing at right angles at (0, 0), 50 nm from each start: equal speeds meet there
+core::Scenario crossing_scenario() { return test::make_scenario({{{-50, 0}, {50, 0}}, {{0, -50}, {0, 50}}}, 2); }
+
 core::Sector crossing(double watch_nm, double nmac_nm) {
-  core::Sector sec = core::build_sector(test::make_scenario({{{-50, 0}, {50, 0}}, {{0, -50}, {0, 50}}}, 2));
+  core::Sector sec = core::build_sector(crossing_scenario());
   sec.watch_nm = watch_nm;
   sec.nmac_nm = nmac_nm;
   return sec;
@@ -155,7 +157,7 @@ TEST_CASE("the rule gives way where pilots may not follow: right of way speeds u
   // A 10 nm before the crossing, B 11 nm before it at the same speed: B must yield (slow down)
   for (bool non_compliance : {false, true}) {
     CAPTURE(non_compliance);
-    core::Scenario sc = test::make_scenario({{{-50, 0}, {50, 0}}, {{0, -50}, {0, 50}}}, 2);
+    core::Scenario sc = crossing_scenario();
     if (non_compliance) sc.uncertainty.uncooperative = {0.05, 0.05};
     core::Sector sec = core::build_sector(sc);
     core::BatchState b;

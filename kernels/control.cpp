@@ -120,21 +120,26 @@ bool must_yield(const Sector& sec, const Ac& o, const std::vector<Ac>& all, cons
   return false;
 }
 
-// yield: slow to minimum cruise; give way (where pilots may not follow): speed up; otherwise back
-// to the initial speed
+// where pilots may not follow (uncertainty.ignore, .uncooperative), one that should yield to o
+// and is not down to its minimum speed may never slow: o, which has the right of way, gives way
+// by speeding up
+bool must_give_way(const BatchState& b, const Sector& sec, int e, const Ac& o, const std::vector<Ac>& all,
+                   const RuleParams& rp) {
+  const core::Uncertainty& u = sec.scenario.uncertainty;
+  if (!u.ignore.on() && !u.uncooperative.on()) return false;
+  for (const Ac& j : all) {
+    const std::size_t ij = b.slot_index(j.slot, e);
+    const double j_min_kt = b.n_kind_rows ? double(b.k_tas_min[ij]) : sec.tas_min_kt;
+    if (j.tas_nms * 3600.0 > j_min_kt + rp.deadband_kt && yields_to(sec, j, o, rp)) return true;
+  }
+  return false;
+}
+
+// yield: slow to minimum cruise; give way: speed up; otherwise back to the initial speed
 int rule_action(const BatchState& b, const Sector& sec, int e, const Ac& o, const std::vector<Ac>& all,
                 const RuleParams& rp) {
   if (must_yield(sec, o, all, rp)) return int(Action::kSlow);
-  // where pilots may not follow (uncertainty.ignore, .uncooperative), one that should yield to o
-  // and is not down to its minimum speed may never slow: o, which has the right of way, speeds up
-  const core::Uncertainty& u = sec.scenario.uncertainty;
-  if (u.ignore.on() || u.uncooperative.on()) {
-    for (const Ac& j : all) {
-      const std::size_t ij = b.slot_index(j.slot, e);
-      const double j_min_kt = b.n_kind_rows ? double(b.k_tas_min[ij]) : sec.tas_min_kt;
-      if (j.tas_nms * 3600.0 > j_min_kt + rp.deadband_kt && yields_to(sec, j, o, rp)) return int(Action::kFast);
-    }
-  }
+  if (must_give_way(b, sec, e, o, all, rp)) return int(Action::kFast);
   double nominal_kt = double(b.tas_init[b.slot_index(o.slot, e)]);
   double tas_kt = o.tas_nms * 3600.0;
   if (tas_kt < nominal_kt - rp.deadband_kt) return int(Action::kFast);
@@ -205,8 +210,16 @@ int shield_actions(const BatchState& b, const Sector& sec, int32_t* actions, con
                                     int replaced = 0;
                                     for (const Ac& o : own) {
                                       int32_t& a = actions[b.slot_index(o.slot, e)];
-                                      if (a != int32_t(Action::kSlow) && must_yield(sec, o, seen, rp)) {
-                                        a = int32_t(Action::kSlow);
+                                      // the rule's advisory where its test predicts a conflict: yield, or
+                                      // give way to one that should yield and has not slowed
+                                      int32_t want = a;
+                                      if (must_yield(sec, o, seen, rp)) {
+                                        want = int32_t(Action::kSlow);
+                                      } else if (must_give_way(b, sec, e, o, seen, rp)) {
+                                        want = int32_t(Action::kFast);
+                                      }
+                                      if (want != a) {
+                                        a = want;
                                         ++replaced;
                                       }
                                     }

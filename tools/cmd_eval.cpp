@@ -81,7 +81,8 @@ void eval_generated(train::Policy& pol, int sectors, int episodes, uint64_t seed
 
 void add_eval(CLI::App& app) {
   struct Opts {
-    std::string policy, scenario, precision = "fp32", uncertainty, shield;
+    std::string policy, scenario, precision = "fp32", uncertainty;
+    std::vector<std::string> shields;
     int episodes = 200, threads = 0, generated = 0;
     uint64_t seed = 2024;
     bool json = false, sample = false, no_baselines = false;
@@ -100,7 +101,9 @@ void add_eval(CLI::App& app) {
   c->add_flag("--no-baselines", o->no_baselines, "only the policy");
   c->add_flag("--json", o->json, "print JSON");
   add_uncertainty_option(c, o->uncertainty);
-  add_shield_option(c, o->shield)->description("rule: also the policy behind the rule's shield, as a row of its own");
+  c->add_option("--shield", o->shields,
+                "rule | cpa: also the policy behind that shield (docs/model.md, \"Shield\"), as a row of its own; "
+                "repeat for both");
   c->add_option("--generated", o->generated,
                 "instead of one scenario: this many held-out sectors of the generated family (seeds 2e9 + k, never "
                 "trained on), per-sector goals and resolution beside rule and hold, with the mean and the worst sector")
@@ -124,16 +127,16 @@ void add_eval(CLI::App& app) {
     std::vector<ControllerResult> res = {
         {"learned (" + mode + ")",
          train::evaluate_policy(sec, *lp.policy, o->episodes, o->seed, !o->sample, o->threads)}};
-    if (!o->shield.empty()) {
+    for (const std::string& shield : o->shields) {
       auto [ssec, sctl] = make_flight(o->policy, sc, !o->sample, o->seed,
-                                      train::runnable(train::parse_net_impl(o->precision, "--precision")), o->shield);
+                                      train::runnable(train::parse_net_impl(o->precision, "--precision")), shield);
       kernels::RunOptions ro;
       ro.envs = o->episodes;
       ro.episodes = 1;
       ro.seed = o->seed;
       ro.threads = o->threads;
-      res.push_back({"learned + shield " + o->shield, train::run_episodes_spread(ssec, *sctl, ro),
-                     shield_of(sctl.get())->rate()});
+      res.push_back(
+          {"learned + shield " + shield, train::run_episodes_spread(ssec, *sctl, ro), shield_of(sctl.get())->rate()});
     }
     if (!o->no_baselines) {
       res.push_back(

@@ -63,7 +63,8 @@ Flight make_flight(const std::string& policy, core::Scenario sc, bool greedy, ui
 CLI::Option* add_shield_option(CLI::App* c, std::string& into) {
   return c->add_option("--shield", into,
                        "rule: where the rule's conflict test says an aircraft must yield, an advisory that does not "
-                       "slow it is replaced by the rule's; cpa: where the advisory's predicted closest approach over "
+                       "slow it is replaced by the rule's (and, where pilots may not follow, the rule's speed-up where "
+                       "it gives way); cpa: where the advisory's predicted closest approach over "
                        "240 s is below the minimum + 1 nm, the safest of the three actions replaces it (runtime "
                        "assurance; docs/model.md, \"Shield\")");
 }

@@ -153,7 +153,9 @@ TEST_CASE("shields: an advisory into a predicted conflict is replaced, a safe on
   }
 }
 
-TEST_CASE("the rule gives way where pilots may not follow: right of way speeds up while the other has not slowed") {
+TEST_CASE(
+    "the rule and its shield give way where pilots may not follow: right of way speeds up while the other has not "
+    "slowed") {
   // A 10 nm before the crossing, B 11 nm before it at the same speed: B must yield (slow down)
   for (bool non_compliance : {false, true}) {
     CAPTURE(non_compliance);
@@ -172,11 +174,22 @@ TEST_CASE("the rule gives way where pilots may not follow: right of way speeds u
     // A at its initial speed holds it in a world where every advisory is followed; where some
     // pilots do not, B has not slowed yet, so A speeds up
     CHECK(act[b.slot_index(sa, 0)] == int32_t(non_compliance ? kernels::Action::kFast : kernels::Action::kHold));
+    // the rule's shield gives the same advisories: a policy holding both is replaced for B (slow)
+    // and, where pilots may not follow, for A (speed up); A's speed-up is left as it is
+    core::AlignedVec<int32_t> pol(b.n_lanes(), int32_t(kernels::Action::kHold));
+    CHECK(kernels::shield_actions(b, sec, pol.data()) == (non_compliance ? 2 : 1));
+    CHECK(pol[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
+    CHECK(pol[b.slot_index(sa, 0)] == act[b.slot_index(sa, 0)]);
+    pol[b.slot_index(sa, 0)] = int32_t(kernels::Action::kFast);
+    CHECK(kernels::shield_actions(b, sec, pol.data()) == 0);
     // B down to its minimum speed (and 0.1 nm from A's distance out, still in conflict) is complying: A holds again
     test::place(b, sec, sb, 0, 39.9, sec.tas_min_kt);
     kernels::baseline_actions(b, sec, kernels::Baseline::kRule, act.data());
     CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));  // still in conflict
     CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kHold));
+    pol.assign(b.n_lanes(), int32_t(kernels::Action::kHold));  // the shield: B slowed, A left holding
+    CHECK(kernels::shield_actions(b, sec, pol.data()) == 1);
+    CHECK(pol[b.slot_index(sa, 0)] == int32_t(kernels::Action::kHold));
   }
 }
 

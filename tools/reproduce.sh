@@ -95,10 +95,13 @@ if [ "$set_name" = uncertainty ]; then
   G=runs/u-generalist/ckpt_best.bin
   "$bin" train --scenario-family generated --preset timing --max-minutes 15 --eval-episodes 0 --seed 1 --out runs/u-generalist | tail -1
   for c in case1 case2; do
-    minutes=2.5; [ "$c" = case2 ] && minutes=1.5
-    "$bin" train --scenario "$c" --preset timing --max-minutes "$minutes" --seed 1 --out "runs/u-exact-$c" | tail -1
-    "$bin" train --preset timing --experiment "experiments/robust-$c.json" --max-minutes 4 --seed 1 --out "runs/u-robust-$c" | tail -1
     ne=170 nr=247; [ "$c" = case2 ] && ne=109 nr=219
+    # seed 1 for the iterations its clock-limited run reached (--max-minutes 2.5 / 1.5, robust 4):
+    # the committed eval-*-s1-* and robustness files are those earlier runs' policies (the clock
+    # stops them at a different point), the realistic 2 x 10^4 safety files this command's (s1')
+    "$bin" train --scenario "$c" --preset timing --iterations "$ne" --seed 1 --out "runs/u-exact-$c" | tail -1
+    "$bin" train --preset timing --experiment "experiments/robust-$c.json" --iterations "$nr" --seed 1 \
+      --out "runs/u-robust-$c" | tail -1
     for seed in 2 3; do
       "$bin" train --scenario "$c" --preset timing --iterations "$ne" --seed "$seed" --out "runs/u-exact-$c-seed$seed" | tail -1
       "$bin" train --preset timing --experiment "experiments/robust-$c.json" --iterations "$nr" --seed "$seed" \
@@ -145,10 +148,59 @@ if [ "$set_name" = uncertainty ]; then
   "$bin" robustness --scenario case3 --policy runs/default-case3-seed1/ckpt_best.bin \
     --policy runs/default-case3-seed2/ckpt_best.bin --policy runs/default-case3-seed3/ckpt_best.bin --policy "$G" \
     --baseline rule --baseline hold --episodes 200 --seed 2024 --json -o "$R/robustness-case3.svg" > "$R/robustness-case3.json"
+  # robust-trained case1-dense (three seeds) and case3 (seed 1): the default preset, the levels of
+  # experiments/robust-C.json, 15 minutes on one thread (seeds 2 and 3: seed 1's iteration count);
+  # flown with and behind both shields
+  for s in 1 2 3; do
+    sfx="-seed$s"; [ "$s" = 1 ] && sfx=""
+    limit=(); [ "$s" != 1 ] && limit=(--iterations 558 --max-minutes 0)
+    "$bin" train --experiment experiments/robust-case1-dense.json --seed "$s" "${limit[@]}" \
+      --out "runs/u-robust-case1-dense$sfx" | tail -1
+  done
+  "$bin" train --experiment experiments/robust-case3.json --seed 1 --out runs/u-robust-case3 | tail -1
+  for w in exact realistic; do
+    for s in 1 2 3; do
+      sfx="-seed$s"; [ "$s" = 1 ] && sfx=""
+      "$bin" eval --policy "runs/u-robust-case1-dense$sfx/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed 2024 \
+        --uncertainty "$w" --shield rule --shield cpa --json > "$R/eval-robust-s$s-case1-dense-$w.json"
+    done
+    "$bin" eval --policy runs/u-robust-case3/ckpt_best.bin --scenario case3 --episodes 200 --seed 2024 \
+      --uncertainty "$w" --shield rule --shield cpa --json > "$R/eval-robust-s1-case3-$w.json"
+  done
+  # case1 robust with a 5 nm reward buffer (experiments/robust-buf5-case1.json; 4 and 6 nm were
+  # tried on held-out seed 7), three seeds, flown with and behind both shields
+  for s in 1 2 3; do
+    sfx="-seed$s"; [ "$s" = 1 ] && sfx=""
+    "$bin" train --experiment experiments/robust-buf5-case1.json --seed "$s" --out "runs/u-robust-buf5-case1$sfx" | tail -1
+    for w in exact realistic; do
+      "$bin" eval --policy "runs/u-robust-buf5-case1$sfx/ckpt_best.bin" --scenario case1 --episodes 200 --seed 2024 \
+        --uncertainty "$w" --shield rule --shield cpa --json > "$R/eval-robustbuf-s$s-case1-$w.json"
+    done
+  done
+  # 2 x 10^4 realistic episodes of the robust policies (case1-dense: against the rule)
+  B5=runs/u-robust-buf5-case1/ckpt_best.bin
+  for run in "case1 robust:--policy runs/u-robust-case1/ckpt_best.bin" \
+             "case1 robust-shield:--policy runs/u-robust-case1/ckpt_best.bin --shield rule" \
+             "case1 robust-buf5:--policy $B5" "case1 robust-buf5-shield:--policy $B5 --shield rule" \
+             "case1 robust-buf5-cpa:--policy $B5 --shield cpa" \
+             "case2 robust:--policy runs/u-robust-case2/ckpt_best.bin" \
+             "case2 robust-shield:--policy runs/u-robust-case2/ckpt_best.bin --shield rule" \
+             "case1-dense robust:--policy runs/u-robust-case1-dense/ckpt_best.bin" \
+             "case1-dense robust-shield:--policy runs/u-robust-case1-dense/ckpt_best.bin --shield rule" \
+             "case1-dense rule:--baseline rule"; do
+    head="${run%%:*}" c="${run%% *}" name="${head#* }"
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario "$c" ${run#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
+      -o "$R/safety-$c-$name-realistic-2e4.json" > "$R/safety-$c-$name-realistic-2e4.txt" 2>/dev/null
+  done
   # safety: the rule over a million case1 episodes; the learned policies alone, behind each
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null
   "$bin" safety --scenario case2 --baseline rule --episodes 100000 --seed 2024 -o "$R/safety-case2-rule-1e5.json" 2>/dev/null
+  for c in case2 case1-dense case3; do  # the rule over a million episodes of the other sectors (15-35 minutes each)
+    "$bin" safety --scenario "$c" --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-$c-rule-1e6.json" \
+      > "$R/safety-$c-rule-1e6.txt" 2>/dev/null
+  done
   # the learned case1 and case2 policies behind the rule's shield over a million episodes (~40-50 minutes each on 2 cores)
   "$bin" safety --scenario case1 --policy runs/u-exact-case1/ckpt_best.bin --shield rule --episodes 1000000 \
     --seed 2024 -o "$R/safety-case1-shield-1e6.json" > "$R/safety-case1-shield-1e6.txt" 2>/dev/null

@@ -15,17 +15,19 @@ EVAL = re.compile(r"^eval-(?P<policy>[a-z]+)-(?:s(?P<seed>\d)-)?(?P<sector>case\
 def short(controller):
     """runs/u-exact-case1-seed2/ckpt_best.bin + shield cpa -> exact s2 + shield cpa"""
     path, _, shield = controller.partition(" + shield ")
-    m = re.search(r"runs/(u-exact|u-robust|default|u-generalist)(?:-case\d(?:-dense)?)?(?:-seed(\d))?/", path)
+    m = re.search(r"runs/(u-exact|u-robust-buf5|u-robust|default|u-generalist)(?:-case\d(?:-dense)?)?(?:-seed(\d))?/", path)
     if not m:
         return controller
-    name = {"u-exact": "exact", "u-robust": "robust", "default": "default", "u-generalist": "generalist"}[m.group(1)]
+    name = {"u-exact": "exact", "u-robust-buf5": "robust 5 nm", "u-robust": "robust", "default": "default",
+            "u-generalist": "generalist"}[m.group(1)]
     if name != "generalist":
         name += f" s{m.group(2) or 1}"
     return name + (f" + shield {shield}" if shield else "")
 
 
 def label(policy, seed):
-    name = {"exact": "exact", "robust": "robust", "default": "default", "generalist": "generalist"}[policy]
+    name = {"exact": "exact", "robust": "robust", "robustbuf": "robust 5 nm", "default": "default",
+            "generalist": "generalist"}[policy]
     return name if policy == "generalist" else f"{name} s{seed or 1}"
 
 
@@ -70,7 +72,7 @@ def summary(rows, sector):
     for pol, _, name, c in real:
         if not pol:
             continue
-        kind = pol.split(" ")[0] + (" + shield " + name.split(" + shield ")[1] if "+ shield" in name else "")
+        kind = pol.rsplit(" ", 1)[0] + (" + shield " + name.split(" + shield ")[1] if "+ shield" in name else "")
         groups.setdefault(kind, []).append(c)
     out = [f"\n**{sector} at the realistic level** (seed 2024, 200 episodes per seed; the rule: resolution "
            f"{rule['resolution_rate']:.4f}, {rule['los_pairs']:.3f} LOS pairs per episode)\n",

@@ -65,7 +65,12 @@ stop_and_resume() {
   local sig=$1 want=$2 msg=$3 resume=${4:-}
   "$bin" train --preset mlp --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" $resume > "$tmp/train.log" 2>&1 &
   local pid=$!
-  for _ in $(seq 1 100); do [ -f "$tmp/run/ckpt_best.bin" ] && break; sleep 0.2; done
+  # until it trains (its handlers are in place): on a resume ckpt_best.bin is there from the start,
+  # and on a busy machine start-up can take longer than the second we wait after
+  for _ in $(seq 1 300); do
+    [ -f "$tmp/run/ckpt_best.bin" ] && grep -q "^iter" "$tmp/train.log" && break
+    sleep 0.2
+  done
   sleep 1
   kill -"$sig" $pid
   wait $pid

@@ -193,6 +193,8 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario "$c" ${run#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
       -o "$R/safety-$c-$name-realistic-2e4.json" > "$R/safety-$c-$name-realistic-2e4.txt" 2>/dev/null
   done
+  "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --episodes 20000 --seed 2024 \
+    -o "$R/safety-case1-dense-robust-2e4.json" > "$R/safety-case1-dense-robust-2e4.txt" 2>/dev/null
   # safety: the rule over a million case1 episodes; the learned policies alone, behind each
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null

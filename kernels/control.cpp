@@ -242,11 +242,16 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
   const int K = std::max(1, int(std::ceil(cp.horizon_s / cp.sample_s)));  // segments
   const double dt = cp.horizon_s / K;
   const bool mixed = b.n_kind_rows > 0;
-  // sampled positions: the others at their speeds now (NaN once past their exit), one row each;
-  // the ownship under each of the three actions
+  // the others as they will fly: where pilots follow every advisory, flying theirs (the rows of ones
+  // the shield has changed redone, so the later judged see the change); where pilots may not
+  // (uncertainty.ignore, .uncooperative), at their speeds now (judging them at their advisories
+  // there let more pairs through on held-out seed 7)
+  const core::Uncertainty& u = sec.scenario.uncertainty;
+  const bool follows = !u.ignore.on() && !u.uncooperative.on();
+  // sampled positions (NaN once past their exit), one row per other aircraft; the ownship under each action
   struct Paths {
     std::vector<double> ox, oy, px, py;
-    std::vector<int> near;
+    std::vector<int> near, row;
   };
   return for_instances<Paths>(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen, Paths& w) {
     auto &ox = w.ox, &oy = w.oy, &px = w.px, &py = w.py;
@@ -255,46 +260,53 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
     const std::size_t n = seen.size(), W = std::size_t(K) + 1;
     px.assign(n * W, 0.0);
     py.assign(n * W, 0.0);
-    auto sample = [&](const Ac& a, double along, double* x, double* y) {
-      if (along > sec.routes[a.route].length_nm) {
-        *x = *y = std::numeric_limits<double>::quiet_NaN();
-        return;
-      }
-      core::Point p = position(sec, a.route, along);
-      *x = p.x_nm;
-      *y = p.y_nm;
+    w.row.assign(std::size_t(b.n_slot), -1);
+    // maximum cruise [nm/s]
+    auto tas_max = [&](const Ac& a) {
+      return (mixed ? sec.kinds[std::size_t(a.kind)].tas_max_kt : sec.tas_max_kt) / 3600.0;
     };
-    for (std::size_t j = 0; j < n; ++j)
-      for (int k = 0; k <= K; ++k)
-        sample(seen[j], seen[j].along + seen[j].tas_nms * k * dt, &px[j * W + k], &py[j * W + k]);
+    // a's path flying action `act` (to its target speed at its type's acceleration limit)
+    auto path = [&](const Ac& a, int act, double* x, double* y) {
+      const core::Kind& kd = sec.kinds[std::size_t(a.kind)];
+      const double lo = (mixed ? kd.tas_min_kt : sec.tas_min_kt) / 3600.0, hi = tas_max(a);
+      const double acc = (mixed ? kd.accel_kt_s : sec.scenario.accel_kt_s) / 3600.0;  // nm/s^2
+      const double target = act == int(Action::kSlow) ? lo : act == int(Action::kFast) ? hi : a.tas_nms;
+      const double t_reach = std::abs(target - a.tas_nms) / acc, sgn = target > a.tas_nms ? 1.0 : -1.0;
+      for (int k = 0; k <= K; ++k) {
+        double t = k * dt, ta = std::min(t, t_reach);
+        double along = a.along + a.tas_nms * ta + 0.5 * sgn * acc * ta * ta + target * (t - ta);
+        if (along > sec.routes[a.route].length_nm) {
+          x[k] = y[k] = std::numeric_limits<double>::quiet_NaN();
+          continue;
+        }
+        core::Point p = position(sec, a.route, along);
+        x[k] = p.x_nm;
+        y[k] = p.y_nm;
+      }
+    };
+    for (std::size_t j = 0; j < n; ++j) {
+      w.row[std::size_t(seen[j].slot)] = int(j);
+      path(seen[j], follows ? actions[b.slot_index(seen[j].slot, e)] : int(Action::kHold), &px[j * W], &py[j * W]);
+    }
     ox.assign(3 * W, 0.0);
     oy.assign(3 * W, 0.0);
     for (const Ac& o : own) {
-      const core::Kind& kd = sec.kinds[std::size_t(o.kind)];
-      const double lo = (mixed ? kd.tas_min_kt : sec.tas_min_kt) / 3600.0;
-      const double hi = (mixed ? kd.tas_max_kt : sec.tas_max_kt) / 3600.0;
-      const double acc = (mixed ? kd.accel_kt_s : sec.scenario.accel_kt_s) / 3600.0;  // nm/s^2
       // the others that can come within reach over the look-ahead
       near.clear();
       core::Point po = position(sec, o.route, o.along);
       for (std::size_t j = 0; j < n; ++j) {
         if (seen[j].slot == o.slot || !sec.rule(o.route, seen[j].route).can_meet) continue;
-        double reach = (hi + seen[j].tas_nms) * cp.horizon_s + sec.pair_minimum_nm(o.kind, seen[j].kind) +
+        const double v_j = follows ? std::max(tas_max(seen[j]), seen[j].tas_nms) : seen[j].tas_nms;
+        double reach = (tas_max(o) + v_j) * cp.horizon_s + sec.pair_minimum_nm(o.kind, seen[j].kind) +
                        cp.margin_nm * sec.pair_minimum_nm(o.kind, seen[j].kind) / 3.0;
         if (std::hypot(px[j * W] - po.x_nm, py[j * W] - po.y_nm) < reach) near.push_back(int(j));
       }
       if (near.empty()) continue;
       // the smallest predicted distance in units of each pair's need, flying action a
       auto closest = [&](int a) {
-        const double target = a == int(Action::kSlow) ? lo : a == int(Action::kFast) ? hi : o.tas_nms;
-        const double t_reach = std::abs(target - o.tas_nms) / acc, sgn = target > o.tas_nms ? 1.0 : -1.0;
         double* x = &ox[std::size_t(a) * W];
         double* y = &oy[std::size_t(a) * W];
-        for (int k = 0; k <= K; ++k) {
-          double t = k * dt, ta = std::min(t, t_reach);
-          double along = o.along + o.tas_nms * ta + 0.5 * sgn * acc * ta * ta + target * (t - ta);
-          sample(o, along, &x[k], &y[k]);
-        }
+        path(o, a, x, y);
         double worst = std::numeric_limits<double>::infinity();
         for (int j : near) {
           const double pair_nm = sec.pair_minimum_nm(o.kind, seen[std::size_t(j)].kind);
@@ -332,6 +344,9 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
       if (best != int(a)) {
         a = int32_t(best);
         ++replaced;
+        // the others judge o by its new advisory
+        int r = w.row[std::size_t(o.slot)];
+        if (follows && r >= 0) path(seen[std::size_t(r)], best, &px[std::size_t(r) * W], &py[std::size_t(r) * W]);
       }
     }
     return replaced;

@@ -127,26 +127,27 @@ TEST_CASE("shields: an advisory into a predicted conflict is replaced, a safe on
     core::BatchState b;
     kernels::init_batch(b, sec, 1, 1);
     const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
-    // A 10 nm before the crossing, B 11 nm before it at the same speed, both speeding up: B is
-    // second there and the two would pass 0.7 nm apart, so B must yield (rule) / B's safest action
-    // is to slow down (cpa); A goes first, at its fastest already its safest action
-    test::place(b, sec, sa, 0, 40, 404.53);
-    test::place(b, sec, sb, 0, 39, 404.53);
+    REQUIRE(sa < sb);  // the cpa shield judges A first
+    // B 10 nm before the crossing, A 11 nm before it at the same speed, both speeding up: A is
+    // second there and the two would pass 0.7 nm apart, so A must yield (rule) / A's safest action
+    // is to slow down (cpa); B goes first, and against A slowing its speed-up is safe
+    test::place(b, sec, sb, 0, 40, 404.53);
+    test::place(b, sec, sa, 0, 39, 404.53);
     core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
     CHECK(kernels::shield_actions(shield, b, sec, act.data()) == 1);
-    CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
-    CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
+    CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kSlow));
+    CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
     // already slowing, the safest: nothing to replace
     CHECK(kernels::shield_actions(shield, b, sec, act.data()) == 0);
-    // B 40 nm from the crossing (at most 33 nm closer after 240 s, A long gone): every advisory stays
-    test::place(b, sec, sb, 0, 10, 404.53);
+    // A 40 nm from the crossing (at most 33 nm closer after 240 s, B long gone): every advisory stays
+    test::place(b, sec, sa, 0, 10, 404.53);
     core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
     CHECK(kernels::shield_actions(shield, b, sec, act2.data()) == 0);
-    CHECK(act2[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
+    CHECK(act2[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
     if (shield != kernels::Shield::kCpa) continue;
-    // a shorter look-ahead than the conflict is away sees nothing either: A and B 10 and 11 nm out
+    // a shorter look-ahead than the conflict is away sees nothing either: B and A 10 and 11 nm out
     // meet after ~90 s
-    test::place(b, sec, sb, 0, 39, 404.53);
+    test::place(b, sec, sa, 0, 39, 404.53);
     kernels::CpaParams short_look;
     short_look.horizon_s = 30;
     CHECK(kernels::cpa_shield_actions(b, sec, act2.data(), short_look) == 0);
@@ -193,25 +194,33 @@ TEST_CASE(
   }
 }
 
-TEST_CASE("cpa shield: in trail the follower closing on its leader is slowed, the leader speeding away is left") {
-  // one straight route, two aircraft 60 s apart
+TEST_CASE(
+    "cpa shield: in trail the follower closing on a holding leader is slowed; against a leader told to speed away it "
+    "is left") {
+  // one straight route, two aircraft 60 s apart; the follower placed in the lower slot, so the
+  // shield judges it first
   core::Sector sec = core::build_sector(test::make_scenario({{{-100, 0}, {100, 0}}}, 2, 60));
   core::BatchState b;
   kernels::init_batch(b, sec, 1, 1);
-  const int lead = sec.routes[0].first_slot, follow = lead + 1;
-  for (int t = 0; t < 20 && b.active[b.slot_index(follow, 0)] == 0.0f; ++t)
+  const int follow = sec.routes[0].first_slot, lead = follow + 1;
+  for (int t = 0; t < 20 && b.active[b.slot_index(lead, 0)] == 0.0f; ++t)
     test::step_all(b, sec, int(kernels::Action::kHold));
-  REQUIRE(b.active[b.slot_index(follow, 0)] == 1.0f);
-  // 7 nm apart, the follower 60 kt faster: 4 nm closer after 240 s, below the 4 nm needed
+  REQUIRE(b.active[b.slot_index(lead, 0)] == 1.0f);
+  // 7 nm apart, the follower 60 kt faster and speeding up: 4 nm closer after 240 s behind a
+  // leader holding its speed, below the 4 nm needed
   test::place(b, sec, lead, 0, 60, 380);
   test::place(b, sec, follow, 0, 53, 440);
   core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kFast));
+  act[b.slot_index(lead, 0)] = int32_t(kernels::Action::kHold);
   CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 1);
   CHECK(act[b.slot_index(follow, 0)] == int32_t(kernels::Action::kSlow));
-  CHECK(act[b.slot_index(lead, 0)] == int32_t(kernels::Action::kFast));
-  // 12 nm apart the same closure leaves 8 nm: safe, left alone
-  test::place(b, sec, follow, 0, 48, 440);
+  CHECK(act[b.slot_index(lead, 0)] == int32_t(kernels::Action::kHold));
+  // the leader told to speed up too: it pulls away (every advisory is followed here), both stay
   core::AlignedVec<int32_t> act2(b.n_lanes(), int32_t(kernels::Action::kFast));
+  CHECK(kernels::cpa_shield_actions(b, sec, act2.data()) == 0);
+  // 12 nm apart behind the holding leader the same closure leaves 8 nm: safe, left alone
+  test::place(b, sec, follow, 0, 48, 440);
+  act2[b.slot_index(lead, 0)] = int32_t(kernels::Action::kHold);
   CHECK(kernels::cpa_shield_actions(b, sec, act2.data()) == 0);
 }
 
@@ -286,4 +295,44 @@ TEST_CASE("the rule and the shields spread instances over threads: the same acti
   for (int32_t a : on(2, 0).first) slowed += a == int32_t(kernels::Action::kSlow);
   CHECK(slowed > 0);  // the rule had work to do
   omp_set_num_threads(saved);
+}
+
+TEST_CASE(
+    "cpa shield: where pilots follow every advisory it predicts the others flying theirs, elsewhere their speeds now") {
+  // A 10 nm before the crossing holding 300 kt, B 7 nm behind it (17 nm out) at 300 kt speeding
+  // up: at equal speeds they would pass 4.9 nm apart, B's speed-up brings it below the 4 nm needed
+  for (bool non_compliance : {false, true}) {
+    CAPTURE(non_compliance);
+    core::Scenario sc = crossing_scenario();
+    if (non_compliance) sc.uncertainty.ignore = {0.05, 0.05};
+    core::Sector sec = core::build_sector(sc);
+    core::BatchState b;
+    kernels::init_batch(b, sec, 1, 1);
+    const int sa = sec.routes[0].first_slot, sb = sec.routes[1].first_slot;
+    REQUIRE(sa < sb);  // A is judged first
+    test::place(b, sec, sa, 0, 40, 300);
+    test::place(b, sec, sb, 0, 33, 300);
+    core::AlignedVec<int32_t> act(b.n_lanes(), int32_t(kernels::Action::kHold));
+    act[b.slot_index(sb, 0)] = int32_t(kernels::Action::kFast);
+    CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == 1);
+    if (!non_compliance) {
+      // A sees B's speed-up coming and speeds away; B, judged against A's new advisory, keeps its own
+      CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kFast));
+      CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
+    } else {
+      // B may not do what it is told: A judges it at its speed now (safe) and holds; B's speed-up
+      // is replaced
+      CHECK(act[b.slot_index(sa, 0)] == int32_t(kernels::Action::kHold));
+      CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kSlow));
+    }
+    // B 12 nm behind A, A slowing and B speeding up: either alone, against the other at its speed
+    // now, stays clear; together they close in. Where every advisory is followed A speeds away
+    // instead; where pilots may not follow both advisories stay
+    test::place(b, sec, sb, 0, 28, 300);
+    act[b.slot_index(sa, 0)] = int32_t(kernels::Action::kSlow);
+    act[b.slot_index(sb, 0)] = int32_t(kernels::Action::kFast);
+    CHECK(kernels::cpa_shield_actions(b, sec, act.data()) == (non_compliance ? 0 : 1));
+    CHECK(act[b.slot_index(sa, 0)] == int32_t(non_compliance ? kernels::Action::kSlow : kernels::Action::kFast));
+    CHECK(act[b.slot_index(sb, 0)] == int32_t(kernels::Action::kFast));
+  }
 }

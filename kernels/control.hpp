@@ -35,9 +35,11 @@ void baseline_actions(const BatchState& b, const Sector& sec, Baseline which, in
 //         come, first served by ETA; the predicted spacing below the separation plus the margin),
 //         an action that does not slow it becomes the rule's slow-down;
 //   cpa:  each aircraft's closest approach to every other over a look-ahead, flying the advisory
-//         (to its speed at the acceleration limit) against the others at their speeds now; where
-//         it comes below the pair's minimum plus the margin, the action of the three with the
-//         largest predicted closest approach (in units of each pair's need) replaces it.
+//         (to its speed at the acceleration limit) against the others flying theirs (judged in
+//         slot order, each replacement seen by the later judged) where pilots follow every
+//         advisory, at their speeds now where they may not; where it comes below the pair's
+//         minimum plus the margin, the action of the three with the largest predicted closest
+//         approach (in units of each pair's need) replaces it.
 // Each returns how many actions it replaced. The rule and both shields spread the instances over
 // the OpenMP threads (omp_get_max_threads()); each instance's actions do not depend on how many.
 enum class Shield { kRule, kCpa };

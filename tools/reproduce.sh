@@ -195,6 +195,20 @@ if [ "$set_name" = uncertainty ]; then
   done
   "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --episodes 20000 --seed 2024 \
     -o "$R/safety-case1-dense-robust-2e4.json" > "$R/safety-case1-dense-robust-2e4.txt" 2>/dev/null
+  # the robust case1-dense policy over a million exact episodes (~70 minutes on one thread), and the
+  # robust case1-dense and case3 policies alone and behind each shield (exact, 2 x 10^4)
+  "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --episodes 1000000 --seed 2024 \
+    --threads 1 -o "$R/safety-case1-dense-robust-1e6.json" > "$R/safety-case1-dense-robust-1e6.txt" 2>/dev/null
+  for run in "case1-dense robust-cpa:--policy runs/u-robust-case1-dense/ckpt_best.bin --shield cpa" \
+             "case1-dense robust-shield:--policy runs/u-robust-case1-dense/ckpt_best.bin --shield rule" \
+             "case3 robust:--policy runs/u-robust-case3/ckpt_best.bin" \
+             "case3 robust-cpa:--policy runs/u-robust-case3/ckpt_best.bin --shield cpa" \
+             "case3 robust-shield:--policy runs/u-robust-case3/ckpt_best.bin --shield rule"; do
+    head="${run%%:*}" c="${run%% *}" name="${head#* }"
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario "$c" ${run#*:} --uncertainty exact --episodes 20000 --seed 2024 \
+      -o "$R/safety-$c-$name-2e4.json" > "$R/safety-$c-$name-2e4.txt" 2>/dev/null
+  done
   # safety: the rule over a million case1 episodes; the learned policies alone, behind each
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null

@@ -209,6 +209,10 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario "$c" ${run#*:} --uncertainty exact --episodes 20000 --seed 2024 \
       -o "$R/safety-$c-$name-2e4.json" > "$R/safety-$c-$name-2e4.txt" 2>/dev/null
   done
+  "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --shield cpa --episodes 100000 \
+    --seed 2024 --threads 1 -o "$R/safety-case1-dense-robust-cpa-1e5.json" > "$R/safety-case1-dense-robust-cpa-1e5.txt" 2>/dev/null
+  "$bin" safety --scenario case3 --policy runs/u-robust-case3/ckpt_best.bin --shield cpa --episodes 50000 \
+    --seed 2024 --threads 1 -o "$R/safety-case3-robust-cpa-5e4.json" > "$R/safety-case3-robust-cpa-5e4.txt" 2>/dev/null
   # safety: the rule over a million case1 episodes; the learned policies alone, behind each
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null

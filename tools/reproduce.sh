@@ -177,38 +177,32 @@ if [ "$set_name" = uncertainty ]; then
         --uncertainty "$w" --shield rule --shield cpa --json > "$R/eval-robustbuf-s$s-case1-$w.json"
     done
   done
-  # 2 x 10^4 realistic episodes of the robust policies (case1-dense: against the rule)
-  B5=runs/u-robust-buf5-case1/ckpt_best.bin
-  for run in "case1 robust:--policy runs/u-robust-case1/ckpt_best.bin" \
-             "case1 robust-shield:--policy runs/u-robust-case1/ckpt_best.bin --shield rule" \
-             "case1 robust-buf5:--policy $B5" "case1 robust-buf5-shield:--policy $B5 --shield rule" \
-             "case1 robust-buf5-cpa:--policy $B5 --shield cpa" \
-             "case2 robust:--policy runs/u-robust-case2/ckpt_best.bin" \
-             "case2 robust-shield:--policy runs/u-robust-case2/ckpt_best.bin --shield rule" \
-             "case1-dense robust:--policy runs/u-robust-case1-dense/ckpt_best.bin" \
-             "case1-dense robust-shield:--policy runs/u-robust-case1-dense/ckpt_best.bin --shield rule" \
-             "case1-dense rule:--baseline rule"; do
-    head="${run%%:*}" c="${run%% *}" name="${head#* }"
+  # 2 x 10^4 episodes of the robust policies (case1-dense: against the rule), at the realistic level
+  # and in the exact world (case1-dense and case3 alone and behind each shield)
+  B5=runs/u-robust-buf5-case1/ckpt_best.bin D1=runs/u-robust-case1-dense/ckpt_best.bin R3=runs/u-robust-case3/ckpt_best.bin
+  for run in "realistic case1 robust:--policy runs/u-robust-case1/ckpt_best.bin" \
+             "realistic case1 robust-shield:--policy runs/u-robust-case1/ckpt_best.bin --shield rule" \
+             "realistic case1 robust-buf5:--policy $B5" "realistic case1 robust-buf5-shield:--policy $B5 --shield rule" \
+             "realistic case1 robust-buf5-cpa:--policy $B5 --shield cpa" \
+             "realistic case2 robust:--policy runs/u-robust-case2/ckpt_best.bin" \
+             "realistic case2 robust-shield:--policy runs/u-robust-case2/ckpt_best.bin --shield rule" \
+             "realistic case1-dense robust:--policy $D1" "realistic case1-dense robust-shield:--policy $D1 --shield rule" \
+             "realistic case1-dense rule:--baseline rule" \
+             "exact case1-dense robust:--policy $D1" "exact case1-dense robust-cpa:--policy $D1 --shield cpa" \
+             "exact case1-dense robust-shield:--policy $D1 --shield rule" \
+             "exact case3 robust:--policy $R3" "exact case3 robust-cpa:--policy $R3 --shield cpa" \
+             "exact case3 robust-shield:--policy $R3 --shield rule"; do
+    head="${run%%:*}" w="${run%% *}"
+    c="${head#* }" c="${c%% *}" name="${head##* }"
+    sfx="-realistic"; [ "$w" = exact ] && sfx=""
     # shellcheck disable=SC2086
-    "$bin" safety --scenario "$c" ${run#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
-      -o "$R/safety-$c-$name-realistic-2e4.json" > "$R/safety-$c-$name-realistic-2e4.txt" 2>/dev/null
+    "$bin" safety --scenario "$c" ${run#*:} --uncertainty "$w" --episodes 20000 --seed 2024 \
+      -o "$R/safety-$c-$name$sfx-2e4.json" > "$R/safety-$c-$name$sfx-2e4.txt" 2>/dev/null
   done
-  "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --episodes 20000 --seed 2024 \
-    -o "$R/safety-case1-dense-robust-2e4.json" > "$R/safety-case1-dense-robust-2e4.txt" 2>/dev/null
-  # the robust case1-dense policy over a million exact episodes (~70 minutes on one thread), and the
-  # robust case1-dense and case3 policies alone and behind each shield (exact, 2 x 10^4)
-  "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --episodes 1000000 --seed 2024 \
+  # the robust case1-dense policy over a million exact episodes (~70 minutes on one thread), behind
+  # the cpa shield over 10^5; robust case3 behind it over 5 x 10^4
+  "$bin" safety --scenario case1-dense --policy "$D1" --episodes 1000000 --seed 2024 \
     --threads 1 -o "$R/safety-case1-dense-robust-1e6.json" > "$R/safety-case1-dense-robust-1e6.txt" 2>/dev/null
-  for run in "case1-dense robust-cpa:--policy runs/u-robust-case1-dense/ckpt_best.bin --shield cpa" \
-             "case1-dense robust-shield:--policy runs/u-robust-case1-dense/ckpt_best.bin --shield rule" \
-             "case3 robust:--policy runs/u-robust-case3/ckpt_best.bin" \
-             "case3 robust-cpa:--policy runs/u-robust-case3/ckpt_best.bin --shield cpa" \
-             "case3 robust-shield:--policy runs/u-robust-case3/ckpt_best.bin --shield rule"; do
-    head="${run%%:*}" c="${run%% *}" name="${head#* }"
-    # shellcheck disable=SC2086
-    "$bin" safety --scenario "$c" ${run#*:} --uncertainty exact --episodes 20000 --seed 2024 \
-      -o "$R/safety-$c-$name-2e4.json" > "$R/safety-$c-$name-2e4.txt" 2>/dev/null
-  done
   "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --shield cpa --episodes 100000 \
     --seed 2024 --threads 1 -o "$R/safety-case1-dense-robust-cpa-1e5.json" > "$R/safety-case1-dense-robust-cpa-1e5.txt" 2>/dev/null
   "$bin" safety --scenario case3 --policy runs/u-robust-case3/ckpt_best.bin --shield cpa --episodes 50000 \

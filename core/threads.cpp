@@ -52,6 +52,9 @@ const char* omp_wait_policy() {
 }
 
 int spread_threads(int threads) {
+  // --threads bounds every parallel region of the command, not only the step's (the shields and
+  // the rule spread their instances over omp_get_max_threads())
+  if (threads > 0) omp_set_num_threads(threads);
   if (threads <= 0) threads = omp_get_max_threads();
   if (threads < 2 || user_binds()) return 0;
   cpu_set_t mask;

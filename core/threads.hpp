@@ -22,7 +22,8 @@ const char* omp_wait_policy();
 // one thread per CPU of its mask pins thread k to the k-th CPU; the dynamic schedules then let the
 // thread with a core of its own take more of the work. Nothing is pinned for fewer threads (two
 // one-thread processes must not share CPU 0) or when the user binds (OMP_PROC_BIND, OMP_PLACES,
-// GOMP_CPU_AFFINITY). threads as --threads gives it (0: omp_get_max_threads()); returns the threads pinned.
+// GOMP_CPU_AFFINITY). threads as --threads gives it (0: omp_get_max_threads()); a positive count also
+// becomes every later parallel region's (omp_set_num_threads). Returns the threads pinned.
 int spread_threads(int threads);
 
 }  // namespace airlane::core

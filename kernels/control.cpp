@@ -302,8 +302,9 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
         if (std::hypot(px[j * W] - po.x_nm, py[j * W] - po.y_nm) < reach) near.push_back(int(j));
       }
       if (near.empty()) continue;
-      // the smallest predicted distance in units of each pair's need, flying action a
-      auto closest = [&](int a) {
+      // the smallest predicted distance in units of each pair's need, flying action a; `beat`: the
+      // caller only wants to know whether it exceeds beat, so it stops once it cannot
+      auto closest = [&](int a, double beat) {
         double* x = &ox[std::size_t(a) * W];
         double* y = &oy[std::size_t(a) * W];
         path(o, a, x, y);
@@ -318,27 +319,30 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
             double rx = x[k] - qx[k], ry = y[k] - qy[k];
             double wx = (x[k + 1] - qx[k + 1]) - rx, wy = (y[k + 1] - qy[k + 1]) - ry;
             if (std::isnan(rx) || std::isnan(ry)) break;  // one of them has left
-            double d;
-            if (std::isnan(wx) || std::isnan(wy)) {
-              d = std::hypot(rx, ry);
-            } else {
+            double cx = rx, cy = ry;
+            if (!std::isnan(wx) && !std::isnan(wy)) {
               double w2 = wx * wx + wy * wy;
               double s = w2 > 0 ? std::clamp(-(rx * wx + ry * wy) / w2, 0.0, 1.0) : 0.0;
-              d = std::hypot(rx + s * wx, ry + s * wy);
+              cx = rx + s * wx, cy = ry + s * wy;
             }
-            worst = std::min(worst, d / need);
+            // hypot only where the distance may set a new minimum (the squared norm, 1e-9 above
+            // the minimum, is far outside hypot's rounding): the same minimum, a fraction of the calls
+            const double lim = worst * need;
+            if (cx * cx + cy * cy > lim * lim * (1.0 + 1e-9)) continue;
+            worst = std::min(worst, std::hypot(cx, cy) / need);
           }
+          if (worst <= beat) return worst;
         }
         return worst;
       };
       int32_t& a = actions[b.slot_index(o.slot, e)];
-      const double mine = closest(int(a));
+      const double mine = closest(int(a), -std::numeric_limits<double>::infinity());
       if (mine >= 1.0) continue;
       int best = int(a);
       double best_d = mine;
       for (int c = 0; c < 3; ++c) {
         if (c == int(a)) continue;
-        double d = closest(c);
+        double d = closest(c, best_d);  // one that cannot beat best_d is not needed exactly
         if (d > best_d) best = c, best_d = d;
       }
       if (best != int(a)) {

@@ -9,6 +9,7 @@
 #include "core/io.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "kernels/control.hpp"
 
 namespace airlane::train {
 
@@ -177,6 +178,7 @@ void apply_config(TrainConfig& c, const json& given, const std::string& source) 
   }
   if (!c.arrival_scales.empty()) core::parse_arrival_scales(c.arrival_scales, source + ": arrival_scales");
   if (!c.uncertainty.empty()) core::patch_uncertainty(core::Scenario{}, c.uncertainty, source + ": uncertainty");
+  if (!c.shield.empty()) kernels::parse_shield(c.shield, source + ": shield");
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }

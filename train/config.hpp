@@ -65,6 +65,12 @@ struct TrainConfig {
   // trained on (a family run: on the built-in sectors), beside rule and hold (0: none)
   int eval_episodes = 0;
   uint64_t eval_seed = 2024;
+  // trained behind a shield (kernels::shield_actions, "" | rule | cpa): the policy's action is
+  // stored, the shield's flown (the shield is part of the world it learns in), and every action
+  // it replaces costs shield_penalty in that aircraft's reward, so the policy learns to propose
+  // what the shield accepts; selection and the evaluation after training fly behind it too
+  std::string shield;
+  float shield_penalty = 0.1f;
 };
 
 // every setting once: its JSON key, the member it maps to and its help text. The JSON form, the
@@ -136,7 +142,11 @@ struct TrainConfig {
   X(eval_episodes, eval_episodes,                                                                               \
     "after training: fly the best checkpoint this many episodes beside rule and hold "                          \
     "(0: none)")                                                                                                \
-  X(eval_seed, eval_seed, "the first seed of that evaluation")
+  X(eval_seed, eval_seed, "the first seed of that evaluation")                                                  \
+  X(shield, shield,                                                                                             \
+    "train behind this shield: rule | cpa (\"\": none); the policy's action is learned, the shield's "          \
+    "flown")                                                                                                    \
+  X(shield_penalty, shield_penalty, "reward per action the shield replaces, subtracted (with shield)")
 
 // the settings a preset file names (experiments/NAME.json, embedded at build time); throws core::InputError
 TrainConfig preset_config(const std::string& name);

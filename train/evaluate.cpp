@@ -120,9 +120,16 @@ std::vector<kernels::EpisodeRecord> one_episode_each(const core::Sector& sec, ke
 }  // namespace
 
 std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
-                                                    bool greedy, int threads) {
-  PolicyController ctl(pol, greedy, seed);
-  return one_episode_each(sec, ctl, episodes, seed, threads);
+                                                    bool greedy, int threads, std::optional<kernels::Shield> shield,
+                                                    double* shield_rate) {
+  if (!shield) {
+    PolicyController ctl(pol, greedy, seed);
+    return one_episode_each(sec, ctl, episodes, seed, threads);
+  }
+  kernels::ShieldedController ctl(std::make_unique<PolicyController>(pol, greedy, seed), *shield);
+  auto eps = one_episode_each(sec, ctl, episodes, seed, threads);
+  if (shield_rate) *shield_rate = ctl.rate();
+  return eps;
 }
 
 std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, kernels::Baseline which, int episodes,

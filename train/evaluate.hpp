@@ -1,6 +1,7 @@
 // Loading a trained policy and measuring it (greedy or sampled) over whole episodes
 #pragma once
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/sector.hpp"
@@ -35,8 +36,11 @@ std::vector<kernels::EpisodeRecord> run_episodes_spread(const core::Sector& sec,
                                                         kernels::RunOptions opt, const Comm& comm = Comm::world());
 
 // `episodes` episodes, one per sector instance (spread over the ranks of an MPI run)
+// (behind `shield` where given: its interventions per aircraft-decision into *shield_rate if not null)
 std::vector<kernels::EpisodeRecord> evaluate_policy(const core::Sector& sec, Policy& pol, int episodes, uint64_t seed,
-                                                    bool greedy, int threads);
+                                                    bool greedy, int threads,
+                                                    std::optional<kernels::Shield> shield = std::nullopt,
+                                                    double* shield_rate = nullptr);
 std::vector<kernels::EpisodeRecord> evaluate_baseline(const core::Sector& sec, kernels::Baseline which, int episodes,
                                                       uint64_t seed, int threads);
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <omp.h>
+
 #include "train/comm.hpp"
 
 namespace airlane::train {
@@ -46,6 +48,12 @@ Collector::Collector(const core::Sector& sec, int envs, uint64_t seed, kernels::
   actions_.assign(env_.n_lanes(), 1);
 }
 
+void Collector::set_shield(kernels::Shield shield, float penalty) {
+  shield_ = shield;
+  shield_penalty_ = penalty;
+  proposed_.assign(env_.n_lanes(), 1);
+}
+
 void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<FinishedEpisode>& done) {
   core::BatchState& b = env_;
   const std::size_t SP = b.n_lanes();
@@ -57,11 +65,19 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
   std::vector<int32_t> cur(SP, -1);
   for (int t = 0; t < steps; ++t) {
     act_batch(pol, b, sec_, /*greedy=*/false, seed_, actions_.data(), ab_);
+    if (shield_) {
+      std::copy(actions_.data(), actions_.data() + env_.n_lanes(), proposed_.data());
+      const int omp_before = omp_get_max_threads();  // the shield spreads instances over this many
+      omp_set_num_threads(pol.threads());
+      shield_interventions += kernels::shield_actions(*shield_, b, sec_, actions_.data());
+      omp_set_num_threads(omp_before);
+    }
+    const int32_t* learned = shield_ ? proposed_.data() : actions_.data();
     for (int a = 0; a < ab_.n; ++a) {
       std::size_t q = ro.n++;
       int32_t i = ab_.lane[a];
       for (int f = 0; f < F; ++f) ro.obs[q * F + f] = ab_.x(a, f);
-      ro.action[q] = actions_[i];
+      ro.action[q] = learned[i];
       ro.logp[q] = ab_.logp[a];
       ro.value[q] = ab_.out(a, pol.shape().actions);
       ro.lane[q] = i;
@@ -78,7 +94,7 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
     for (int a = 0; a < ab_.n; ++a) {
       int32_t i = ab_.lane[a];
       std::size_t q = std::size_t(cur[i]);
-      ro.reward[q] = b.reward[i];
+      ro.reward[q] = b.reward[i] - (learned[i] != actions_[i] ? shield_penalty_ : 0.0f);
       ro.terminal[q] = b.departed[i] != 0.0f;
       last_[i] = ro.terminal[q] ? -1 : int32_t(q);
     }

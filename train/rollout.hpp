@@ -4,6 +4,7 @@
 // episode auto-reset only ever follows terminal transitions. A chain cut by the horizon is
 // bootstrapped from the critic's value of its next observation.
 #pragma once
+#include <optional>
 #include <vector>
 
 #include "core/batch.hpp"
@@ -56,11 +57,15 @@ class Collector {
             Placement place = {});
   // T decision steps of every instance; appends to `ro` (cleared first) and `done`
   void collect(Policy& pol, int steps, Rollout& ro, std::vector<FinishedEpisode>& done);
+  // fly behind `shield` from now on (TrainConfig::shield): the policy's action is stored, the
+  // shield's flown, and an action it replaces costs `penalty` in that transition's reward
+  void set_shield(kernels::Shield shield, float penalty);
   core::BatchState& env() { return env_; }
   const core::Sector& sector() const { return sec_; }
   std::vector<int32_t>& last() { return last_; }
   uint64_t seed() const { return seed_; }
-  double agent_steps = 0;  // total so far
+  double agent_steps = 0;            // total so far
+  int64_t shield_interventions = 0;  // actions the shield replaced, so far
 
  private:
   const core::Sector& sec_;
@@ -71,6 +76,9 @@ class Collector {
   std::vector<int32_t> last_;   // per lane: the transition of the aircraft acting there (-1: none)
   core::AlignedVec<int32_t> actions_;
   ActBatch ab_;
+  std::optional<kernels::Shield> shield_;
+  float shield_penalty_ = 0;
+  core::AlignedVec<int32_t> proposed_;  // the policy's actions where a shield flies (actions_: the shield's)
 };
 
 }  // namespace airlane::train

@@ -23,20 +23,21 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
-// rows of a CSV as name -> value maps in column order, the header checked against `want`
+// rows of a CSV as name -> value maps in column order, the header checked against `want`; a file
+// of an older airlane, whose header is the leading columns of `want`, reads its missing ones as nan
 template <class F>
 void read_rows(const std::string& path, const std::string& want_header, F&& row) {
   std::stringstream in(core::read_file(path));
   std::string line;
   std::getline(in, line);
-  if (line != want_header)
+  if (line != want_header && want_header.rfind(line + ",", 0) != 0)
     throw core::InputError(fmt::format("{}: line 1: unexpected header (not written by this airlane)", path));
-  std::vector<std::string> names = split(want_header);
+  const std::size_t have = split(line).size(), want = split(want_header).size();
   for (int no = 2; std::getline(in, line); ++no) {
     if (line.empty()) continue;
     std::vector<std::string> f = split(line);
-    if (f.size() != names.size())
-      throw core::InputError(fmt::format("{}: line {}: expected {} columns", path, no, names.size()));
+    if (f.size() != have) throw core::InputError(fmt::format("{}: line {}: expected {} columns", path, no, have));
+    f.resize(want, "nan");
     try {
       row(f);
     } catch (const std::logic_error&) {

@@ -50,18 +50,21 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
     return m;
   };
   const bool one = n_sec == 1;
+  // a policy trained behind a shield is selected as it will fly: behind it
+  std::optional<kernels::Shield> shield;
+  if (!cfg.shield.empty()) shield = kernels::parse_shield(cfg.shield, "shield");
   std::vector<std::vector<kernels::EpisodeRecord>> eps(sectors.size());
   std::vector<SelectionScore> per(sectors.size());
   for (int k = 0; k < n_sec; ++k) {
     eps[k] = evaluate_policy(*sectors[k], pol, one ? cfg.select_episodes : screen, cfg.seed + kScreenSeed, true,
-                             cfg.threads);
+                             cfg.threads, shield);
     per[k] = score_of(eps[k], false);
   }
   SelectionScore s = combine(per, false);
   if (s.score < best_so_far || cfg.confirm_episodes <= 0) return s;
   for (int k = 0; k < n_sec; ++k) {
     auto more = evaluate_policy(*sectors[k], pol, one ? cfg.confirm_episodes : confirm, cfg.seed + kConfirmSeed, true,
-                                cfg.threads);
+                                cfg.threads, shield);
     eps[k].insert(eps[k].end(), more.begin(), more.end());
     per[k] = score_of(eps[k], true);
   }

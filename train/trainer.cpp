@@ -197,6 +197,8 @@ void Trainer::build_tracks(int64_t draw) {
     uint64_t seed = cfg_.seed + 0x9E3779B97F4A7C15ull * uint64_t(j);
     tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed, shards_, learner_.first_shard(),
                                               learner_.local_shards()));
+    if (!cfg_.shield.empty())
+      tracks_.back()->col.set_shield(kernels::parse_shield(cfg_.shield, "shield"), cfg_.shield_penalty);
     NetShape s = shape_for(tracks_.back()->sec, cfg_);
     if (s.own != shape_.own || s.nb != shape_.nb || s.observation != shape_.observation) {
       throw core::InputError(
@@ -269,6 +271,8 @@ bool Trainer::iterate(MetricsRow& row) {
   auto t0 = std::chrono::steady_clock::now();
   double steps_before = agent_steps_;
   done_.clear();
+  int64_t replaced_before = 0;
+  for (auto& t : tracks_) replaced_before += t->col.shield_interventions;
   if (tracks_.size() == 1) {
     Track& t = *tracks_[0];
     double before = t.col.agent_steps;
@@ -315,6 +319,9 @@ bool Trainer::iterate(MetricsRow& row) {
   row.iteration = double(iteration_);
   row.agent_steps = agent_steps_;
   row.agent_steps_per_s = (agent_steps_ - steps_before) / seconds_since(t0);
+  int64_t replaced = -replaced_before;
+  for (auto& t : tracks_) replaced += t->col.shield_interventions;
+  row.shield_rate = agent_steps_ > steps_before ? double(comm_.sum(replaced)) / (agent_steps_ - steps_before) : 0.0;
   row.policy_loss = p.policy_loss / pn, row.value_loss = p.value_loss / pn, row.entropy = p.entropy / pn;
   row.approx_kl = p.approx_kl / pn, row.clip_frac = p.clip_frac / pn;
   row.explained_var = us.explained_var, row.grad_norm = us.grad_norm;

@@ -33,8 +33,12 @@ TEST_CASE("spread_threads pins OpenMP thread k to the k-th CPU only when the tea
   REQUIRE(sched_getaffinity(0, sizeof mask, &mask) == 0);
   const std::vector<int> cpus = cpus_of(mask);
   const int n = int(cpus.size());
+  const int before = omp_get_max_threads();
   CHECK(spread_threads(1) == 0);
+  CHECK(omp_get_max_threads() == 1);  // --threads 1 bounds every later parallel region too
   CHECK(spread_threads(n + 1) == 0);
+  CHECK(omp_get_max_threads() == n + 1);
+  omp_set_num_threads(before);
   if (n < 2) return;  // one CPU: nothing to spread
   REQUIRE(spread_threads(n) == n);
   std::vector<std::vector<int>> seen(cpus.size());
@@ -48,6 +52,7 @@ TEST_CASE("spread_threads pins OpenMP thread k to the k-th CPU only when the tea
     // the later tests of this binary run unpinned again
 #pragma omp parallel num_threads(n)
   pthread_setaffinity_np(pthread_self(), sizeof mask, &mask);
+  omp_set_num_threads(before);
 }
 
 TEST_CASE("under OMP_PROC_BIND the exec for passive waiting keeps every CPU as a place") {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/io.hpp"
 #include "core/scenario.hpp"
@@ -151,6 +152,29 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   fs::remove_all(a);
   fs::remove_all(b);
   fs::remove_all(c);
+}
+
+TEST_CASE("a run logged before a metrics column existed resumes; the column reads nan for its old rows") {
+  std::string d = tmpdir("oldlog");
+  REQUIRE(train::run_training(small_config(2), d, false, true).exit_code == 0);
+  // metrics.csv as an airlane without its last column (shield_rate) wrote it
+  std::string old, csv = core::read_file(d + "/metrics.csv");
+  std::stringstream in(csv);
+  for (std::string l; std::getline(in, l);) old += l.substr(0, l.rfind(',')) + "\n";
+  core::write_file_atomic(d + "/metrics.csv", old);
+  REQUIRE(train::run_training(small_config(3), d, true, true).exit_code == 0);
+  std::vector<std::string> rows;
+  std::stringstream again(core::read_file(d + "/metrics.csv"));
+  for (std::string l; std::getline(again, l);) rows.push_back(l);
+  REQUIRE(rows.size() == 4);
+  CHECK(rows[0].substr(rows[0].rfind(',') + 1) == "shield_rate");
+  CHECK(rows[1].substr(rows[1].rfind(',') + 1) == "nan");
+  CHECK(rows[3].substr(rows[3].rfind(',') + 1) == "0.00000");  // no shield: nothing replaced
+  // a header that is not this airlane's leading columns is still refused
+  core::write_file_atomic(d + "/metrics.csv", "iteration,elapsed,agent_steps\n1,2,3\n");
+  CHECK_THROWS_WITH_AS(train::run_training(small_config(4), d, true, true),
+                       doctest::Contains("metrics.csv: line 1: unexpected header"), core::InputError);
+  fs::remove_all(d);
 }
 
 TEST_CASE("the update's shards fix the result: 1 thread = 2 threads bitwise; another shard count differs") {

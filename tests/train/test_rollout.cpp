@@ -102,3 +102,49 @@ TEST_CASE("an instance does the same wherever it runs: blocks of a run with thei
   CHECK(core::hash_state(joined) == core::hash_state(whole.env()));
   CHECK_THROWS_AS(core::copy_instances(hi.env(), 0, joined, cut + 1, E - cut), core::InputError);
 }
+
+TEST_CASE("behind a shield the policy's action is stored, the shield's flown, and a replaced one costs the penalty") {
+  // an untrained policy in dense traffic: the cpa shield replaces some of its actions
+  core::Sector sec = core::build_sector(core::load_scenario("case1-dense"));
+  train::Policy pol(train::shape_for(sec), 1);
+  train::init_params(pol.shape(), pol.params.data(), 5);
+  const int E = 16;
+  const float penalty = 0.25f;
+  train::Collector col(sec, E, 7);
+  col.set_shield(kernels::Shield::kCpa, penalty);
+  // the same instances stepped here by hand: the policy's actions, the shield over them, the step
+  core::BatchState twin;
+  core::allocate_batch(twin, sec, E, 7);
+  core::copy_instances(col.env(), 0, twin, 0, E);
+  core::AlignedVec<int32_t> learned(twin.n_lanes()), flown(twin.n_lanes());
+  train::ActBatch ab;
+  train::Rollout ro;
+  std::vector<train::FinishedEpisode> done;
+  int64_t replaced = 0, penalised = 0, stored = 0;
+  for (int t = 0; t < 120; ++t) {
+    for (std::size_t i = 0; i < twin.n_lanes(); ++i) learned[i] = 1;
+    train::act_batch(pol, twin, sec, /*greedy=*/false, col.seed(), learned.data(), ab);
+    std::copy(learned.data(), learned.data() + twin.n_lanes(), flown.data());
+    const int n = kernels::shield_actions(kernels::Shield::kCpa, twin, sec, flown.data());
+    std::vector<int32_t> lanes(ab.lane.begin(), ab.lane.begin() + ab.n);
+    kernels::step(twin, sec, flown.data(), kernels::Impl::kSimd, 1);
+    const int64_t before = col.shield_interventions;
+    col.collect(pol, 1, ro, done);
+    REQUIRE(core::first_difference(col.env(), twin) == "");  // the shield's actions were flown
+    CHECK(col.shield_interventions - before == n);
+    REQUIRE(ro.n == lanes.size());
+    for (std::size_t q = 0; q < ro.n; ++q) {
+      const int32_t i = lanes[q];
+      REQUIRE(ro.lane[q] == i);
+      CHECK(ro.action[q] == learned[std::size_t(i)]);  // the policy's, for its gradient
+      const bool swapped = learned[std::size_t(i)] != flown[std::size_t(i)];
+      CHECK(ro.reward[q] == twin.reward[std::size_t(i)] - (swapped ? penalty : 0.0f));
+      penalised += swapped;
+      ++stored;
+    }
+    replaced += n;
+  }
+  CHECK(replaced > 0);
+  CHECK(penalised == replaced);  // every replacement changed an action, and each cost the penalty once
+  CHECK(replaced < stored);
+}

@@ -207,6 +207,19 @@ if [ "$set_name" = uncertainty ]; then
     --seed 2024 --threads 1 -o "$R/safety-case1-dense-robust-cpa-1e5.json" > "$R/safety-case1-dense-robust-cpa-1e5.txt" 2>/dev/null
   "$bin" safety --scenario case3 --policy runs/u-robust-case3/ckpt_best.bin --shield cpa --episodes 50000 \
     --seed 2024 --threads 1 -o "$R/safety-case3-robust-cpa-5e4.json" > "$R/safety-case3-robust-cpa-5e4.txt" 2>/dev/null
+  # the robust policies fine-tuned 10 minutes (by the clock) behind the cpa shield
+  # (experiments/shielded-C.json) and without it (finetune-exact-C.json, the control); behind cpa
+  # over 2 x 10^4 exact episodes, case1-dense over 10^6 (~70 minutes on 2 threads)
+  for c in case1-dense case3; do
+    "$bin" train --experiment "experiments/shielded-$c.json" --out "runs/shielded-$c" | tail -1
+    cp "runs/shielded-$c/eval.json" "$R/eval-shielded-s1-$c-exact.json"  # 200 episodes, alone and behind cpa
+    "$bin" train --experiment "experiments/finetune-exact-$c.json" --out "runs/finetune-exact-$c" | tail -1
+    "$bin" safety --scenario "$c" --policy "runs/shielded-$c/ckpt_best.bin" --shield cpa --episodes 20000 \
+      --seed 2024 --threads 1 -o "$R/safety-$c-shielded-cpa-2e4.json" > "$R/safety-$c-shielded-cpa-2e4.txt" 2>/dev/null
+  done
+  "$bin" safety --scenario case1-dense --policy runs/shielded-case1-dense/ckpt_best.bin --shield cpa --episodes 1000000 \
+    --seed 2024 --threads 2 -o "$R/safety-case1-dense-shielded-cpa-1e6.json" \
+    > "$R/safety-case1-dense-shielded-cpa-1e6.txt" 2>/dev/null
   # safety: the rule over a million case1 episodes; the learned policies alone, behind each
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null

@@ -15,11 +15,13 @@ EVAL = re.compile(r"^eval-(?P<policy>[a-z]+)-(?:s(?P<seed>\d)-)?(?P<sector>case\
 def short(controller):
     """runs/u-exact-case1-seed2/ckpt_best.bin + shield cpa -> exact s2 + shield cpa"""
     path, _, shield = controller.partition(" + shield ")
-    m = re.search(r"runs/(u-exact|u-robust-buf5|u-robust|default|u-generalist)(?:-case\d(?:-dense)?)?(?:-seed(\d))?/", path)
+    m = re.search(r"runs/(u-exact|u-robust-buf5|u-robust|default|u-generalist|shielded|finetune-exact)"
+                  r"(?:-case\d(?:-dense)?)?(?:-seed(\d))?/", path)
     if not m:
         return controller
     name = {"u-exact": "exact", "u-robust-buf5": "robust 5 nm", "u-robust": "robust", "default": "default",
-            "u-generalist": "generalist"}[m.group(1)]
+            "u-generalist": "generalist", "shielded": "robust + trained behind cpa",
+            "finetune-exact": "robust + exact fine-tune"}[m.group(1)]
     if name != "generalist":
         name += f" s{m.group(2) or 1}"
     return name + (f" + shield {shield}" if shield else "")
@@ -27,7 +29,7 @@ def short(controller):
 
 def label(policy, seed):
     name = {"exact": "exact", "robust": "robust", "robustbuf": "robust 5 nm", "default": "default",
-            "generalist": "generalist"}[policy]
+            "generalist": "generalist", "shielded": "robust + trained behind cpa"}[policy]
     return name if policy == "generalist" else f"{name} s{seed or 1}"
 
 

@@ -152,10 +152,10 @@ void add_train(CLI::App& app) {
           {"learned (greedy)", train::evaluate_policy(sec, *lp.policy, episodes, eval_seed, true, cfg.threads)},
           {"rule", train::evaluate_baseline(sec, kernels::Baseline::kRule, episodes, eval_seed, cfg.threads)},
           {"hold", train::evaluate_baseline(sec, kernels::Baseline::kHold, episodes, eval_seed, cfg.threads)}};
-      if (!cfg.shield.empty()) {  // trained behind a shield: flown behind it too
+      if (auto shield = train::training_shield(cfg)) {  // trained behind a shield: flown behind it too
         ControllerResult shielded{"learned (greedy) + shield " + cfg.shield, {}};
-        shielded.episodes = train::evaluate_policy(sec, *lp.policy, episodes, eval_seed, true, cfg.threads,
-                                                   kernels::parse_shield(cfg.shield, "shield"), &shielded.shield_rate);
+        shielded.episodes = train::evaluate_policy(sec, *lp.policy, episodes, eval_seed, true, cfg.threads, shield,
+                                                   &shielded.shield_rate);
         res.insert(res.begin() + 1, std::move(shielded));
       }
       fmt::print(

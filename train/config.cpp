@@ -178,10 +178,15 @@ void apply_config(TrainConfig& c, const json& given, const std::string& source) 
   }
   if (!c.arrival_scales.empty()) core::parse_arrival_scales(c.arrival_scales, source + ": arrival_scales");
   if (!c.uncertainty.empty()) core::patch_uncertainty(core::Scenario{}, c.uncertainty, source + ": uncertainty");
-  if (!c.shield.empty()) kernels::parse_shield(c.shield, source + ": shield");
+  if (!c.shield.empty()) kernels::parse_shield(c.shield, source + ": shield");  // as training_shield reads it
   if (c.param_ema >= 1) {
     throw core::InputError(fmt::format("{}: param_ema: expected a decay below 1, got {}", source, c.param_ema));
   }
+}
+
+std::optional<kernels::Shield> training_shield(const TrainConfig& cfg) {
+  if (cfg.shield.empty()) return std::nullopt;
+  return kernels::parse_shield(cfg.shield, "shield");
 }
 
 void apply_setting(TrainConfig& c, const std::string& key, const std::string& text, const std::string& source) {

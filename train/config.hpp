@@ -2,11 +2,13 @@
 // checkpoint's metadata). The JSON keys are listed once, in AIRLANE_TRAIN_CONFIG_FIELDS.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "kernels/control.hpp"
 #include "train/learner.hpp"
 
 namespace airlane::train {
@@ -148,6 +150,8 @@ struct TrainConfig {
     "flown")                                                                                                    \
   X(shield_penalty, shield_penalty, "reward per action the shield replaces, subtracted (with shield)")
 
+// the shield cfg.shield names (nullopt: none; throws core::InputError naming the key if unknown)
+std::optional<kernels::Shield> training_shield(const TrainConfig& cfg);
 // the settings a preset file names (experiments/NAME.json, embedded at build time); throws core::InputError
 TrainConfig preset_config(const std::string& name);
 nlohmann::json config_to_json(const TrainConfig& cfg);

@@ -51,8 +51,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   };
   const bool one = n_sec == 1;
   // a policy trained behind a shield is selected as it will fly: behind it
-  std::optional<kernels::Shield> shield;
-  if (!cfg.shield.empty()) shield = kernels::parse_shield(cfg.shield, "shield");
+  const std::optional<kernels::Shield> shield = training_shield(cfg);
   std::vector<std::vector<kernels::EpisodeRecord>> eps(sectors.size());
   std::vector<SelectionScore> per(sectors.size());
   for (int k = 0; k < n_sec; ++k) {

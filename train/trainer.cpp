@@ -197,8 +197,7 @@ void Trainer::build_tracks(int64_t draw) {
     uint64_t seed = cfg_.seed + 0x9E3779B97F4A7C15ull * uint64_t(j);
     tracks_.push_back(std::make_unique<Track>(scenarios_[std::size_t(j)], envs, seed, shards_, learner_.first_shard(),
                                               learner_.local_shards()));
-    if (!cfg_.shield.empty())
-      tracks_.back()->col.set_shield(kernels::parse_shield(cfg_.shield, "shield"), cfg_.shield_penalty);
+    if (auto shield = training_shield(cfg_)) tracks_.back()->col.set_shield(*shield, cfg_.shield_penalty);
     NetShape s = shape_for(tracks_.back()->sec, cfg_);
     if (s.own != shape_.own || s.nb != shape_.nb || s.observation != shape_.observation) {
       throw core::InputError(

@@ -250,7 +250,7 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
   const bool follows = !u.ignore.on() && !u.uncooperative.on();
   // sampled positions (NaN once past their exit), one row per other aircraft; the ownship under each action
   struct Paths {
-    std::vector<double> ox, oy, px, py;
+    std::vector<double> ox, oy, px, py, d2;
     std::vector<int> near, row;
   };
   return for_instances<Paths>(b, sec, [&](int e, const std::vector<Ac>& own, const std::vector<Ac>& seen, Paths& w) {
@@ -290,6 +290,7 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
     }
     ox.assign(3 * W, 0.0);
     oy.assign(3 * W, 0.0);
+    w.d2.assign(std::size_t(K), 0.0);
     for (const Ac& o : own) {
       // the others that can come within reach over the look-ahead
       near.clear();
@@ -299,7 +300,10 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
         const double v_j = follows ? std::max(tas_max(seen[j]), seen[j].tas_nms) : seen[j].tas_nms;
         double reach = (tas_max(o) + v_j) * cp.horizon_s + sec.pair_minimum_nm(o.kind, seen[j].kind) +
                        cp.margin_nm * sec.pair_minimum_nm(o.kind, seen[j].kind) / 3.0;
-        if (std::hypot(px[j * W] - po.x_nm, py[j * W] - po.y_nm) < reach) near.push_back(int(j));
+        // hypot only within rounding of the reach (the same test, a fraction of the calls)
+        const double dx = px[j * W] - po.x_nm, dy = py[j * W] - po.y_nm, r2 = dx * dx + dy * dy, q2 = reach * reach;
+        if (r2 > q2 * (1.0 + 1e-9) || (r2 >= q2 * (1.0 - 1e-9) && !(std::hypot(dx, dy) < reach))) continue;
+        near.push_back(int(j));
       }
       if (near.empty()) continue;
       // the smallest predicted distance in units of each pair's need, flying action a; `beat`: the
@@ -314,21 +318,35 @@ int cpa_shield_actions(const BatchState& b, const Sector& sec, int32_t* actions,
           const double need = pair_nm + cp.margin_nm * (pair_nm / 3.0);
           const double* qx = &px[std::size_t(j) * W];
           const double* qy = &py[std::size_t(j) * W];
+          // the squared closest approach of the two straight motions between samples k and k + 1,
+          // every segment without a branch (so it vectorises); NaN from the first sample at which one
+          // of them has left (their paths run forward), which the minimum passes over
+          double* d2 = w.d2.data();
           for (int k = 0; k < K; ++k) {
-            // the closest approach of the two straight motions between samples k and k + 1
-            double rx = x[k] - qx[k], ry = y[k] - qy[k];
-            double wx = (x[k + 1] - qx[k + 1]) - rx, wy = (y[k + 1] - qy[k + 1]) - ry;
-            if (std::isnan(rx) || std::isnan(ry)) break;  // one of them has left
+            const double rx = x[k] - qx[k], ry = y[k] - qy[k];
+            const double wx = (x[k + 1] - qx[k + 1]) - rx, wy = (y[k + 1] - qy[k + 1]) - ry;
+            const double w2 = wx * wx + wy * wy, v = -(rx * wx + ry * wy) / w2;
+            const double t = w2 > 0 ? (v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v) : 0.0;
+            const bool left = std::isnan(wx) || std::isnan(wy);  // the next sample: only this one counts
+            const double cx = left ? rx : rx + t * wx, cy = left ? ry : ry + t * wy;
+            d2[k] = cx * cx + cy * cy;
+          }
+          double m = std::numeric_limits<double>::infinity();
+          for (int k = 0; k < K; ++k) m = std::min(m, d2[k]);
+          // hypot only where the distance may be the minimum or beat the one so far (the squared norm,
+          // 1e-9 above, is far outside hypot's rounding): the same minimum, a few calls
+          const double lim = worst * need, cut = std::min(m, lim * lim) * (1.0 + 1e-9);
+          if (!(m <= cut)) continue;
+          for (int k = 0; k < K; ++k) {
+            if (!(d2[k] <= cut)) continue;
+            const double rx = x[k] - qx[k], ry = y[k] - qy[k];
+            const double wx = (x[k + 1] - qx[k + 1]) - rx, wy = (y[k + 1] - qy[k + 1]) - ry;
             double cx = rx, cy = ry;
             if (!std::isnan(wx) && !std::isnan(wy)) {
-              double w2 = wx * wx + wy * wy;
-              double s = w2 > 0 ? std::clamp(-(rx * wx + ry * wy) / w2, 0.0, 1.0) : 0.0;
-              cx = rx + s * wx, cy = ry + s * wy;
+              const double w2 = wx * wx + wy * wy;
+              const double t = w2 > 0 ? std::clamp(-(rx * wx + ry * wy) / w2, 0.0, 1.0) : 0.0;
+              cx = rx + t * wx, cy = ry + t * wy;
             }
-            // hypot only where the distance may set a new minimum (the squared norm, 1e-9 above
-            // the minimum, is far outside hypot's rounding): the same minimum, a fraction of the calls
-            const double lim = worst * need;
-            if (cx * cx + cy * cy > lim * lim * (1.0 + 1e-9)) continue;
             worst = std::min(worst, std::hypot(cx, cy) / need);
           }
           if (worst <= beat) return worst;

@@ -1,6 +1,7 @@
 #include "train/mlp.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -80,6 +81,8 @@ void Workspace<S>::resize(const NetShape& s, int rows) {
     col_sum.resize(s.enc);
     alpha.resize(RN, s.heads);
     mask.resize(rows, s.neighbours());
+    nb_row.resize(std::size_t(s.neighbours()));
+    nb_weight.resize(s.neighbours());
   }
   h1.resize(rows, s.hidden);
   d_h1.resize(rows, s.hidden);
@@ -142,18 +145,47 @@ struct Offsets {
 };
 
 // a . b over n, in 16 interleaved partial sums added pairwise: a fixed order (the same bits on any
-// thread) that the compiler can vectorise, where one running sum forces n dependent scalar adds
+// thread) that the compiler can vectorise, where one running sum forces n dependent scalar adds.
+// The pairwise halving is written as whole-vector adds: the same additions, without the spills
+// through the stack that the compiler made of the array form
 template <class S>
 [[gnu::always_inline]] inline S dot_product(const S* __restrict a, const S* __restrict b, int n) {
   constexpr int L = 16;
-  S acc[L] = {};
+  using V16 [[gnu::vector_size(L * sizeof(S))]] = S;
+  V16 acc = {};
   int c = 0;
-  for (; c + L <= n; c += L)
-    for (int k = 0; k < L; ++k) acc[k] += a[c + k] * b[c + k];
+  for (; c + L <= n; c += L) {
+    V16 x, y;
+    std::memcpy(&x, a + c, sizeof x);
+    std::memcpy(&y, b + c, sizeof y);
+    acc += x * y;
+  }
   for (int k = 0; c < n; ++c, ++k) acc[k] += a[c] * b[c];
-  for (int w = L / 2; w >= 1; w /= 2)
-    for (int k = 0; k < w; ++k) acc[k] += acc[k + w];
-  return acc[0];
+  auto h8 = __builtin_shufflevector(acc, acc, 0, 1, 2, 3, 4, 5, 6, 7) +
+            __builtin_shufflevector(acc, acc, 8, 9, 10, 11, 12, 13, 14, 15);
+  auto h4 = __builtin_shufflevector(h8, h8, 0, 1, 2, 3) + __builtin_shufflevector(h8, h8, 4, 5, 6, 7);
+  auto h2 = __builtin_shufflevector(h4, h4, 0, 1) + __builtin_shufflevector(h4, h4, 2, 3);
+  return h2[0] + h2[1];
+}
+
+// dst[c] = sum over the listed rows k (in order, from 0) of w[k] * rows[k][c], c < n: 16 columns at a
+// time in registers, so each column's sums are the ones a plain dst[c] += w * row[c] sweep makes
+template <class S>
+[[gnu::always_inline]] inline void weighted_row_sum(S* __restrict dst, const S* const* rows, const S* w, int count,
+                                                    int n) {
+  constexpr int L = 16;
+  int c = 0;
+  for (; c + L <= n; c += L) {
+    S acc[L] = {};
+    for (int k = 0; k < count; ++k)
+      for (int i = 0; i < L; ++i) acc[i] += w[k] * rows[k][c + i];
+    for (int i = 0; i < L; ++i) dst[c + i] = acc[i];
+  }
+  for (; c < n; ++c) {
+    S acc = 0;
+    for (int k = 0; k < count; ++k) acc += w[k] * rows[k][c];
+    dst[c] = acc;
+  }
 }
 
 // the attention encoder's forward: ws.att (rows x heads dk) = attention of own over the neighbours.
@@ -171,10 +203,14 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& 
   VecMap<S> be(p + off.enc_b, E), bq(p + off.q_b, A);
   // one row per (sample, neighbour); valid = the separation feature is set
   for (int r = 0; r < rows; ++r) {
-    for (int j = 0; j < N; ++j) {
-      for (int f = 0; f < F; ++f) ws.xn(r * N + j, f) = x(r, s.own + F * j + f);
-      ws.mask(r, j) = x(r, s.own + F * j + 1) > S(0) ? S(1) : S(0);
+    if constexpr (X::IsRowMajor) {  // a sample's neighbours are contiguous in both
+      std::memcpy(ws.xn.data() + std::size_t(r) * N * F, x.data() + std::size_t(r) * x.outerStride() + s.own,
+                  sizeof(S) * std::size_t(N) * F);
+    } else {
+      for (int j = 0; j < N; ++j)
+        for (int f = 0; f < F; ++f) ws.xn(r * N + j, f) = x(r, s.own + F * j + f);
     }
+    for (int j = 0; j < N; ++j) ws.mask(r, j) = x(r, s.own + F * j + 1) > S(0) ? S(1) : S(0);
   }
   auto xn = ws.xn.topRows(RN);
   auto hn = ws.hn.topRows(RN);
@@ -188,6 +224,8 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& 
     ws.g.block(0, h * E, rows, E).noalias() = q.middleCols(h * dk, dk) * wk.middleRows(h * dk, dk);
   const S scale = S(1) / std::sqrt(S(dk));
   const std::size_t HE = std::size_t(H) * E;
+  S* weight = ws.nb_weight.data();
+  const S** row = ws.nb_row.data();
   for (int r = 0; r < rows; ++r) {
     for (int h = 0; h < H; ++h) {
       const S* gh = ws.g.data() + std::size_t(r) * HE + std::size_t(h) * E;
@@ -207,15 +245,19 @@ void attend_forward(const NetShape& s, const S* p, const Offsets& off, const X& 
         sum += w;
       }
       S* uh = ws.u.data() + std::size_t(r) * HE + std::size_t(h) * E;
-      for (int c = 0; c < E; ++c) uh[c] = S(0);
-      if (sum == S(0)) continue;  // no neighbour: u = 0, so a = 0
+      if (sum == S(0)) {  // no neighbour: u = 0, so a = 0
+        for (int c = 0; c < E; ++c) uh[c] = S(0);
+        continue;
+      }
+      int count = 0;
       for (int j = 0; j < N; ++j) {
         S w = ws.alpha(r * N + j, h) / sum;
         ws.alpha(r * N + j, h) = w;
         if (ws.mask(r, j) == S(0)) continue;
-        const S* hj = ws.hn.data() + std::size_t(r * N + j) * E;
-        for (int c = 0; c < E; ++c) uh[c] += w * hj[c];
+        weight[count] = w;
+        row[count++] = ws.hn.data() + std::size_t(r * N + j) * E;
       }
+      weighted_row_sum(uh, row, weight, count, E);
     }
   }
   for (int h = 0; h < H; ++h)
@@ -232,6 +274,8 @@ void attend_backward(const NetShape& s, const S* p, const Offsets& off, const X&
   VecMapMut<S> gbe(g + off.enc_b, E), gbq(g + off.q_b, A);
   const S scale = S(1) / std::sqrt(S(dk));
   const std::size_t HE = std::size_t(H) * E;
+  S* weight = ws.nb_weight.data();
+  const S** row = ws.nb_row.data();
   // a = Wv u: Wv's gradient and d u
   for (int h = 0; h < H; ++h) {
     auto d_ah = ws.d_att.block(0, h * dk, rows, dk);
@@ -249,7 +293,6 @@ void attend_backward(const NetShape& s, const S* p, const Offsets& off, const X&
       const S* duh = ws.d_u.data() + std::size_t(r) * HE + std::size_t(h) * E;
       const S* gh = ws.g.data() + std::size_t(r) * HE + std::size_t(h) * E;
       S* dgh = ws.d_g.data() + std::size_t(r) * HE + std::size_t(h) * E;
-      for (int c = 0; c < E; ++c) dgh[c] = S(0);
       S dot = 0;
       for (int j = 0; j < N; ++j) {
         S da = 0;
@@ -257,16 +300,23 @@ void attend_backward(const NetShape& s, const S* p, const Offsets& off, const X&
         ws.d_alpha(r * N + j) = da;
         dot += ws.alpha(r * N + j, h) * da;
       }
+      int count = 0;
       for (int j = 0; j < N; ++j) {
         if (ws.mask(r, j) == S(0)) continue;
         const S w = ws.alpha(r * N + j, h), ds = w * (ws.d_alpha(r * N + j) - dot) * scale;
         const S* hj = ws.hn.data() + std::size_t(r * N + j) * E;
-        S* dhj = ws.d_hn.data() + std::size_t(r * N + j) * E;
-        for (int c = 0; c < E; ++c) {
-          dgh[c] += ds * hj[c];
-          dhj[c] += w * duh[c] + ds * gh[c];
-        }
+        S* __restrict dhj = ws.d_hn.data() + std::size_t(r * N + j) * E;
+        for (int c = 0; c < E; ++c) dhj[c] += w * duh[c] + ds * gh[c];
+        weight[count] = ds;
+        row[count++] = hj;
       }
+      weighted_row_sum(dgh, row, weight, count, E);
+    }
+    // through the embedding's ReLU, while the sample's rows are in cache
+    for (int j = 0; j < N; ++j) {
+      const S* __restrict hj = ws.hn.data() + std::size_t(r * N + j) * E;
+      S* __restrict dhj = ws.d_hn.data() + std::size_t(r * N + j) * E;
+      for (int c = 0; c < E; ++c) dhj[c] = hj[c] > S(0) ? dhj[c] : S(0);
     }
   }
   // g = Wk^T q per head: Wk's gradient and d q
@@ -282,18 +332,22 @@ void attend_backward(const NetShape& s, const S* p, const Offsets& off, const X&
   // peels by the destination's alignment, so the rounding would depend on where grad lies
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < A; ++c) gbq[c] += ws.d_q(r, c);
-  auto hn = ws.hn.topRows(RN);
-  auto d_hn = ws.d_hn.topRows(RN);
-  d_hn = (hn.array() > S(0)).select(d_hn, S(0));
-  gwe.noalias() += d_hn.transpose() * ws.xn.topRows(RN);
-  // each column summed over the rows in order, the rows walked in memory order (d_hn is row-major)
-  S* sum = ws.col_sum.data();
-  for (int c = 0; c < E; ++c) sum[c] = S(0);
-  for (int r = 0; r < RN; ++r) {
-    const S* row = ws.d_hn.data() + std::size_t(r) * E;
-    for (int c = 0; c < E; ++c) sum[c] += row[c];
+  gwe.noalias() += ws.d_hn.topRows(RN).transpose() * ws.xn.topRows(RN);
+  // each column summed over the rows in order, 16 columns at a time in registers
+  constexpr int L = 16;
+  for (int c0 = 0; c0 < E; c0 += L) {
+    const int w = std::min(L, E - c0);
+    S acc[L] = {};
+    const S* __restrict col = ws.d_hn.data() + c0;
+    if (w == L) {
+      for (int r = 0; r < RN; ++r)
+        for (int i = 0; i < L; ++i) acc[i] += col[std::size_t(r) * E + i];
+    } else {
+      for (int r = 0; r < RN; ++r)
+        for (int i = 0; i < w; ++i) acc[i] += col[std::size_t(r) * E + i];
+    }
+    for (int i = 0; i < w; ++i) gbe[c0 + i] += acc[i];
   }
-  for (int c = 0; c < E; ++c) gbe[c] += sum[c];
 }
 
 }  // namespace

@@ -77,13 +77,15 @@ using RowMatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor
 template <class S>
 struct Workspace {
   MatX<S> e, h1, h2, out, d_out, d_h2, d_h1, d_e;
-  RowMatX<S> xn, hn, d_hn;                      // (rows N x 8), (rows N x enc)
-  RowMatX<S> q, d_q;                            // (rows x heads dk): the queries
-  RowMatX<S> g, u, d_g, d_u;                    // (rows x heads enc): per head Wk^T q, sum_j alpha_j h_j
-  Eigen::Matrix<S, Eigen::Dynamic, 1> d_alpha;  // (rows N): one head's d loss / d alpha
-  RowMatX<S> att, d_att;                        // (rows x heads dk): the attention's output and its gradient
-  Eigen::Matrix<S, 1, Eigen::Dynamic> col_sum;  // (enc): the embedding's bias gradient, summed
-  RowMatX<S> alpha, mask;                       // (rows N x heads) attention weights, (rows x N) 1 = valid
+  RowMatX<S> xn, hn, d_hn;                        // (rows N x 8), (rows N x enc)
+  RowMatX<S> q, d_q;                              // (rows x heads dk): the queries
+  RowMatX<S> g, u, d_g, d_u;                      // (rows x heads enc): per head Wk^T q, sum_j alpha_j h_j
+  Eigen::Matrix<S, Eigen::Dynamic, 1> d_alpha;    // (rows N): one head's d loss / d alpha
+  RowMatX<S> att, d_att;                          // (rows x heads dk): the attention's output and its gradient
+  Eigen::Matrix<S, 1, Eigen::Dynamic> col_sum;    // (enc): the embedding's bias gradient, summed
+  RowMatX<S> alpha, mask;                         // (rows N x heads) attention weights, (rows x N) 1 = valid
+  std::vector<const S*> nb_row;                   // (N): one sample's valid neighbours' embeddings ...
+  Eigen::Matrix<S, Eigen::Dynamic, 1> nb_weight;  // (N): ... and their weights in one head
   void resize(const NetShape& s, int rows);
   int rows() const { return int(out.rows()); }
 };

@@ -31,6 +31,11 @@ class Policy {
   std::vector<float> params;
   // out (rows x 4) = network(x), rows in parallel chunks; x and out have >= rows rows
   void infer(const MatX<float>& x, int rows, MatX<float>& out);
+  // the pieces infer is made of, for callers with their own parallel region (of at most threads()
+  // threads): begin_thread(t) once on each thread t, then any chunks there: out's rows r0 ..
+  // r0 + n = network(n <= kChunk row-major samples at x_rows)
+  void begin_thread(int t);
+  void infer_chunk(int t, const float* x_rows, int n, MatX<float>& out, int r0);
   // thread t's oneDNN network (nullptr on the Eigen path), for the learner
   DnnlNet* net(int t) { return nets_.empty() ? nullptr : &nets_[t]; }
 
@@ -41,12 +46,14 @@ class Policy {
   std::vector<Workspace<float>> ws_;                    // one per thread
   std::vector<DnnlNet> nets_;                           // one per thread (oneDNN paths)
   std::vector<std::vector<float>> rows_in_, rows_out_;  // per thread: a chunk as row-major samples
+  std::vector<MatX<float>> cols_in_;                    // per thread: a chunk as columns (Eigen path)
 };
 
 // what act_batch produced: the compacted inputs and outputs, for storage and logging
 struct ActBatch {
   std::vector<int32_t> lane;  // slot-lane index of each row
-  MatX<float> x, out;         // (n x inputs), (n x 4)
+  RowMatX<float> x;           // (n x inputs): row a is one sample, as a rollout stores it
+  MatX<float> out;            // (n x 4)
   std::vector<float> logp;    // log-probability of the chosen action
   int n = 0;
 };

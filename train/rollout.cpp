@@ -73,10 +73,10 @@ void Collector::collect(Policy& pol, int steps, Rollout& ro, std::vector<Finishe
       omp_set_num_threads(omp_before);
     }
     const int32_t* learned = shield_ ? proposed_.data() : actions_.data();
+    std::copy(ab_.x.data(), ab_.x.data() + std::size_t(ab_.n) * F, ro.obs.data() + ro.n * F);  // rows, in order
     for (int a = 0; a < ab_.n; ++a) {
       std::size_t q = ro.n++;
       int32_t i = ab_.lane[a];
-      for (int f = 0; f < F; ++f) ro.obs[q * F + f] = ab_.x(a, f);
       ro.action[q] = learned[i];
       ro.logp[q] = ab_.logp[a];
       ro.value[q] = ab_.out(a, pol.shape().actions);

@@ -217,9 +217,13 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario "$c" --policy "runs/shielded-$c/ckpt_best.bin" --shield cpa --episodes 20000 \
       --seed 2024 --threads 1 -o "$R/safety-$c-shielded-cpa-2e4.json" > "$R/safety-$c-shielded-cpa-2e4.txt" 2>/dev/null
   done
-  "$bin" safety --scenario case1-dense --policy runs/shielded-case1-dense/ckpt_best.bin --shield cpa --episodes 1000000 \
-    --seed 2024 --threads 2 -o "$R/safety-case1-dense-shielded-cpa-1e6.json" \
-    > "$R/safety-case1-dense-shielded-cpa-1e6.txt" 2>/dev/null
+  # the case3 policy trained behind cpa, without it (its goals and NMAC-like pairs against the shielded run's)
+  "$bin" safety --scenario case3 --policy runs/shielded-case3/ckpt_best.bin --episodes 20000 --seed 2024 --threads 1 \
+    -o "$R/safety-case3-shielded-unshielded-2e4.json" > "$R/safety-case3-shielded-unshielded-2e4.txt" 2>/dev/null
+  for c in case1-dense case3; do
+    "$bin" safety --scenario "$c" --policy "runs/shielded-$c/ckpt_best.bin" --shield cpa --episodes 1000000 \
+      --seed 2024 --threads 2 -o "$R/safety-$c-shielded-cpa-1e6.json" > "$R/safety-$c-shielded-cpa-1e6.txt" 2>/dev/null
+  done
   # safety: the rule over a million case1 episodes; the learned policies alone, behind each
   # shield, and the rule, 2 x 10^4 episodes each (exact world; case1, case2 also at the realistic level)
   "$bin" safety --scenario case1 --baseline rule --episodes 1000000 --seed 2024 -o "$R/safety-case1-rule-1e6.json" 2>/dev/null

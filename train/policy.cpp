@@ -43,12 +43,11 @@ Policy::Policy(const NetShape& shape, int threads, NetImpl impl)
   if (impl_ != NetImpl::kEigen) {
     for (int t = 0; t < threads_; ++t)
       nets_.emplace_back(shape_, impl_ == NetImpl::kBf16 ? Precision::kBf16 : Precision::kFp32, kChunk);
-    rows_in_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.inputs()));
     rows_out_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.outputs()));
   } else {
     cols_in_.assign(threads_, MatX<float>(kChunk, shape_.inputs()));
   }
-  rows_in_.resize(threads_, std::vector<float>(std::size_t(kChunk) * shape_.inputs()));
+  rows_in_.assign(threads_, std::vector<float>(std::size_t(kChunk) * shape_.inputs()));
 }
 
 void Policy::begin_thread(int t) {

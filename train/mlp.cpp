@@ -78,7 +78,6 @@ void Workspace<S>::resize(const NetShape& s, int rows) {
     d_alpha.resize(RN);
     att.resize(rows, A);
     d_att.resize(rows, A);
-    col_sum.resize(s.enc);
     alpha.resize(RN, s.heads);
     mask.resize(rows, s.neighbours());
     nb_row.resize(std::size_t(s.neighbours()));

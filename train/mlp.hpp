@@ -82,7 +82,6 @@ struct Workspace {
   RowMatX<S> g, u, d_g, d_u;                      // (rows x heads enc): per head Wk^T q, sum_j alpha_j h_j
   Eigen::Matrix<S, Eigen::Dynamic, 1> d_alpha;    // (rows N): one head's d loss / d alpha
   RowMatX<S> att, d_att;                          // (rows x heads dk): the attention's output and its gradient
-  Eigen::Matrix<S, 1, Eigen::Dynamic> col_sum;    // (enc): the embedding's bias gradient, summed
   RowMatX<S> alpha, mask;                         // (rows N x heads) attention weights, (rows x N) 1 = valid
   std::vector<const S*> nb_row;                   // (N): one sample's valid neighbours' embeddings ...
   Eigen::Matrix<S, Eigen::Dynamic, 1> nb_weight;  // (N): ... and their weights in one head

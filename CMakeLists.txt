@@ -104,7 +104,8 @@ add_library(airlane_output STATIC output/svg.cpp output/tables.cpp output/replay
 target_link_libraries(airlane_output PUBLIC airlane_flags airlane_kernels nlohmann_json::nlohmann_json fmt::fmt)
 
 add_library(airlane_kernels STATIC kernels/events.cpp kernels/kinematics.cpp kernels/spawn_exit.cpp
-  kernels/separation.cpp kernels/observe.cpp kernels/reward.cpp kernels/step.cpp kernels/control.cpp kernels/runner.cpp)
+  kernels/separation.cpp kernels/observe.cpp kernels/reward.cpp kernels/step.cpp kernels/control.cpp kernels/runner.cpp
+  kernels/ceiling.cpp)
 target_include_directories(airlane_kernels SYSTEM PUBLIC ${XSIMD_INCLUDE_DIR})
 target_link_libraries(airlane_kernels PUBLIC airlane_core OpenMP::OpenMP_CXX)
 
@@ -139,7 +140,8 @@ target_compile_definitions(airlane_train PUBLIC EIGEN_DONT_PARALLELIZE)
 
 add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tools/cmd_scenario.cpp
   tools/report.cpp tools/controllers.cpp tools/cmd_train.cpp tools/cmd_eval.cpp tools/cmd_export.cpp
-  tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp tools/cmd_robustness.cpp tools/cmd_safety.cpp)
+  tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp tools/cmd_robustness.cpp tools/cmd_safety.cpp
+  tools/cmd_ceiling.cpp)
 target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
 
 include(CTest)

@@ -49,6 +49,10 @@ struct Net {
 
 // forward only, or forward + backward (the update's per-sample work without Adam)
 void run(benchmark::State& st, const NetShape& shape, Precision p, bool backward) {
+  if (p == Precision::kBf16 && !bf16_runs()) {
+    st.SkipWithError("oneDNN has no bf16 matmul on this CPU (AVX-512 needed)");
+    return;
+  }
   omp_set_num_threads(1);
   const int rows = int(st.range(0));
   Net n(shape, p, rows);
@@ -92,5 +96,8 @@ BENCHMARK_CAPTURE(BM_ForwardBackward, bf16, Precision::kBf16)
 
 BENCHMARK_CAPTURE(BM_DefaultForward, bf16, Precision::kBf16)->Arg(128)->Arg(512)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_DefaultForwardBackward, bf16, Precision::kBf16)->Arg(512)->Unit(benchmark::kMicrosecond);
+// what a CPU without bf16 runs the default preset in (train::runnable)
+BENCHMARK_CAPTURE(BM_DefaultForward, fp32, Precision::kFp32)->Arg(128)->Arg(512)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_DefaultForwardBackward, fp32, Precision::kFp32)->Arg(512)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

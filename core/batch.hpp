@@ -166,6 +166,14 @@ inline int padded_envs(int n_env) {
 inline constexpr float kInfF = std::numeric_limits<float>::infinity();
 inline constexpr int kWatchBins = 50;  // the closest-approach histogram of the safety watch
 
+// one pair of aircraft entering loss of separation (BatchState::los_log): the episode, the ids and
+// routes of both aircraft (lower slot first) and whether each follows no advisory
+// (uncertainty.uncooperative)
+struct LosEvent {
+  int32_t episode, id_a, id_b, route_a, route_b;
+  bool uncoop_a, uncoop_b;
+};
+
 struct BatchState {
   int n_env = 0;      // sector instances in use
   int n_env_pad = 0;  // padded_envs(n_env); padding lanes never hold aircraft
@@ -196,6 +204,10 @@ struct BatchState {
     std::vector<uint8_t> slot_added;  // per slot
   };
   std::vector<StepScratch> scratch;
+  // optional (kernels::RunOptions::los_events): per instance, every pair entering LOS, in order; not
+  // state (never hashed, compared or saved); empty = not recorded. Only the thread stepping
+  // instance e appends to los_log[e].
+  std::vector<std::vector<LosEvent>> los_log;
 
   std::size_t slot_index(int s, int e) const { return std::size_t(s) * n_env_pad + e; }
   std::size_t n_lanes() const { return std::size_t(n_slot) * n_env_pad; }

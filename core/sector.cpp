@@ -211,7 +211,7 @@ int Sector::los_bucket(int route_a, int route_b, double x_nm, double y_nm) const
   return best;
 }
 
-Sector build_sector(const Scenario& s) {
+Sector build_sector(const Scenario& s, double slot_headwind_kt) {
   Sector sec;
   sec.scenario = s;
   build_kinds(sec);
@@ -354,7 +354,7 @@ Sector build_sector(const Scenario& s) {
       double slowest = std::numeric_limits<double>::infinity();  // of the kinds this route flies
       for (const auto& [k, p] : sec.route_kinds[std::size_t(r)])
         slowest = std::min(slowest, sec.kinds[std::size_t(k)].tas_min_kt);
-      double transit_s = g.length_nm / slowest * 3600.0;
+      double transit_s = g.length_nm / (slowest - slot_headwind_kt) * 3600.0;
       cap = std::min(cap, int(std::floor(transit_s / gap)) + 2);
     }
     g.first_slot = sec.n_slot;

@@ -119,7 +119,10 @@ struct Sector {
   int los_bucket(int route_a, int route_b, double x_nm, double y_nm) const;
 };
 
-// derives geometry and the slot layout; throws InputError on geometry it cannot model
-Sector build_sector(const Scenario& s);
+// derives geometry and the slot layout; throws InputError on geometry it cannot model.
+// slot_headwind_kt: the slots also hold a route's aircraft flown at minimum cruise into that much
+// headwind (the resolution ceiling's slowest run, kernels/ceiling.hpp); the flights are the same,
+// only the slot layout differs
+Sector build_sector(const Scenario& s, double slot_headwind_kt = 0.0);
 
 }  // namespace airlane::core

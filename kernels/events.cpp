@@ -359,6 +359,11 @@ void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
     int bucket = sec.los_bucket(sec.slot_route[i_slot], sec.slot_route[j_slot], 0.5 * (b.x[a] + b.x[c]),
                                 0.5 * (b.y[a] + b.y[c]));
     b.los_cp_current[std::size_t(bucket) * b.n_env_pad + e]++;
+    if (!b.los_log.empty()) {
+      auto uncoop = [&](std::size_t k) { return b.n_pilot > 0 && b.uncoop[k] != 0.0f; };
+      b.los_log[std::size_t(e)].push_back(
+          {b.episode[e], b.ac_id[a], b.ac_id[c], sec.slot_route[i_slot], sec.slot_route[j_slot], uncoop(a), uncoop(c)});
+    }
   }
 }
 

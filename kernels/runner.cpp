@@ -10,6 +10,7 @@ std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl
                                         const StepHook& hook) {
   core::BatchState b;
   kernels::init_batch(b, sec, opt.envs, opt.seed, opt.first_env);
+  if (opt.los_events) b.los_log.resize(std::size_t(opt.envs));
   observe_all(b, sec, opt.impl);
   core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
   std::vector<EpisodeRecord> out;
@@ -39,6 +40,14 @@ std::vector<EpisodeRecord> run_episodes(const core::Sector& sec, Controller& ctl
       r.m = b.finished[e];
       for (int k = 0; k <= b.n_cp; ++k) r.los_per_cp.push_back(b.los_cp_finished[std::size_t(k) * b.n_env_pad + e]);
       if (opt.flights) r.flights = std::move(flights[std::size_t(e)]), flights[std::size_t(e)].clear();
+      if (opt.los_events) {
+        // the events of the episode that ended (the new one's first sub-step has not run)
+        auto& log = b.los_log[std::size_t(e)];
+        auto next = std::stable_partition(log.begin(), log.end(),
+                                          [&](const core::LosEvent& v) { return v.episode == r.episode; });
+        r.los.assign(log.begin(), next);
+        log.erase(log.begin(), next);
+      }
       out.push_back(std::move(r));
       if (b.episode[e] == opt.episodes) --remaining;
     }

@@ -59,8 +59,9 @@ struct Flight {
 struct EpisodeRecord {
   int env = 0, episode = 0;  // env: first_env + the batch's instance
   core::EpisodeMetrics m;
-  std::vector<int> los_per_cp;  // (n_cp + 1), last = along route
-  std::vector<Flight> flights;  // RunOptions::flights: every aircraft that left, in departure order
+  std::vector<int> los_per_cp;      // (n_cp + 1), last = along route
+  std::vector<Flight> flights;      // RunOptions::flights: every aircraft that left, in departure order
+  std::vector<core::LosEvent> los;  // RunOptions::los_events: every pair that entered LOS, in order
 };
 
 struct RunOptions {
@@ -72,6 +73,7 @@ struct RunOptions {
   Impl impl = Impl::kSimd;
   long max_steps = 200000;  // a guard against a controller that never lets an episode end
   bool flights = true;      // keep every flight's record (EpisodeRecord::flights)
+  bool los_events = false;  // keep every LOS pair with its aircraft ids (EpisodeRecord::los)
 };
 
 // after each step: the state, the actions just flown

@@ -19,7 +19,8 @@ endfunction()
 airlane_test(test_core unit 1 core/test_atmosphere.cpp core/test_rng.cpp core/test_scenario.cpp core/test_sector.cpp
   core/test_generate.cpp core/test_stats.cpp core/test_fleet.cpp)
 airlane_test(test_kernels unit 1 kernels/test_kinematics.cpp kernels/test_separation.cpp kernels/test_neighbours.cpp
-  kernels/test_reward.cpp kernels/test_episode.cpp kernels/test_uncertainty.cpp kernels/test_safety.cpp kernels/test_fleet.cpp)
+  kernels/test_reward.cpp kernels/test_episode.cpp kernels/test_uncertainty.cpp kernels/test_safety.cpp kernels/test_fleet.cpp
+  kernels/test_ceiling.cpp)
 airlane_test(test_parity parity ${AIRLANE_TEST_CORES} kernels/test_parity.cpp)
 airlane_test(test_golden parity ${AIRLANE_TEST_CORES} kernels/test_golden.cpp)
 airlane_test(test_extremes unit 1 kernels/test_extremes.cpp)

@@ -183,9 +183,16 @@ void add_bench(CLI::App& app) {
       // every implementation on the same inputs in this one run; the unsuffixed keys are the default (fp32)
       j["learner_batch"] = o->batch;
       j["bf16_native"] = train::cpu_has_bf16();
+      j["bf16_runs"] = train::bf16_runs();
       for (train::NetImpl impl : {train::NetImpl::kEigen, train::NetImpl::kFp32, train::NetImpl::kBf16}) {
-        bench::LearnerRates lr = bench::measure_learner(sec, o->batch, o->threads, o->seed, impl);
         std::string name = train::net_impl_name(impl);
+        if (impl == train::NetImpl::kBf16 && !train::bf16_runs()) {  // an AVX2 CPU: nothing to measure
+          for (const char* k :
+               {"inference_samples_per_s_", "update_samples_per_s_", "inference_gflop_per_s_", "update_gflop_per_s_"})
+            j[k + name] = nullptr;
+          continue;
+        }
+        bench::LearnerRates lr = bench::measure_learner(sec, o->batch, o->threads, o->seed, impl);
         j["inference_samples_per_s_" + name] = lr.inference_samples_per_s;
         j["update_samples_per_s_" + name] = lr.update_samples_per_s;
         // forward 154 kFLOP, forward + backward 458 kFLOP per sample (the paper's network)
@@ -195,7 +202,10 @@ void add_bench(CLI::App& app) {
       j["inference_samples_per_s"] = j["inference_samples_per_s_fp32"];
       j["update_samples_per_s"] = j["update_samples_per_s_fp32"];
       j["update_fp32_over_eigen"] = double(j["update_samples_per_s_fp32"]) / double(j["update_samples_per_s_eigen"]);
-      j["update_bf16_over_eigen"] = double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]);
+      j["update_bf16_over_eigen"] =
+          train::bf16_runs()
+              ? nlohmann::json(double(j["update_samples_per_s_bf16"]) / double(j["update_samples_per_s_eigen"]))
+              : nlohmann::json();
       {
         // the configuration's own network (the keys above are the paper MLP's)
         bench::LearnerRates lr = bench::measure_learner(cfg_shape, o->batch, o->threads, o->seed, cfg_impl);
@@ -275,6 +285,10 @@ void add_bench(CLI::App& app) {
     }
     if (!o->no_learner) {
       for (const char* name : {"eigen", "fp32", "bf16"}) {
+        if (j[fmt::format("inference_samples_per_s_{}", name)].is_null()) {
+          fmt::print("  {:<15}: not measured (oneDNN has no bf16 matmul on this CPU)\n", name);
+          continue;
+        }
         fmt::print("  inference {:<5}: {:>12.0f} samples/s (batch {}, {:.0f} GFLOP/s)\n", name,
                    double(j[fmt::format("inference_samples_per_s_{}", name)]), o->batch,
                    double(j[fmt::format("inference_gflop_per_s_{}", name)]));

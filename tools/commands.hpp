@@ -32,6 +32,7 @@ void add_plot(CLI::App& app);
 void add_capacity(CLI::App& app);
 void add_robustness(CLI::App& app);
 void add_safety(CLI::App& app);
+void add_ceiling(CLI::App& app);
 
 // the world a command flies in: the scenario with `--uncertainty` (a named level or a JSON
 // object) patched over its own block ("" = as the scenario says)

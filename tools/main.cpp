@@ -69,6 +69,7 @@ int main(int argc, char** argv) {
   tools::add_capacity(app);
   tools::add_robustness(app);
   tools::add_safety(app);
+  tools::add_ceiling(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -253,6 +253,17 @@ if [ "$set_name" = uncertainty ]; then
       done
     done
   done
+  # the resolution ceiling: the pairs no speed advisory can avoid, with the baselines checked against it
+  for c in case1 case2 case1-dense case3; do
+    "$bin" ceiling --scenario "$c" --uncertainty realistic --episodes 200 --seed 2024 --check rule --check hold \
+      --check random --json > "$R/ceiling-$c-realistic.json"
+    "$bin" ceiling --scenario "$c" --uncertainty realistic --episodes 20000 --seed 2024 --check rule --check hold \
+      --json > "$R/ceiling-$c-realistic-2e4.json"
+  done
+  for u in 0.05 0.1 0.2; do
+    "$bin" ceiling --scenario case1 --uncertainty "{\"uncooperative\": $u}" --episodes 200 --seed 2024 --check rule \
+      --check hold --json > "$R/ceiling-case1-uncooperative-$u.json"
+  done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0
 fi

@@ -136,9 +136,12 @@ REALISTIC = {"bias": False, "dropout": 0.0, "ignore": 0.05, "own": False, "posit
 
 def world(w):
     """"exact", "realistic" (docs/model.md's level) or the uncertainty block as safety printed it"""
-    if w.startswith("uncertainty ") and json.loads(w[len("uncertainty "):]) == REALISTIC:
+    if not w.startswith("uncertainty "):
+        return w
+    u = json.loads(w[len("uncertainty "):])
+    if u == REALISTIC:
         return "realistic"
-    return w
+    return ", ".join(f"{k} {v}" for k, v in u.items() if v not in (0, False, [0, 0]))  # what is on
 
 
 def safety(d):
@@ -157,6 +160,21 @@ def safety(d):
     return "\n".join(out)
 
 
+def ceiling(d):
+    out = ["| file | sector | world | episodes | flights | unavoidable pairs: both / one uncooperative | aircraft in them | resolution ceiling | checked: resolution (unavoidable pairs avoided) |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for f in sorted(os.listdir(d)):
+        if not (f.startswith("ceiling-") and f.endswith(".json")):
+            continue
+        j = json.load(open(os.path.join(d, f)))
+        u = j["unavoidable_pairs"]
+        checks = ", ".join(f"{c['controller']} {c['resolution_rate']:.4f} ({c['unavoidable_avoided']})" for c in j["checks"])
+        out.append(f"| {f} | {j['scenario']} | {world(j['world'])} | {j['episodes']} | {j['flights']} | "
+                   f"{u['both_uncooperative']} / {u['one_uncooperative']} | {j['unavoidable_aircraft']} | "
+                   f"{j['resolution_ceiling']:.5f} | {checks} |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
     d = sys.argv[1]
     for sector in SECTORS:
@@ -171,3 +189,5 @@ if __name__ == "__main__":
             print(robustness(f))
     print("\n### Safety runs (seed 2024)\n")
     print(safety(d))
+    print("\n### The resolution ceiling (airlane ceiling, seed 2024)\n")
+    print(ceiling(d))

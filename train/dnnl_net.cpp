@@ -4,6 +4,7 @@
 
 #include <cstring>
 #include <oneapi/dnnl/dnnl.hpp>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "core/error.hpp"
@@ -21,6 +22,24 @@ const dnnl::engine& cpu_engine() {
   static const dnnl::engine eng(dnnl::engine::kind::cpu, 0);
   return eng;
 }
+
+}  // namespace
+
+bool bf16_runs() {
+  // asked of oneDNN itself: can it make a bf16 matmul on this CPU
+  static const bool ok = [] {
+    try {
+      memory::desc a({16, 16}, dt::bf16, memory::format_tag::ab), c({16, 16}, dt::f32, memory::format_tag::ab);
+      dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a, a, c), cpu_engine());
+      return true;
+    } catch (const dnnl::error&) {
+      return false;
+    }
+  }();
+  return ok;
+}
+
+namespace {
 
 // fp32 -> bf16, round to nearest even (the values are finite: checked before they get here)
 inline uint16_t to_bf16(float f) {
@@ -259,7 +278,15 @@ struct DnnlNet::Impl {
   }
 };
 
-DnnlNet::DnnlNet(const NetShape& s, Precision p, int rows) : impl_(std::make_unique<Impl>(s, p, rows)) {}
+namespace {
+Precision checked(Precision p) {
+  if (p == Precision::kBf16 && !bf16_runs())
+    throw std::runtime_error("bf16: oneDNN has no bf16 matmul on this CPU (it needs AVX-512); use fp32");
+  return p;
+}
+}  // namespace
+
+DnnlNet::DnnlNet(const NetShape& s, Precision p, int rows) : impl_(std::make_unique<Impl>(s, checked(p), rows)) {}
 DnnlNet::~DnnlNet() = default;
 DnnlNet::DnnlNet(DnnlNet&&) noexcept = default;
 DnnlNet& DnnlNet::operator=(DnnlNet&&) noexcept = default;

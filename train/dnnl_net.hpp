@@ -21,6 +21,9 @@ namespace airlane::train {
 enum class Precision { kFp32, kBf16 };
 // whether this CPU has native bf16 dot products (AVX512_BF16); oneDNN emulates them otherwise
 bool cpu_has_bf16();
+// whether oneDNN runs bf16 matmuls here at all (natively or emulated: AVX-512 at least; an AVX2
+// CPU has none, and a bf16 DnnlNet there is refused with std::runtime_error)
+bool bf16_runs();
 
 // rows per DnnlNet call: activations of a chunk stay in L2
 inline constexpr int kDnnlRows = 512;

@@ -201,8 +201,12 @@ expect 1 "$tmp/afile: cannot create the run directory (Not a directory)" -- "$bi
 for k in step_simd_agent_steps_per_s step_scalar_agent_steps_per_s inference_samples_per_s_eigen \
          inference_samples_per_s_fp32 inference_samples_per_s_bf16 update_samples_per_s_eigen update_samples_per_s_fp32 \
          update_samples_per_s_bf16 inference_samples_per_s update_samples_per_s train_agent_steps_per_s; do
-  python3 -c "import json,sys; v=json.load(open(sys.argv[1]))[sys.argv[2]]; sys.exit(0 if v > 0 else 1)" "$tmp/bench.json" "$k" \
-    || { echo "FAIL: bench --json: $k missing or not positive"; fail=1; }
+  # bf16 figures are null exactly where oneDNN has no bf16 matmul (an AVX2 CPU: bf16_runs false)
+  python3 -c "
+import json, sys
+j = json.load(open(sys.argv[1])); v = j[sys.argv[2]]
+sys.exit(0 if (v is None and sys.argv[2].endswith('bf16') and not j['bf16_runs']) or (v is not None and v > 0) else 1)" \
+    "$tmp/bench.json" "$k" || { echo "FAIL: bench --json: $k missing or not positive"; fail=1; }
 done
 for k in rule_episodes_per_s rule_agent_steps_per_s policy_episodes_per_s policy_agent_steps_per_s; do
   python3 -c "import json,sys; v=json.load(open(sys.argv[1]))['safety'][sys.argv[2]]; sys.exit(0 if v > 0 else 1)" "$tmp/bench.json" "$k" \
@@ -334,6 +338,23 @@ grep -q "stopped: partial tally" "$tmp/partial.out" || { echo "FAIL: safety part
 python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert not j['complete'] and j['episodes'] > 0" "$tmp/partial.json" \
   || { echo "FAIL: partial safety file"; fail=1; }
 expect 0 "shield interventions" -- "$bin" sim --scenario case1 --policy rule --envs 4 --episodes 1 --shield rule
+
+# ceiling: the pairs no controller can avoid; every checked controller loses them (exit 0), bad input exit 2
+"$bin" ceiling --scenario case1-dense --uncertainty '{"uncooperative": 0.3}' --episodes 24 --seed 7 --check rule --check random \
+  --json > "$tmp/ceiling.json" || { echo "FAIL: ceiling"; fail=1; }
+python3 - "$tmp/ceiling.json" <<'PY' || { echo "FAIL: ceiling JSON"; fail=1; }
+import json, sys
+d = json.load(open(sys.argv[1]))
+n = d["unavoidable_pairs"]["both_uncooperative"] + d["unavoidable_pairs"]["one_uncooperative"]
+assert d["flights"] == 24 * 30 and n > 0, d
+assert d["resolution_ceiling"] == 1 - d["unavoidable_aircraft"] / d["flights"], d
+for c in d["checks"]:
+    assert c["unavoidable_avoided"] == 0 and c["unavoidable_lost"] == n and c["episodes_not_compared"] == 0, c
+    assert c["resolution_rate"] <= d["resolution_ceiling"], c
+PY
+expect 2 "--episodes: Value 0 not in range" -- "$bin" ceiling --scenario case1 --episodes 0
+printf '{"name": "rm", "on_conflict": "remove", "routes": [{"name": "A", "waypoints": [[0, 0], [50, 0]], "arrival": {"choice_s": [200]}}]}' > "$tmp/remove.json"
+expect 2 'ceiling: rm has on_conflict "remove"' -- "$bin" ceiling --scenario "$tmp/remove.json"
 
 # precedence: preset < experiment file < --set < flags; unknown keys refused naming them; both limits kept
 printf '{"preset": "timing", "envs": 16, "iterations": 1, "select_every": 1, "select_episodes": 4, "confirm_episodes": 0}' > "$tmp/exp.json"

@@ -7,6 +7,9 @@
 //   zero takes the other side of its ReLU, and each such flip is a full-size difference in the
 //   gradient (~0.3% of the gates flip: sqrt(0.003) ~ 5%). Bound 0.1, still far below a bug.
 #include <doctest/doctest.h>
+#include <omp.h>
+
+#include <stdexcept>
 
 #include <algorithm>
 #include <cmath>
@@ -58,6 +61,11 @@ void check_close(const std::vector<float>& got, const std::vector<float>& want, 
 }
 
 void compare(Precision prec, double rel_out, double rel_grad, int n, NetShape s = NetShape(), int rows = kDnnlRows) {
+  if (prec == Precision::kBf16 && !bf16_runs()) {  // an AVX2 CPU: refused with a clear message, not run
+    CHECK_THROWS_WITH_AS(DnnlNet(s, prec, rows), doctest::Contains("no bf16 matmul on this CPU"), std::runtime_error);
+    MESSAGE("bf16 skipped: oneDNN has no bf16 matmul on this CPU");
+    return;
+  }
   std::vector<float> params(ParamLayout(s).total);
   init_params(s, params.data(), 3);
   // non-zero biases, so that the bias terms are checked too
@@ -123,6 +131,7 @@ TEST_CASE("oneDNN network: the same inputs give the same bits, call after call")
   std::vector<float> x(std::size_t(kDnnlRows) * s.inputs(), 0.25f), d(std::size_t(kDnnlRows) * 4, 0.5f);
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(std::sin(double(i)));
   for (Precision p : {Precision::kFp32, Precision::kBf16}) {
+    if (p == Precision::kBf16 && !bf16_runs()) continue;  // (compare() checks the refusal)
     DnnlNet a(s, p, kDnnlRows), b(s, p, kDnnlRows);
     a.set_params(params.data());
     b.set_params(params.data());
@@ -135,6 +144,49 @@ TEST_CASE("oneDNN network: the same inputs give the same bits, call after call")
     CHECK(ga == gb);
   }
   MESSAGE("oneDNN implementations: " << DnnlNet(s, Precision::kFp32, kDnnlRows).impl_info());
-  MESSAGE("bf16: " << DnnlNet(s, Precision::kBf16, kDnnlRows).impl_info()
-                   << std::string(cpu_has_bf16() ? "" : " (emulated)"));
+  if (bf16_runs())
+    MESSAGE("bf16: " << DnnlNet(s, Precision::kBf16, kDnnlRows).impl_info()
+                     << std::string(cpu_has_bf16() ? "" : " (emulated)"));
+}
+
+TEST_CASE("oneDNN networks of the same shape on two threads at once give each its single-thread bits") {
+  // the learner and the policy run one DnnlNet per thread; nets of one shape must not share any
+  // working memory (oneDNN's primitive cache would hand both threads one primitive)
+  NetShape s;
+  std::vector<float> params(ParamLayout(s).total);
+  init_params(s, params.data(), 4);
+  for (int rows : {16, kDnnlRows}) {
+    INFO("rows " << rows);
+    std::vector<std::vector<float>> x(2), out(2), grad(2);
+    std::vector<float> d(std::size_t(rows) * 4, 0.25f);
+    // the references one after the other, inside a parallel region as the learner calls them
+    // (oneDNN then runs each call on the calling thread alone)
+#pragma omp parallel num_threads(2)
+#pragma omp single
+    for (int t = 0; t < 2; ++t) {
+      x[t].resize(std::size_t(rows) * s.inputs());
+      for (std::size_t i = 0; i < x[t].size(); ++i) x[t][i] = float(std::sin(double(i) + t));
+      DnnlNet net(s, Precision::kFp32, rows);
+      net.set_params(params.data());
+      out[t].resize(d.size());
+      grad[t].assign(params.size(), 0.0f);
+      net.forward(x[t].data(), rows, out[t].data());
+      net.backward(d.data(), rows, grad[t].data());
+    }
+    int mismatches = 0;
+#pragma omp parallel num_threads(2) reduction(+ : mismatches)
+    {
+      const int t = omp_get_thread_num();
+      DnnlNet net(s, Precision::kFp32, rows);
+      net.set_params(params.data());
+      std::vector<float> o(d.size()), g(params.size());
+      for (int rep = 0; rep < 300; ++rep) {
+        std::fill(g.begin(), g.end(), 0.0f);
+        net.forward(x[t].data(), rows, o.data());
+        net.backward(d.data(), rows, g.data());
+        mismatches += (o != out[t]) + (g != grad[t]);
+      }
+    }
+    CHECK(mismatches == 0);
+  }
 }

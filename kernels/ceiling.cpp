@@ -56,12 +56,12 @@ Ceiling resolution_ceiling(const core::Scenario& world, RunOptions opt) {
     std::set<Pair> lost_slow;
     for (const auto& v : s.los)
       if (v.uncoop_a || v.uncoop_b) lost_slow.insert(key(v));
-    std::set<Pair> both;
+    std::set<Pair> unavoidable;
     std::set<int32_t> ids;
     for (const auto& v : f.los) {
       const bool two = v.uncoop_a && v.uncoop_b;
       const bool one = v.uncoop_a != v.uncoop_b && straight[std::size_t(v.route_a)] && straight[std::size_t(v.route_b)];
-      if (!(two || one) || !lost_slow.count(key(v)) || !both.insert(key(v)).second) continue;
+      if (!(two || one) || !lost_slow.count(key(v)) || !unavoidable.insert(key(v)).second) continue;
       (two ? c.pairs_both : c.pairs_one)++;
       ids.insert(v.id_a);
       ids.insert(v.id_b);
@@ -69,7 +69,7 @@ Ceiling resolution_ceiling(const core::Scenario& world, RunOptions opt) {
     ++c.episodes;
     c.flights += f.m.spawned;
     c.aircraft += int64_t(ids.size());
-    c.pairs.emplace_back(both.begin(), both.end());
+    c.pairs.emplace_back(unavoidable.begin(), unavoidable.end());
   }
   return c;
 }

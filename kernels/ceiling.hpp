@@ -1,5 +1,5 @@
 // The resolution ceiling: loss-of-separation pairs that no speed-advisory controller can avoid, so
-// an upper bound on the resolution rate of any controller (docs/model.md, "Ceiling").
+// an upper bound on the resolution rate of any controller (docs/model.md, "`airlane ceiling`").
 #pragma once
 #include <cstdint>
 #include <utility>

@@ -22,10 +22,11 @@ void add_ceiling(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* c = app.add_subcommand("ceiling",
-                               "the loss-of-separation pairs no speed advisory can avoid (two uncooperative aircraft; on "
-                               "straight routes, an uncooperative aircraft and one that neither maximum nor minimum "
-                               "cruise saves), so the highest resolution rate any controller can reach");
+  auto* c =
+      app.add_subcommand("ceiling",
+                         "the loss-of-separation pairs no speed advisory can avoid (two uncooperative aircraft; on "
+                         "straight routes, an uncooperative aircraft and one that neither maximum nor minimum "
+                         "cruise saves), so the highest resolution rate any controller can reach");
   c->add_option("--scenario", o->scenario, builtin_list() + " | FILE.json")->required();
   add_uncertainty_option(c, o->uncertainty);
   c->add_option("--episodes", o->episodes, "episodes, one per instance (as eval, capacity and robustness fly them)")
@@ -84,16 +85,16 @@ void add_ceiling(CLI::App& app) {
                         {"episodes_not_compared", delayed}});
     }
     if (o->json) {
-      nlohmann::json doc = {{"scenario", world.name},
-                            {"world", world_name(world)},
-                            {"episodes", ceil.episodes},
-                            {"seed", o->seed},
-                            {"flights", ceil.flights},
-                            {"unavoidable_pairs",
-                             {{"both_uncooperative", ceil.pairs_both}, {"one_uncooperative", ceil.pairs_one}}},
-                            {"unavoidable_aircraft", ceil.aircraft},
-                            {"resolution_ceiling", ceil.resolution()},
-                            {"checks", checks}};
+      nlohmann::json doc = {
+          {"scenario", world.name},
+          {"world", world_name(world)},
+          {"episodes", ceil.episodes},
+          {"seed", o->seed},
+          {"flights", ceil.flights},
+          {"unavoidable_pairs", {{"both_uncooperative", ceil.pairs_both}, {"one_uncooperative", ceil.pairs_one}}},
+          {"unavoidable_aircraft", ceil.aircraft},
+          {"resolution_ceiling", ceil.resolution()},
+          {"checks", checks}};
       fmt::print("{}\n", doc.dump(2));
     } else {
       fmt::print("{} ({}), {} episodes from seed {}: {} flights\n", world.name, world_name(world), ceil.episodes,

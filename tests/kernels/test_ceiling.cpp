@@ -38,7 +38,9 @@ std::vector<int> uncooperative_per_episode(const core::Scenario& sc, const kerne
 
 }  // namespace
 
-TEST_CASE("ceiling: a pair that meets at spawn is unavoidable with one uncooperative aircraft; with a long approach only with two") {
+TEST_CASE(
+    "ceiling: a pair that meets at spawn is unavoidable with one uncooperative aircraft; with a long approach only "
+    "with two") {
   kernels::RunOptions ro;
   ro.envs = 64;
   ro.episodes = 1;

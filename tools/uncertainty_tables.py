@@ -144,13 +144,17 @@ def world(w):
     return ", ".join(f"{k} {v}" for k, v in u.items() if v not in (0, False, [0, 0]))  # what is on
 
 
+def json_files(d, prefix):
+    """(name, parsed JSON) of every d/prefix*.json, by name"""
+    for f in sorted(os.listdir(d)):
+        if f.startswith(prefix) and f.endswith(".json"):
+            yield f, json.load(open(os.path.join(d, f)))
+
+
 def safety(d):
     out = ["| file | controller | world | episodes | flight hours | LOS pairs | LOS per flight hour [95 %] | NMAC | NMAC per flight hour [95 %] | goals | shield rate | episodes/s |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for f in sorted(os.listdir(d)):
-        if not (f.startswith("safety-") and f.endswith(".json")):
-            continue
-        j = json.load(open(os.path.join(d, f)))
+    for f, j in json_files(d, "safety-"):
         los, nmac = j["los"], j["nmac"]
         out.append(f"| {f} | {short(j['controller'])} | {world(j['world'])} | {j['episodes']} | {j['flight_hours']:.0f} | "
                    f"{los['count']} | {los['per_flight_hour']:.2e} [{los['per_flight_hour_95'][0]:.2e}, "
@@ -163,10 +167,7 @@ def safety(d):
 def ceiling(d):
     out = ["| file | sector | world | episodes | flights | unavoidable pairs: both / one uncooperative | aircraft in them | resolution ceiling | checked: resolution (unavoidable pairs avoided) |",
            "|---|---|---|---|---|---|---|---|---|"]
-    for f in sorted(os.listdir(d)):
-        if not (f.startswith("ceiling-") and f.endswith(".json")):
-            continue
-        j = json.load(open(os.path.join(d, f)))
+    for f, j in json_files(d, "ceiling-"):
         u = j["unavoidable_pairs"]
         checks = ", ".join(f"{c['controller']} {c['resolution_rate']:.4f} ({c['unavoidable_avoided']})" for c in j["checks"])
         out.append(f"| {f} | {j['scenario']} | {world(j['world'])} | {j['episodes']} | {j['flights']} | "

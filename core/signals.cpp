@@ -1,5 +1,7 @@
 #include "core/signals.hpp"
 
+#include <pthread.h>
+
 #include <atomic>
 
 namespace airlane::core {
@@ -24,6 +26,14 @@ StopSignals::~StopSignals() {
   sigaction(SIGTERM, &old_term_, nullptr);
   sigaction(SIGUSR1, &old_usr1_, nullptr);
 }
+
+DeferSignals::DeferSignals() {
+  sigset_t all;
+  sigfillset(&all);
+  pthread_sigmask(SIG_BLOCK, &all, &old_);
+}
+
+DeferSignals::~DeferSignals() { pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
 
 int StopSignals::caught() { return g_signal.load(); }
 

@@ -3,6 +3,7 @@
 
 #include <sched.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,9 +31,12 @@ namespace {
 class BusyCore {
  public:
   BusyCore() {
+    const pid_t parent = getpid();
     pid_ = fork();
     if (pid_ < 0) throw core::IoError("--contend: fork failed");
     if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);   // a bench killed outright leaves no spinning child
+      if (getppid() != parent) _exit(0);  // (it died before that line)
       cpu_set_t set;
       CPU_ZERO(&set);
       CPU_SET(sysconf(_SC_NPROCESSORS_ONLN) - 1, &set);

@@ -8,6 +8,7 @@
 #include <unordered_map>
 
 #include "core/error.hpp"
+#include "core/signals.hpp"
 
 namespace airlane::train {
 
@@ -301,8 +302,15 @@ void DnnlNet::set_params(const float* params, const uint16_t* rounded) {
   m.pbp = rounded ? rounded : m.pb.data();
 }
 
-void DnnlNet::forward(const float* x, int n, float* out) { impl_->forward(x, n, out); }
-void DnnlNet::backward(const float* d_out, int n, float* grad) { impl_->backward(d_out, n, grad); }
+// signals wait for the end of a call: oneDNN's jit gemm moves rsp off the stack (core/signals.hpp)
+void DnnlNet::forward(const float* x, int n, float* out) {
+  core::DeferSignals defer;
+  impl_->forward(x, n, out);
+}
+void DnnlNet::backward(const float* d_out, int n, float* grad) {
+  core::DeferSignals defer;
+  impl_->backward(d_out, n, grad);
+}
 
 std::string DnnlNet::impl_info() const {
   const Impl& m = *impl_;

@@ -9,11 +9,16 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
-#include <stdexcept>
+#include <pthread.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <random>
+#include <stdexcept>
+#include <thread>
 
 #include "train/dnnl_net.hpp"
 #include "train/mlp.hpp"
@@ -189,4 +194,63 @@ TEST_CASE("oneDNN networks of the same shape on two threads at once give each it
     }
     CHECK(mismatches == 0);
   }
+}
+
+namespace {
+// the thread under test and its stack, and what the probe saw (async-signal-safe: lock-free atomics)
+std::atomic<const char*> g_stack_lo{nullptr}, g_stack_hi{nullptr};
+std::atomic<long> g_handled{0}, g_off_stack{0};
+extern "C" void stack_probe(int) {
+  char here;  // on whatever stack the kernel built this handler's frame
+  const char* lo = g_stack_lo.load();
+  if (!lo) return;
+  ++g_handled;
+  if (&here < lo || &here >= g_stack_hi.load()) ++g_off_stack;
+}
+}  // namespace
+
+TEST_CASE("a signal never runs its handler on a thread inside oneDNN with the stack pointer off its stack") {
+  // oneDNN 2.6's jit gemm kernels (fp32 and its bf16 fallback) point rsp into the heap while they run
+  // (oneDNN issue #4845, fixed in 3.11): a handler run there writes its frame over heap memory, which
+  // crashed `airlane train` now and then on SIGTERM. DnnlNet defers signals over its calls.
+  NetShape s;
+  std::vector<float> params(ParamLayout(s).total);
+  init_params(s, params.data(), 5);
+  struct sigaction sa {
+  }, old{};
+  sa.sa_handler = stack_probe;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGUSR2, &sa, &old);
+  g_handled = 0, g_off_stack = 0;
+  std::atomic<bool> done{false};
+  std::thread compute([&] {
+    omp_set_num_threads(1);  // oneDNN runs on this thread alone
+    pthread_attr_t attr;
+    void* addr = nullptr;
+    std::size_t size = 0;
+    pthread_getattr_np(pthread_self(), &attr);
+    pthread_attr_getstack(&attr, &addr, &size);
+    pthread_attr_destroy(&attr);
+    DnnlNet net(s, Precision::kFp32, kDnnlRows);
+    net.set_params(params.data());
+    std::vector<float> x(std::size_t(kDnnlRows) * s.inputs()), o(std::size_t(kDnnlRows) * 4), g(params.size());
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(std::sin(double(i)));
+    g_stack_hi = static_cast<const char*>(addr) + size;
+    g_stack_lo = static_cast<const char*>(addr);
+    for (int rep = 0; rep < 400; ++rep) {
+      net.forward(x.data(), kDnnlRows, o.data());
+      net.backward(o.data(), kDnnlRows, g.data());
+    }
+    g_stack_lo = nullptr;
+    done = true;
+  });
+  while (!done) {
+    pthread_kill(compute.native_handle(), SIGUSR2);
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
+  compute.join();
+  sigaction(SIGUSR2, &old, nullptr);
+  MESSAGE("signals handled: " << g_handled.load() << ", off the thread's stack: " << g_off_stack.load());
+  CHECK(g_handled > 0);
+  CHECK(g_off_stack == 0);
 }

@@ -67,6 +67,11 @@ if(AIRLANE_TSAN)
   target_compile_options(airlane_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(airlane_flags INTERFACE -fsanitize=thread)
 endif()
+# the sanitizer builds check behaviour, not speed: -O1 with line tables (what the sanitizers' own
+# docs advise) compiles in about half the time of -O3 -g and still gives symbolized reports
+if(AIRLANE_SANITIZE OR AIRLANE_FUZZ OR AIRLANE_TSAN)
+  target_compile_options(airlane_flags INTERFACE -O1 $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g1>)
+endif()
 target_include_directories(airlane_flags INTERFACE ${PROJECT_SOURCE_DIR})
 
 # built-in scenarios ship as files and are embedded into the library

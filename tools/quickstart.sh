@@ -61,11 +61,15 @@ echo "== tests"
 
 # the golden hashes and the scalar == SIMD parity must hold on every build: portable (no
 # -march=native) and scalar (the SIMD variants on plain floats) as well
+# portable (no -march=native): golden hashes and scalar == SIMD on the baseline ISA; scalar (no xsimd,
+# its "simd" path is the scalar one, so parity would compare a path with itself): golden hashes
 for preset in portable scalar; do
-  echo "== $preset build: golden hashes and parity"
+  tests="test_golden test_parity"
+  [ "$preset" = scalar ] && tests="test_golden"
+  echo "== $preset build: $tests"
   cmake --preset "$preset" -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_WERROR=$werror > /dev/null
-  cmake --build "build-$preset" -j "$jobs" --target test_golden test_parity
-  (cd "build-$preset" && ctest --output-on-failure -R "^(test_golden|test_parity)$")
+  cmake --build "build-$preset" -j "$jobs" --target $tests
+  (cd "build-$preset" && ctest --output-on-failure -R "^(${tests// /|})$")
 done
 
 # one sanitizer build (clang, ASan + UBSan, libFuzzer coverage): the unit tests and the fuzz harnesses

@@ -59,11 +59,15 @@ fi
 expect 1 "$tmp/nodir/x.csv: cannot create (No such file or directory)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp/nodir/x.csv"
 expect 1 "$tmp: cannot write (Is a directory)" -- "$bin" sim --scenario case2 --envs 1 --episodes 1 --dump "$tmp"
 
+# runs that check what training writes, not what it selects: the best checkpoint chosen on 4 episodes
+# (the preset's 256 and their confirmation would be most of such a run's time)
+quick_select="--select-episodes 4 --confirm-episodes 0"
+
 # training: a stop signal saves a checkpoint and exits 128 + signal; --resume continues where it stopped
 #   stop_and_resume SIGNAL RC MESSAGE [--resume]
 stop_and_resume() {
   local sig=$1 want=$2 msg=$3 resume=${4:-}
-  "$bin" train --preset mlp --scenario case2 --envs 8 --iterations 100000 --out "$tmp/run" $resume > "$tmp/train.log" 2>&1 &
+  "$bin" train --preset mlp --scenario case2 --envs 8 $quick_select --iterations 100000 --out "$tmp/run" $resume > "$tmp/train.log" 2>&1 &
   local pid=$!
   # until it trains (its handlers are in place): on a resume ckpt_best.bin is there from the start,
   # and on a busy machine start-up can take longer than the second we wait after
@@ -79,7 +83,7 @@ stop_and_resume() {
   grep -q "$msg: saved $tmp/run/ckpt_last.bin" "$tmp/train.log" || { echo "FAIL: no save message on $sig"; fail=1; }
   local it
   it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
-  "$bin" train --preset mlp --scenario case2 --envs 8 --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
+  "$bin" train --preset mlp --scenario case2 --envs 8 $quick_select --iterations $((it + 2)) --out "$tmp/run" --resume > "$tmp/resume.log" 2>&1 \
     || { echo "FAIL: resume after $sig"; cat "$tmp/resume.log"; fail=1; }
   grep -q "resumed at iteration $it" "$tmp/resume.log" || { echo "FAIL: resume after $sig did not start at $it"; fail=1; }
   [ "$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")" -eq $((it + 2)) ] || { echo "FAIL: metrics after $sig resume"; fail=1; }
@@ -92,12 +96,12 @@ stop_and_resume TERM 143 terminated --resume
 echo partial > "$tmp/run/ckpt_last.bin.tmp.4194302"
 echo live > "$tmp/run/ckpt_last.bin.tmp.$$"
 it=$(awk -F, 'END {print $1}' "$tmp/run/metrics.csv")
-"$bin" train --preset mlp --scenario case2 --envs 8 --iterations $((it + 1)) --out "$tmp/run" --resume > /dev/null 2>&1 \
+"$bin" train --preset mlp --scenario case2 --envs 8 $quick_select --iterations $((it + 1)) --out "$tmp/run" --resume > /dev/null 2>&1 \
   || { echo "FAIL: resume beside a stale temporary"; fail=1; }
 [ -e "$tmp/run/ckpt_last.bin.tmp.4194302" ] && { echo "FAIL: stale temporary not removed"; fail=1; }
 [ -e "$tmp/run/ckpt_last.bin.tmp.$$" ] || { echo "FAIL: a live process's temporary was removed"; fail=1; }
 rm -f "$tmp/run/ckpt_last.bin.tmp.$$"
-expect 2 "resume with the same" -- "$bin" train --preset mlp --scenario case2 --envs 9 --iterations 1 --out "$tmp/run" --resume
+expect 2 "resume with the same" -- "$bin" train --preset mlp --scenario case2 --envs 9 $quick_select --iterations 1 --out "$tmp/run" --resume
 echo '{"lr": "fast"}' > "$tmp/bad.json"
 expect 2 "$tmp/bad.json: lr: expected a number, got \"fast\"" -- "$bin" train --config "$tmp/bad.json" --out "$tmp/x"
 echo '{"envs": 5000000000}' > "$tmp/bad.json"   # found by fuzz_config: wrapped silently before
@@ -115,11 +119,11 @@ expect 2 "scenario_patch (over case1): neighbours: expected" -- "$bin" train --n
 expect 2 "--arrival-scales: arrival_scales: expected comma-separated numbers in (0, 100], got \"fast\"" -- "$bin" train --arrival-scales 1,fast --out "$tmp/x"
 echo '{"arrival_scales": "1,-2"}' > "$tmp/scales.json"
 expect 2 "$tmp/scales.json: arrival_scales: expected comma-separated numbers in (0, 100], got \"-2\"" -- "$bin" train --config "$tmp/scales.json" --out "$tmp/x"
-"$bin" train --scenario case2 --envs 16 --iterations 1 --arrival-scales 1,0.5 --out "$tmp/scaled" > "$tmp/scaled.log" \
+"$bin" train --scenario case2 --envs 16 --iterations 1 $quick_select --arrival-scales 1,0.5 --out "$tmp/scaled" > "$tmp/scaled.log" \
   || { echo "FAIL: training across arrival scales"; fail=1; }
 grep -q "on case2@x1 and 1 more sectors" "$tmp/scaled.log" || { echo "FAIL: the banner names the scaled sectors"; fail=1; }
 # an attention policy over 5 neighbours flies case2 (3 in its file) with its own 5: eval, sim, capacity
-"$bin" train --scenario case2 --envs 16 --iterations 1 --encoder attention --neighbours 5 --out "$tmp/att" > "$tmp/att.log" \
+"$bin" train --scenario case2 --envs 16 --iterations 1 $quick_select --encoder attention --neighbours 5 --out "$tmp/att" > "$tmp/att.log" \
   || { echo "FAIL: attention training"; fail=1; }
 grep -q "attention encoder, 5 neighbours" "$tmp/att.log" || { echo "FAIL: the banner names the encoder"; fail=1; }
 "$bin" eval --policy "$tmp/att/ckpt_last.bin" --scenario case2 --episodes 2 --no-baselines > /dev/null || { echo "FAIL: eval of an attention policy"; fail=1; }
@@ -131,7 +135,7 @@ head -1 "$tmp/att_pol.csv" | grep -q ",in_45,p_0," || { echo "FAIL: the attentio
 # the timing observation: named in the banner; sim flies the policy with it (block 0's last input,
 # in_13, is the paper's constant 0.15 or padding 0 otherwise)
 expect 2 "scenario_patch (over case1): observation: expected \"paper\" or \"timing\", got \"eta\"" -- "$bin" train --observation eta --out "$tmp/x"
-"$bin" train --preset mlp --scenario case2 --envs 16 --iterations 1 --observation timing --out "$tmp/tim" > "$tmp/tim.log" \
+"$bin" train --preset mlp --scenario case2 --envs 16 --iterations 1 $quick_select --observation timing --out "$tmp/tim" > "$tmp/tim.log" \
   || { echo "FAIL: training with the timing observation"; fail=1; }
 grep -q "3 neighbours, timing observation" "$tmp/tim.log" || { echo "FAIL: the banner names the observation"; fail=1; }
 "$bin" sim --scenario case2 --envs 2 --episodes 1 --policy "$tmp/tim/ckpt_last.bin" --dump-policy "$tmp/tim_pol.csv" > /dev/null \
@@ -160,7 +164,7 @@ done
   || { echo "FAIL: the generated flags"; fail=1; }
 expect 2 "--seed: At Most 1 required but received 2" -- "$bin" train --seed 1 --seed 2 --dry-run
 "$bin" train --scenario case1 --scenario case2 --dry-run | grep -q '"scenario": "case1,case2"' || { echo "FAIL: --scenario repeated"; fail=1; }
-"$bin" train --scenario case2 --arrival-scales 1,0.5 --select worst --envs 16 --iterations 1 --out "$tmp/sel" > /dev/null \
+"$bin" train --scenario case2 --arrival-scales 1,0.5 --select worst --envs 16 --iterations 1 $quick_select --out "$tmp/sel" > /dev/null \
   || { echo "FAIL: training with --select worst"; fail=1; }
 grep -q '"select": "worst"' "$tmp/sel/config.json" || { echo "FAIL: config.json keeps select"; fail=1; }
 head -c 1000 "$tmp/run/ckpt_last.bin" > "$tmp/trunc.bin"
@@ -183,7 +187,7 @@ done
 # leaves no temporary file and keeps the last good checkpoint loadable
 mkdir -p "$tmp/small"
 if mount -t tmpfs -o size=3m tmpfs "$tmp/small" 2>/dev/null; then
-  expect 1 "No space left on device" -- "$bin" train --scenario case2 --envs 8 --iterations 200 --out "$tmp/small/run"
+  expect 1 "No space left on device" -- "$bin" train --scenario case2 --envs 8 --iterations 200 $quick_select --out "$tmp/small/run"
   ls "$tmp/small/run" | grep -q "tmp" && { echo "FAIL: temporary file left on the full disk"; fail=1; }
   "$bin" eval --policy "$tmp/small/run/ckpt_last.bin" --episodes 2 --no-baselines > /dev/null \
     || { echo "FAIL: the last good checkpoint on the full disk does not load"; fail=1; }
@@ -196,7 +200,8 @@ touch "$tmp/afile"
 expect 1 "$tmp/afile: cannot create the run directory (Not a directory)" -- "$bin" train --scenario case2 --iterations 1 --out "$tmp/afile"
 
 # the bench reports every figure in one run (a tiny run: keys and sanity, not speed)
-"$bin" bench --envs 16 --steps 5 --reps 1 --batch 512 --train-iterations 2 --safety-envs 32 --json > "$tmp/bench.json" \
+"$bin" bench --envs 16 --steps 5 --reps 1 --batch 512 --train-iterations 2 --safety-envs 32 --dense-envs 8 \
+  --dense-warmup 10 --dense-steps 5 --json > "$tmp/bench.json" \
   || { echo "FAIL: bench"; fail=1; }
 for k in step_simd_agent_steps_per_s step_scalar_agent_steps_per_s inference_samples_per_s_eigen \
          inference_samples_per_s_fp32 inference_samples_per_s_bf16 update_samples_per_s_eigen update_samples_per_s_fp32 \

@@ -44,6 +44,15 @@ train::TrainConfig small_config(int64_t iterations) {
   return c;
 }
 
+// for tests of the training state (parameters, optimiser, simulators), not of selection: one evaluation
+// at the end, of one episode per sector (an evaluation flies whole episodes: most of a small run's time)
+train::TrainConfig eval_once(train::TrainConfig c) {
+  c.select_every = 1000;
+  c.select_episodes = 1;
+  c.confirm_episodes = 0;
+  return c;
+}
+
 // the InputError a training run stops with, "" when it runs
 std::string training_error(const train::TrainConfig& c, const std::string& dir) {
   try {
@@ -181,7 +190,7 @@ TEST_CASE("the update's shards fix the result: 1 thread = 2 threads bitwise; ano
   auto run = [](int threads, int shards, bool precision_bf16) {
     std::string d =
         tmpdir("th" + std::to_string(threads) + "s" + std::to_string(shards) + (precision_bf16 ? "b" : "f"));
-    auto c = small_config(3);
+    auto c = eval_once(small_config(3));
     c.threads = threads, c.shards = shards;
     if (precision_bf16) c.precision = "bf16";
     REQUIRE(train::run_training(c, d, false, true).exit_code == 0);
@@ -199,12 +208,12 @@ TEST_CASE("the update's shards fix the result: 1 thread = 2 threads bitwise; ano
 
 TEST_CASE("several sectors and a generated family: one policy, every sector's simulator saved; resume is bitwise") {
   auto several = [](int64_t it) {
-    auto c = small_config(it);
+    auto c = eval_once(small_config(it));
     c.scenario = "case2,case1";
     return c;
   };
   auto family = [](int64_t it) {
-    auto c = small_config(it);
+    auto c = eval_once(small_config(it));
     c.family = "generated";
     c.family_sectors = 2, c.family_redraw = 2, c.family_eval_sectors = 2;
     return c;

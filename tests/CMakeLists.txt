@@ -7,12 +7,17 @@ target_compile_definitions(airlane_test_main PUBLIC AIRLANE_SOURCE_DIR="${PROJEC
 # several processes declares the cores it uses (PROCESSORS), so ctest never runs two such tests
 # beside each other on a 2-core machine. Timeouts are at least 5x the quiet duration (README, Tests).
 set(AIRLANE_TEST_CORES 2)
+# the sanitizers run the same tests 3-10x slower (ASan test_parity: 315 s quiet at -O1)
+set(AIRLANE_TEST_TIMEOUT 900)
+if(AIRLANE_SANITIZE OR AIRLANE_FUZZ OR AIRLANE_TSAN)
+  set(AIRLANE_TEST_TIMEOUT 3600)
+endif()
 function(airlane_test name label cores)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE airlane_test_main ${AIRLANE_TEST_LIBS})
   add_test(NAME ${name} COMMAND ${name})
   # OpenMP's default team (the controllers' and shields' loops over instances) is that many threads too
-  set_tests_properties(${name} PROPERTIES LABELS "${label}" PROCESSORS ${cores} TIMEOUT 900
+  set_tests_properties(${name} PROPERTIES LABELS "${label}" PROCESSORS ${cores} TIMEOUT ${AIRLANE_TEST_TIMEOUT}
                        ENVIRONMENT OMP_NUM_THREADS=${cores})
 endfunction()
 

@@ -30,6 +30,9 @@ StopSignals::~StopSignals() {
 DeferSignals::DeferSignals() {
   sigset_t all;
   sigfillset(&all);
+  // a fault raised by the code itself cannot wait (blocked, Linux kills the process without running
+  // a crash reporter's handler): those stay deliverable
+  for (int sync : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGTRAP}) sigdelset(&all, sync);
   pthread_sigmask(SIG_BLOCK, &all, &old_);
 }
 

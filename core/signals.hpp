@@ -20,7 +20,7 @@ class StopSignals {
   }, old_term_{}, old_usr1_{};
 };
 
-// Every blockable signal blocked on the calling thread while the guard lives: one arriving meanwhile
+// Every blockable asynchronous signal blocked on the calling thread while the guard lives: one arriving meanwhile
 // waits (or goes to another thread) and its handler runs on a stack, not wherever the stack pointer
 // happens to point. For code that points rsp elsewhere: oneDNN 2.6's jit gemm kernels point it into
 // the heap (oneDNN issue #4845, fixed in 3.11), where a handler's frame overwrites heap memory.

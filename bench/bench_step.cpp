@@ -85,7 +85,11 @@ BENCHMARK_CAPTURE(BM_Kernel, separation_scalar, [](auto& b, auto& s, auto blk) {
 BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) {
   kernels::separation_simd(b, s, blk, nullptr);
 }) -> Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, kernels::observe_scalar)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Kernel, observe_simd, kernels::observe_simd)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, [](auto& b, auto& s, auto blk) {
+  kernels::observe_scalar(b, s, blk, b.scratch[0].grid.data());
+}) -> Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Kernel, observe_simd, [](auto& b, auto& s, auto blk) {
+  kernels::observe_simd(b, s, blk, b.scratch[0].grid.data());
+}) -> Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

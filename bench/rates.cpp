@@ -16,31 +16,25 @@ namespace airlane::bench {
 
 using namespace train;
 
-namespace {
-// from reset, `warmup` decision steps of random actions, untimed
-void start(core::BatchState& b, const core::Sector& sec, int envs, int threads, kernels::Impl impl, uint64_t seed,
-           int warmup, core::AlignedVec<int32_t>& actions) {
+core::BatchState warmed(const core::Sector& sec, int envs, int threads, uint64_t seed, int warmup) {
+  core::BatchState b;
   kernels::init_batch(b, sec, envs, seed);
-  kernels::observe_all(b, sec, impl);
-  actions.assign(b.n_lanes(), 1);
+  kernels::observe_all(b, sec, kernels::Impl::kSimd);
+  core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
   for (int t = 0; t < warmup; ++t) {
     kernels::random_actions(b, sec, actions.data());
-    kernels::step(b, sec, actions.data(), impl, threads);
+    kernels::step(b, sec, actions.data(), kernels::Impl::kSimd, threads);
   }
+  return b;
 }
-}  // namespace
 
-// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
-// `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
-// over `reps` runs is reported. Actions come from the random policy, outside the timed region.
-StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
-                      uint64_t seed, int warmup) {
-  core::BatchState b;
-  core::AlignedVec<int32_t> actions;
+StepRate measure_step(const core::BatchState& from, const core::Sector& sec, int threads, kernels::Impl impl, int steps,
+                      int reps) {
+  core::AlignedVec<int32_t> actions(from.n_lanes(), 1);
   std::vector<double> rates;
   double agents = 0;
   for (int r = 0; r < reps; ++r) {
-    start(b, sec, envs, threads, impl, seed, warmup, actions);
+    core::BatchState b = from;
     double secs = 0, acted = 0;
     for (int t = 0; t < steps; ++t) {
       kernels::random_actions(b, sec, actions.data());
@@ -54,20 +48,32 @@ StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::I
     agents = acted;
   }
   std::sort(rates.begin(), rates.end());
-  return {rates[rates.size() / 2], agents / (double(steps) * envs)};
+  return {rates[rates.size() / 2], agents / (double(steps) * from.n_env)};
 }
 
-kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps,
-                                     uint64_t seed, int warmup) {
-  core::BatchState b;
-  core::AlignedVec<int32_t> actions;
-  start(b, sec, envs, threads, impl, seed, warmup, actions);
+// agent-steps/s over whole episodes: every run starts all instances from reset and steps them
+// `steps` decision steps (about one case1 episode: ramp-up, full sector, ramp-down); the median
+// over `reps` runs is reported. Actions come from the random policy, outside the timed region.
+StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
+                      uint64_t seed, int warmup) {
+  return measure_step(warmed(sec, envs, threads, seed, warmup), sec, threads, impl, steps, reps);
+}
+
+kernels::StageSeconds measure_stages(const core::BatchState& from, const core::Sector& sec, int threads,
+                                     kernels::Impl impl, int steps) {
+  core::BatchState b = from;
+  core::AlignedVec<int32_t> actions(b.n_lanes(), 1);
   kernels::StageSeconds out;
   for (int t = 0; t < steps; ++t) {
     kernels::random_actions(b, sec, actions.data());
     kernels::step_timed(b, sec, actions.data(), impl, threads, out);
   }
   return out;
+}
+
+kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps,
+                                     uint64_t seed, int warmup) {
+  return measure_stages(warmed(sec, envs, threads, seed, warmup), sec, threads, impl, steps);
 }
 
 EpisodeRate measure_episodes(const core::Sector& sec, kernels::Controller& ctl, int envs, int threads, uint64_t seed) {

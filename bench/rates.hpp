@@ -25,6 +25,14 @@ kernels::StageSeconds measure_stages(const core::Sector& sec, int envs, int thre
 StepRate measure_step(const core::Sector& sec, int envs, int threads, kernels::Impl impl, int steps, int reps,
                       uint64_t seed, int warmup = 0);
 
+// the state after reset and `warmup` decision steps of random actions (the vectorized step; any
+// step gives the same state); the runs below from a copy of it
+core::BatchState warmed(const core::Sector& sec, int envs, int threads, uint64_t seed, int warmup);
+StepRate measure_step(const core::BatchState& from, const core::Sector& sec, int threads, kernels::Impl impl, int steps,
+                      int reps);
+kernels::StageSeconds measure_stages(const core::BatchState& from, const core::Sector& sec, int threads,
+                                     kernels::Impl impl, int steps);
+
 // FLOPs per sample of the paper's network (multiply-adds x 2): forward; forward + backward
 inline constexpr double kForwardFlop = 154e3, kUpdateFlop = 458e3;
 

@@ -13,7 +13,8 @@ namespace airlane::core {
 void reserve_scratch(BatchState& b, const Sector& sec, int threads) {
   const std::size_t pairs = sec.prune_pairs ? sec.los_pairs.size() * 3 : 0;
   while (int(b.scratch.size()) < threads) {
-    b.scratch.push_back({std::vector<int32_t>(pairs), std::vector<uint8_t>(std::size_t(sec.n_slot), 0)});
+    b.scratch.push_back({std::vector<int32_t>(pairs), std::vector<uint8_t>(std::size_t(sec.n_slot), 0),
+                         std::vector<int32_t>(2 * std::size_t(kStepBlockEnvs) * sec.grid_memory())});
   }
 }
 

@@ -25,7 +25,8 @@
 
 namespace airlane::core {
 
-inline constexpr int kEnvAlign = 16;  // widest SIMD lane count (AVX-512 floats)
+inline constexpr int kEnvAlign = 16;       // widest SIMD lane count (AVX-512 floats)
+inline constexpr int kStepBlockEnvs = 16;  // instances per block of the step (kernels::kBlockEnvs)
 
 // instances rounded up to whole lane groups: the lanes the step runs over
 inline int live_envs(int n_env) { return (n_env + kEnvAlign - 1) / kEnvAlign * kEnvAlign; }
@@ -202,6 +203,7 @@ struct BatchState {
   struct StepScratch {
     std::vector<int32_t> pairs;       // the pairs near enough to meet this decision, 3 ints each
     std::vector<uint8_t> slot_added;  // per slot
+    std::vector<int32_t> grid;        // two neighbour grids per instance of a block (kernels/grid.hpp)
   };
   std::vector<StepScratch> scratch;
   // optional (kernels::RunOptions::los_events): per instance, every pair entering LOS, in order; not

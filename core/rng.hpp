@@ -29,14 +29,14 @@ enum class Stream : uint32_t {
   kSpawn = 1,         // (instance, episode, route << 32 | arrival)
   kInitialSpeed = 2,  // (instance, episode, aircraft id)
   kRandomPolicy = 3,  // (instance, episode, decision step * 64 + word)
-  kPolicySample = 4,  // (instance, episode, decision step * kMaxSlots + slot)
+  kPolicySample = 4,  // (instance, episode, step_slot_draw(decision step, slot)) (core/sector.hpp)
   kWeightInit = 5,    // (0, tensor, element)
   kShuffle = 6,       // (0, iteration, epoch << 40 | position)
   kBenchInputs = 7,   // (0, 0, sample * 64 + feature)
   kGenerate = 8,      // (0, attempt, draw index): scenario generate
   // the uncertain world (every draw a pure function of instance, episode, step, slot, purpose)
-  kSurveillance = 9,  // (instance, episode, decision step * kMaxSlots + slot): report errors, dropout
-  kPilot = 10,        // (instance, episode, decision step * kMaxSlots + slot): response delay, ignore
+  kSurveillance = 9,  // (instance, episode, step_slot_draw(decision step, slot) * 4 + block): report errors, dropout
+  kPilot = 10,        // (instance, episode, step_slot_draw(decision step, slot)): response delay, ignore
   kFlight = 11,       // (instance, episode, aircraft id): held errors, uncooperative
   kWorld = 12,        // (instance, episode, word): the episode's levels and wind
   kType = 13,         // (instance, episode, aircraft id): a mixed route's type draw

@@ -378,6 +378,20 @@ Sector build_sector(const Scenario& s, double slot_headwind_kt) {
                     "fewer routes, shorter routes or longer inter-arrival gaps",
                     s.source, sec.n_slot, Sector::kMaxSlots));
   }
+  // the neighbour grid: about two slots per cell (aircraft in the air are a fraction of the slots),
+  // so that a cell holds about one aircraft
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const Route& r : s.routes) {
+    for (const Point& p : r.waypoints) {
+      x0 = std::min(x0, p.x_nm), x1 = std::max(x1, p.x_nm);
+      y0 = std::min(y0, p.y_nm), y1 = std::max(y1, p.y_nm);
+    }
+  }
+  const double w = std::max(x1 - x0, 1e-3), h = std::max(y1 - y0, 1e-3);
+  sec.grid_cell_nm = std::max(std::sqrt(w * h / std::max(1.0, 0.5 * sec.n_slot)), 1e-3);
+  sec.grid_x0_nm = x0, sec.grid_y0_nm = y0;
+  sec.grid_nx = int(std::ceil(w / sec.grid_cell_nm)), sec.grid_ny = int(std::ceil(h / sec.grid_cell_nm));
+  sec.neighbour_grid = sec.n_slot >= Sector::kGridSlots;
   for (int i = 0; i < sec.n_slot; ++i) {
     for (int j = i + 1; j < sec.n_slot; ++j) {
       if (sec.rule(sec.slot_route[i], sec.slot_route[j]).can_meet) sec.los_pairs.emplace_back(i, j);

@@ -1,6 +1,7 @@
 // Sector: everything derived once from a Scenario (route geometry, conflict points, the slot
 // layout, kernel constants). Immutable while the batch runs (MuJoCo's mjModel to BatchState's mjData).
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -94,7 +95,19 @@ struct Sector {
   int n_kind() const { return int(kinds.size()); }
   double pair_minimum_nm(int ka, int kb) const { return pair_sep_nm[std::size_t(ka) * kinds.size() + kb]; }
   int n_slot = 0;
-  static constexpr int kMaxSlots = 1024;
+  static constexpr int kMaxSlots = 4096;
+  // neighbour search by a uniform grid per instance (kernels/grid.hpp) instead of all pairs of
+  // slots: the observation's neighbours and closest aircraft, and the pairs near enough to meet.
+  // The same results (tests compare it with all pairs); on by default from kGridSlots slots, where
+  // all pairs cost more than the grid (docs/results/dense)
+  static constexpr int kGridSlots = 1024;
+  bool neighbour_grid = false;
+  // the grid's geometry: the routes' bounding box, square cells of grid_cell_nm (aircraft outside
+  // the box fall into its edge cells)
+  double grid_x0_nm = 0, grid_y0_nm = 0, grid_cell_nm = 1;
+  int grid_nx = 1, grid_ny = 1;
+  // int32s of scratch one grid needs (cell starts, then two per slot)
+  std::size_t grid_memory() const { return std::size_t(grid_nx) * std::size_t(grid_ny) + 1 + 2 * std::size_t(n_slot); }
   int n_sub = 12;  // physics sub-steps per decision interval
   double max_route_nm = 0;
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
@@ -118,6 +131,15 @@ struct Sector {
   // the conflict-point bucket of a LOS pair (index into conflict_points, or n_cp for "along route")
   int los_bucket(int route_a, int route_b, double x_nm, double y_nm) const;
 };
+
+// the index of a draw made per (decision step, slot) (core/rng.hpp's policy, surveillance and pilot
+// streams): step * 1024 + slot below slot 1024, the layout from when sectors had at most 1024 slots
+// (so their draws stay as they were), and a region of its own for the slots beyond
+inline uint64_t step_slot_draw(uint64_t step, int slot) {
+  constexpr uint64_t kOld = 1024;
+  if (uint64_t(slot) < kOld) return step * kOld + uint64_t(slot);
+  return (uint64_t(1) << 56) + step * uint64_t(Sector::kMaxSlots) + uint64_t(slot);
+}
 
 // derives geometry and the slot layout; throws InputError on geometry it cannot model.
 // slot_headwind_kt: the slots also hold a route's aircraft flown at minimum cruise into that much

@@ -19,7 +19,7 @@ Baseline parse_baseline(const std::string& name) {
 
 void random_actions(const BatchState& b, const Sector& sec, int32_t* actions) {
   // one Philox draw (4 words) gives 80 actions: a 32-bit word holds 20 base-3 digits (3^20 < 2^32);
-  // a step's draws are counted from step x 64 (1024 slots need 13)
+  // a step's draws are counted from step x 64 (4096 slots need 52)
   constexpr int kActions = 3, kDigitsPerWord = 20, kPerDraw = 4 * kDigitsPerWord;
   for (int e = 0; e < b.n_env_pad; ++e) {
     uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);

@@ -170,7 +170,7 @@ void report_slot(BatchState& b, const Sector& sec, int s, int e) {
   // this observation's draws: (instance, episode, observation index, slot), blocks 0 position,
   // 1 speed, 2 dropout
   const uint64_t obs_index = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
-  const uint64_t idx = (obs_index * Sector::kMaxSlots + uint64_t(s)) * 4;
+  const uint64_t idx = core::step_slot_draw(obs_index, s) * 4;
   auto block = [&](uint64_t k) {
     return core::draw_bits({b.seed, Stream::kSurveillance}, b.key(e), uint32_t(b.episode[e]), idx + k);
   };
@@ -207,8 +207,8 @@ void issue_advisory(BatchState& b, const Sector& sec, int s, int e, float target
   std::size_t i = b.slot_index(s, e);
   const core::Uncertainty& u = sec.scenario.uncertainty;
   const uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
-  core::Philox4x32 r = core::draw_bits({b.seed, Stream::kPilot}, b.key(e), uint32_t(b.episode[e]),
-                                       step * Sector::kMaxSlots + uint64_t(s));
+  core::Philox4x32 r =
+      core::draw_bits({b.seed, Stream::kPilot}, b.key(e), uint32_t(b.episode[e]), core::step_slot_draw(step, s));
   if (core::uniform_from(r[0]) < double(b.lvl_ignore[e])) return;  // not followed: nothing changes
   double delay_s = u.response_lo_s + (u.response_hi_s - u.response_lo_s) * core::uniform_from(r[1]);
   b.adv_tas[i] = target_tas;

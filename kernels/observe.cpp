@@ -5,6 +5,7 @@
 
 #include "kernels/block.hpp"
 #include "kernels/events.hpp"
+#include "kernels/grid.hpp"
 #include "kernels/rules.hpp"
 
 namespace airlane::kernels {
@@ -14,8 +15,100 @@ namespace {
 using core::BatchState;
 using core::Sector;
 
+// a neighbour list being filled, sorted by squared distance: slots (-1 none), and with the timing
+// observation each one's time to the shared point and who is first there
 template <class T>
-void observe_t(BatchState& b, const Sector& sec, Block blk) {
+struct List {
+  T d[kMaxNeighbours], j[kMaxNeighbours], t[kMaxNeighbours], g[kMaxNeighbours];
+  void clear(int n) {
+    for (int k = 0; k < n; ++k) {
+      d[k] = T(kInf);
+      j[k] = T(-1.0f);
+      t[k] = g[k] = T(0.0f);
+    }
+  }
+};
+// what the ownship knows of itself for the rules: its place along its route, its speed (>= 1 kt)
+template <class T>
+struct Own {
+  T along, tas;
+};
+
+struct Candidates {
+  int n;
+  bool timing;
+  float inv_time, inv_gap;
+  // slot j as a candidate for the list: its seen flag, place along its route and speed as observed,
+  // d2 its squared distance as observed. All pairs visit slots in order, so strict < keeps the
+  // lower slot first on ties; the grid visits them in any order and breaks ties by slot (by_slot):
+  // the same list either way
+  template <class T>
+  void consider(List<T>& L, const Own<T>& own, const core::RoutePairRule& rule, int j, T seen, T other, T other_tas,
+                T d2, bool by_slot) const {
+    const T one(1.0f), zero(0.0f), inf(kInf);
+    const int N = n;
+    auto allow = seen == one;
+    if (!rule.always) {
+      auto ahead = mask_and(own.along < T(rule.cross_along_own_nm[0]), other < T(rule.cross_along_other_nm[0]));
+      for (std::size_t c = 1; c < rule.cross_along_own_nm.size(); ++c) {
+        ahead = mask_or(ahead,
+                        mask_and(own.along < T(rule.cross_along_own_nm[c]), other < T(rule.cross_along_other_nm[c])));
+      }
+      allow = mask_and(allow, ahead);
+    }
+    T dc = select(allow, d2, inf), jc = T(float(j));
+    auto beats = [&](int k) {
+      auto closer = dc < L.d[k];
+      return by_slot ? mask_or(closer, mask_and(dc == L.d[k], jc < L.j[k])) : closer;
+    };
+    if (!any(beats(N - 1))) return;
+    T tc = zero, gc = zero;
+    if (timing) {
+      // the point both reach: the first crossing neither has passed, or on a shared path
+      // (same route, or after the merge) the merge point or the leading aircraft's place
+      T own_left = zero, other_left = zero;
+      if (rule.always) {
+        T po = own.along - T(rule.shared_from_own_nm), pj = other - T(rule.shared_from_other_nm);
+        T meet = vmax(vmax(po, pj), zero);
+        own_left = meet - po;
+        other_left = meet - pj;
+      } else {
+        for (int c = int(rule.cross_along_own_nm.size()) - 1; c >= 0; --c) {
+          auto before = mask_and(own.along < T(rule.cross_along_own_nm[c]), other < T(rule.cross_along_other_nm[c]));
+          own_left = select(before, T(rule.cross_along_own_nm[c]) - own.along, own_left);
+          other_left = select(before, T(rule.cross_along_other_nm[c]) - other, other_left);
+        }
+      }
+      const T s_per_h(3600.0f), two(2.0f);
+      T t_own = own_left / own.tas * s_per_h;
+      T t_other = other_left / vmax(other_tas, one) * s_per_h;
+      tc = vmin(t_own * T(inv_time), two) - one;
+      gc = vmax(vmin((t_own - t_other) * T(inv_gap), one), -one);
+    }
+    // the list is sorted: no lane goes in above the first place some lane beats, so the
+    // places before it are left as they are (the same result as walking them, far fewer selects)
+    int k0 = N - 1;
+    while (k0 > 0 && any(beats(k0 - 1))) --k0;
+    for (int k = k0; k < N; ++k) {
+      auto closer = beats(k);
+      T kd = L.d[k], kj = L.j[k];
+      L.d[k] = select(closer, dc, kd);
+      L.j[k] = select(closer, jc, kj);
+      dc = select(closer, kd, dc);
+      jc = select(closer, kj, jc);
+      if (timing) {
+        T kt = L.t[k], kg = L.g[k];
+        L.t[k] = select(closer, tc, kt);
+        L.g[k] = select(closer, gc, kg);
+        tc = select(closer, kt, tc);
+        gc = select(closer, kg, gc);
+      }
+    }
+  }
+};
+
+template <class T>
+void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory) {
   const core::Scenario& sc = sec.scenario;
   const std::size_t SP = b.n_lanes();
   const int P = b.n_env_pad;
@@ -37,8 +130,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
   const T half_per_nm(float(0.5 / sec.sep_scale_nm)), n_kind(float(sec.n_kind()));
 
   const bool timing = sc.observation == core::Observation::kTiming;
-  const T inv_time(float(1.0 / Sector::kTimeScaleS)), inv_gap(float(1.0 / Sector::kGapScaleS));
-  const T s_per_h(3600.0f), min_tas(1.0f);
+  const T min_tas(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
   // surveillance: other aircraft are seen as reported (rep_*), the ownship as it is unless
@@ -95,23 +187,44 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
     }
   }
 
-  // the N closest allowed aircraft: same route (or merged), or a crossing neither has passed
+  // the N closest allowed aircraft: same route (or merged), or a crossing neither has passed; by
+  // all pairs of slots, or with the neighbour grid by a ring search per instance, lane by lane
+  const bool grid = sec.neighbour_grid;
+  const Candidates cand{N, timing, float(1.0 / Sector::kTimeScaleS), float(1.0 / Sector::kGapScaleS)};
+  const std::size_t gm = sec.grid_memory();
+  // the grids of the block's instances: `seen` what observers see (reported positions, seen
+  // aircraft), `live` the true positions of every aircraft (the closest distance); without
+  // surveillance one grid is both
+  std::array<CellGrid, kBlockEnvs> seen_grid, live_grid;
+  if (grid) {
+    for (int e = blk.e0; e < blk.e1; ++e) {
+      const int k = e - blk.e0;
+      CellGrid& sg = seen_grid[std::size_t(k)];
+      sg = CellGrid::of(sec, 1, grid_memory + std::size_t(2 * k) * gm);
+      sg.build(b.n_slot, qx + e, qy + e, std::size_t(P),
+               [&](int s) { return used[s] && qseen[b.slot_index(s, e)] == 1.0f; });
+      live_grid[std::size_t(k)] = sg;
+      if (surv) {
+        CellGrid& lg = live_grid[std::size_t(k)];
+        lg = CellGrid::of(sec, 1, grid_memory + std::size_t(2 * k + 1) * gm);
+        lg.build(b.n_slot, px + e, py + e, std::size_t(P),
+                 [&](int s) { return used[s] && pactive[b.slot_index(s, e)] == 1.0f; });
+      }
+    }
+  }
   for (int o = 0; o < b.n_slot; ++o) {
     const int ro = sec.slot_route[o];
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t io = b.slot_index(o, e);
-      T nd[kMaxNeighbours], nj[kMaxNeighbours];
-      T nt[kMaxNeighbours], ng[kMaxNeighbours];  // timing: own time to the shared point, who is first
-      for (int k = 0; k < N; ++k) {
-        nd[k] = inf;
-        nj[k] = T(-1.0f);
-        nt[k] = ng[k] = zero;
-      }
+      List<T> L;
+      L.clear(N);
       T c2 = inf;
-      if (used[o]) {
+      auto own_active = ld<T>(b.active, io) == one;
+      auto stayed = mask_and(ld<T>(b.acted, io) == one, ld<T>(b.departed, io) == zero);
+      if (used[o] && !grid) {
         T xt = ld<T>(b.x, io), yt = ld<T>(b.y, io);  // true, for the closest distance
-        T xo = ld<T>(own_x, io), yo = ld<T>(own_y, io), ao = ld<T>(own_along, io);
-        T vo = vmax(ld<T>(own_tas, io), min_tas);  // free lanes hold 0 kt
+        T xo = ld<T>(own_x, io), yo = ld<T>(own_y, io);
+        const Own<T> own{ld<T>(own_along, io), vmax(ld<T>(own_tas, io), min_tas)};  // free lanes hold 0 kt
         T ko = mixed ? ld<T>(b.kind, io) : zero;
         auto own_live = ld<T>(b.active, io) == one;  // the lanes whose closest distance is kept
         // folds lane group ij into the closest aircraft of any route (for the reward); its true squared distance
@@ -131,61 +244,8 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           std::size_t ij = b.slot_index(j, e);
           T d2t = closest_on(ij);
           T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
-          auto allow = Lanes<T>::load(qseen + ij) == one;
-          if (!rule.always) {
-            T other = Lanes<T>::load(palong + ij);
-            auto ahead = ao < T(rule.cross_along_own_nm[0]);
-            ahead = mask_and(ahead, other < T(rule.cross_along_other_nm[0]));
-            for (std::size_t c = 1; c < rule.cross_along_own_nm.size(); ++c) {
-              ahead =
-                  mask_or(ahead, mask_and(ao < T(rule.cross_along_own_nm[c]), other < T(rule.cross_along_other_nm[c])));
-            }
-            allow = mask_and(allow, ahead);
-          }
-          // insertion into the sorted list; strict < keeps the lower slot first on ties
-          T dc = select(allow, d2, inf), jc = T(float(j));
-          if (!any(dc < nd[N - 1])) continue;
-          T tc = zero, gc = zero;
-          if (timing) {
-            // the point both reach: the first crossing neither has passed, or on a shared path
-            // (same route, or after the merge) the merge point or the leading aircraft's place
-            T other = Lanes<T>::load(palong + ij), own_left = zero, other_left = zero;
-            if (rule.always) {
-              T po = ao - T(rule.shared_from_own_nm), pj = other - T(rule.shared_from_other_nm);
-              T meet = vmax(vmax(po, pj), zero);
-              own_left = meet - po;
-              other_left = meet - pj;
-            } else {
-              for (int c = int(rule.cross_along_own_nm.size()) - 1; c >= 0; --c) {
-                auto before = mask_and(ao < T(rule.cross_along_own_nm[c]), other < T(rule.cross_along_other_nm[c]));
-                own_left = select(before, T(rule.cross_along_own_nm[c]) - ao, own_left);
-                other_left = select(before, T(rule.cross_along_other_nm[c]) - other, other_left);
-              }
-            }
-            T t_own = own_left / vo * s_per_h;
-            T t_other = other_left / vmax(Lanes<T>::load(ptas + ij), min_tas) * s_per_h;
-            tc = vmin(t_own * inv_time, two) - one;
-            gc = vmax(vmin((t_own - t_other) * inv_gap, one), -one);
-          }
-          // the list is sorted: no lane goes in above the first place some lane beats, so the
-          // places before it are left as they are (the same result as walking them, far fewer selects)
-          int k0 = N - 1;
-          while (k0 > 0 && any(dc < nd[k0 - 1])) --k0;
-          for (int k = k0; k < N; ++k) {
-            auto closer = dc < nd[k];
-            T kd = nd[k], kj = nj[k];
-            nd[k] = select(closer, dc, kd);
-            nj[k] = select(closer, jc, kj);
-            dc = select(closer, kd, dc);
-            jc = select(closer, kj, jc);
-            if (timing) {
-              T kt = nt[k], kg = ng[k];
-              nt[k] = select(closer, tc, kt);
-              ng[k] = select(closer, gc, kg);
-              tc = select(closer, kt, tc);
-              gc = select(closer, kg, gc);
-            }
-          }
+          cand.consider(L, own, rule, j, Lanes<T>::load(qseen + ij), Lanes<T>::load(palong + ij),
+                        Lanes<T>::load(ptas + ij), d2, false);
         }
         // routes whose aircraft are never observed count only for the closest distance: they are
         // visited last, and skipped where no lane's closest can be beaten from their polyline (the
@@ -199,16 +259,75 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           for (int j = gr.first_slot; j < gr.first_slot + gr.n_slot; ++j)
             if (j != o && used[j]) closest_on(b.slot_index(j, e));
         }
+      } else if (used[o]) {
+        // the grid: each lane of the group searched alone (a live ownship's list; where it is
+        // kept, the closest distance), then the lanes gathered back into the group's vectors
+        alignas(64) float lane_d[kMaxNeighbours][kW<T>], lane_j[kMaxNeighbours][kW<T>];
+        alignas(64) float lane_t[kMaxNeighbours][kW<T>], lane_g[kMaxNeighbours][kW<T>], lane_c2[kW<T>];
+        for (int l = 0; l < kW<T>; ++l) {
+          const std::size_t i = io + std::size_t(l);
+          const int k = e + l - blk.e0;
+          List<float> LL;
+          LL.clear(N);
+          float cc2 = kInf;
+          if (pactive[i] == 1.0f) {
+            const CellGrid& g = seen_grid[std::size_t(k)];
+            const float xo = own_x[i], yo = own_y[i];
+            const Own<float> own{own_along[i], std::max(own_tas[i], 1.0f)};
+            auto visit = [&](int j) {
+              if (j == o) return;
+              const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
+              if (!rule.observes()) return;
+              std::size_t ij = b.slot_index(j, e + l);
+              cand.consider(LL, own, rule, j, qseen[ij], palong[ij], ptas[ij], dist2_lane(xo, yo, qx[ij], qy[ij]),
+                            true);
+            };
+            // ring by ring from the ownship's cell until nothing beyond can enter the list
+            const int cx = g.col(xo), cy = g.row(yo);
+            for (int r = 0; g.ring(cx, cy, r, visit); ++r) {
+              const float bd = g.beyond(r);
+              if (LL.d[N - 1] < bd * bd) break;
+            }
+          }
+          if (b.acted[i] == 1.0f && b.departed[i] == 0.0f) {
+            // the closest aircraft of any route (a minimum: any order gives it)
+            const CellGrid& g = live_grid[std::size_t(k)];
+            const float xt = px[i], yt = py[i], ko = mixed ? b.kind[i] : 0.0f;
+            auto visit = [&](int j) {
+              if (j == o) return;
+              std::size_t ij = b.slot_index(j, e + l);
+              float d2c = dist2_lane(xt, yt, px[ij], py[ij]);
+              if (scaled)
+                d2c = d2c * (mixed ? gather_table(sec.pair_scale2.data(), ko * float(sec.n_kind()) + b.kind[ij])
+                                   : sec.pair_scale2[0]);
+              if (d2c < cc2) cc2 = d2c;
+            };
+            const int cx = g.col(xt), cy = g.row(yt);
+            for (int r = 0; g.ring(cx, cy, r, visit); ++r) {
+              const float bd = g.beyond(r);
+              if (cc2 < (bd * bd) * min_scale2) break;
+            }
+          }
+          for (int n = 0; n < N; ++n) {
+            lane_d[n][l] = LL.d[n], lane_j[n][l] = LL.j[n];
+            lane_t[n][l] = LL.t[n], lane_g[n][l] = LL.g[n];
+          }
+          lane_c2[l] = cc2;
+        }
+        for (int n = 0; n < N; ++n) {
+          L.d[n] = Lanes<T>::load(lane_d[n]), L.j[n] = Lanes<T>::load(lane_j[n]);
+          L.t[n] = Lanes<T>::load(lane_t[n]), L.g[n] = Lanes<T>::load(lane_g[n]);
+        }
+        c2 = Lanes<T>::load(lane_c2);
       }
       // neighbour blocks: (distance, separation minimum, the neighbour's I), zero when missing
       // (and for a free ownship slot, whatever its lane computed)
-      auto own_active = ld<T>(b.active, io) == one;
       for (int k = 0; k < N; ++k) {
-        auto valid = mask_and(own_active, nd[k] < inf);
+        auto valid = mask_and(own_active, L.d[k] < inf);
         std::size_t base = std::size_t(Sector::kOwnFeatures + Sector::kNeighbourFeatures * k) * SP + io;
-        T dfeat = vmin(vsqrt(nd[k]) * inv_dist, two) - one;
+        T dfeat = vmin(vsqrt(L.d[k]) * inv_dist, two) - one;
         st<T>(b.obs, base + Sector::kNbDistance * SP, select(valid, dfeat, zero));
-        T slot = select(valid, nj[k], T(-1.0f));
+        T slot = select(valid, L.j[k], T(-1.0f));
         T sep_k = sep_feat;
         if (mixed) {
           T kj = gather_slot(b.kind.data(), slot, P, e);
@@ -219,14 +338,13 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
           st<T>(b.obs, base + (Sector::kNbOwn + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
         }
         if (timing) {  // in place of the neighbour's distance to its next conflict point and half LOS
-          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kToConflict) * SP, select(valid, nt[k], zero));
-          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kHalfLos) * SP, select(valid, ng[k], zero));
+          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kToConflict) * SP, select(valid, L.t[k], zero));
+          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kHalfLos) * SP, select(valid, L.g[k], zero));
         }
         st<T>(b.nb_mask, k * SP + io, select(valid, one, zero));
       }
       // the closest aircraft (any, and among the filtered neighbours) for the reward stage
-      st<T>(b.closest_nb, io, select(own_active, vsqrt(nd[0]), inf));
-      auto stayed = mask_and(ld<T>(b.acted, io) == one, ld<T>(b.departed, io) == zero);
+      st<T>(b.closest_nb, io, select(own_active, vsqrt(L.d[0]), inf));
       st<T>(b.closest, io, select(stayed, vsqrt(c2), ld<T>(b.closest, io)));
     }
   }
@@ -234,6 +352,6 @@ void observe_t(BatchState& b, const Sector& sec, Block blk) {
 
 }  // namespace
 
-void observe_scalar(BatchState& b, const Sector& sec, Block blk) { observe_t<float>(b, sec, blk); }
-void observe_simd(BatchState& b, const Sector& sec, Block blk) { observe_t<VF>(b, sec, blk); }
+void observe_scalar(BatchState& b, const Sector& sec, Block blk, int32_t* grid) { observe_t<float>(b, sec, blk, grid); }
+void observe_simd(BatchState& b, const Sector& sec, Block blk, int32_t* grid) { observe_t<VF>(b, sec, blk, grid); }
 }  // namespace airlane::kernels

@@ -5,6 +5,7 @@
 
 #include "kernels/block.hpp"
 #include "kernels/events.hpp"
+#include "kernels/grid.hpp"
 #include "kernels/rules.hpp"
 
 namespace airlane::kernels {
@@ -14,14 +15,58 @@ namespace {
 using core::BatchState;
 using core::Sector;
 
+// the near pairs of a block by the neighbour grid: per instance, the pairs of aircraft in the same
+// or adjacent cells of a grid whose cells are wider than the reach (so no nearer pair is missed),
+// as indices into los_pairs, sorted and without repeats: the list all pairs give
+int near_pairs_grid(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs, int32_t* grid_memory,
+                    float reach) {
+  const int merge = int(std::ceil((double(reach) + 2e-3) / sec.grid_cell_nm));
+  CellGrid g = CellGrid::of(sec, merge, grid_memory);
+  const float reach2 = reach * reach;
+  const std::size_t P = std::size_t(b.n_env_pad), n_los = sec.los_pairs.size();
+  const float* px = b.x.data();
+  const float* py = b.y.data();
+  const float* pactive = b.active.data();
+  int n = 0;
+  auto compact = [&] {
+    std::sort(pairs, pairs + n);
+    n = int(std::unique(pairs, pairs + n) - pairs);
+  };
+  for (int e = blk.e0; e < blk.e1; ++e) {
+    g.build(b.n_slot, px + e, py + e, P, [&](int s) { return pactive[b.slot_index(s, e)] == 1.0f; });
+    for (int i = 0; i < b.n_slot; ++i) {
+      const std::size_t ii = b.slot_index(i, e);
+      if (pactive[ii] != 1.0f) continue;
+      const int cx = g.col(px[ii]), cy = g.row(py[ii]);
+      auto visit = [&](int j) {
+        if (j <= i) return;  // each pair once, as (i, j) with i < j like los_pairs
+        const std::size_t jj = b.slot_index(j, e);
+        if (!(dist2_lane(px[ii], py[ii], px[jj], py[jj]) < reach2)) return;
+        const std::vector<int>& of_i = sec.slot_los_pairs[std::size_t(i)];
+        auto at = std::lower_bound(of_i.begin(), of_i.end(), std::make_pair(i, j),
+                                   [&](int p, std::pair<int, int> ij) { return sec.los_pairs[std::size_t(p)] < ij; });
+        if (at != of_i.end() && sec.los_pairs[std::size_t(*at)] == std::make_pair(i, j)) pairs[n++] = *at;
+      };
+      g.ring(cx, cy, 0, visit);
+      g.ring(cx, cy, 1, visit);
+    }
+    // at most n_los distinct pairs: compacted past that, the next instance's (at most n_los more)
+    // still fit the list's 3 x n_los
+    if (std::size_t(n) > n_los) compact();
+  }
+  compact();
+  return n;
+}
+
 template <class T>
-int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
+int near_pairs_t(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs, int32_t* grid_memory) {
   // each aircraft flies at most tas_max for one decision interval
   const core::Scenario& sc = sec.scenario;
   // (the safety watch looks further: its pairs must be checked too; wind adds to the ground speed)
   const double wind = sc.uncertainty.wind_max_kt.hi;
   const double reach = std::max(sec.max_separation_nm, sec.watch_nm) +
                        2.0 * (sec.tas_max_kt + wind) * sc.decision_interval_s / 3600.0 + 0.01;
+  if (sec.neighbour_grid) return near_pairs_grid(b, sec, blk, pairs, grid_memory, float(reach));
   const T reach2(float(reach * reach)), one(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
@@ -109,11 +154,11 @@ void separation_t(BatchState& b, const Sector& sec, Block blk, PairList* list) {
 
 }  // namespace
 
-int near_pairs_scalar(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
-  return near_pairs_t<float>(b, sec, blk, pairs);
+int near_pairs_scalar(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs, int32_t* grid) {
+  return near_pairs_t<float>(b, sec, blk, pairs, grid);
 }
-int near_pairs_simd(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs) {
-  return near_pairs_t<VF>(b, sec, blk, pairs);
+int near_pairs_simd(const BatchState& b, const Sector& sec, Block blk, int32_t* pairs, int32_t* grid) {
+  return near_pairs_t<VF>(b, sec, blk, pairs, grid);
 }
 void separation_scalar(BatchState& b, const Sector& sec, Block blk, PairList* l) {
   separation_t<float>(b, sec, blk, l);

@@ -39,7 +39,7 @@ void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block b
   clk.lap(&StageSeconds::begin_step);
   PairList list{scratch.pairs.data(), scratch.slot_added.data(), 0, int(scratch.pairs.size())};
   if (sec.prune_pairs) {
-    list.n = Stages<T>::near_pairs(b, sec, blk, list.pairs);
+    list.n = Stages<T>::near_pairs(b, sec, blk, list.pairs, scratch.grid.data());
     std::fill(scratch.slot_added.begin(), scratch.slot_added.end(), 0);
   }
   clk.lap(&StageSeconds::near_pairs);
@@ -53,7 +53,7 @@ void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block b
   }
   finish_episodes(b, sec, blk);
   clk.lap(&StageSeconds::finish);
-  Stages<T>::observe(b, sec, blk);
+  Stages<T>::observe(b, sec, blk, scratch.grid.data());
   clk.lap(&StageSeconds::observe);
   Stages<T>::reward(b, sec, blk);
   clk.lap(&StageSeconds::reward);
@@ -100,11 +100,14 @@ void step_timed(BatchState& b, const Sector& sec, const int32_t* actions, Impl i
 }
 
 void observe_all(BatchState& b, const Sector& sec, Impl impl) {
-  for_blocks(b, 0, [&](Block blk, int) {
+  const int threads = omp_get_max_threads();
+  reserve_scratch(b, sec, threads);
+  for_blocks(b, threads, [&](Block blk, int thread) {
+    int32_t* grid = b.scratch[std::size_t(thread)].grid.data();
     if (impl == Impl::kSimd)
-      observe_simd(b, sec, blk);
+      observe_simd(b, sec, blk, grid);
     else
-      observe_scalar(b, sec, blk);
+      observe_scalar(b, sec, blk, grid);
   });
 }
 

@@ -19,7 +19,7 @@ struct Block {
   int e0, e1;
 };
 
-inline constexpr int kBlockEnvs = 16;
+inline constexpr int kBlockEnvs = core::kStepBlockEnvs;
 
 // actions: (n_slot x n_env_pad), 0 = min cruise CAS, 1 = hold, 2 = max cruise CAS
 void begin_step_scalar(core::BatchState& b, const core::Sector& sec, const int32_t* actions, Block blk);
@@ -30,10 +30,11 @@ void kinematics_simd(core::BatchState& b, const core::Sector& sec, Block blk);
 // exits at the route's end, then due spawns
 void spawn_exit_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
 void spawn_exit_simd(core::BatchState& b, const core::Sector& sec, Block blk);
-// pairs of the block (indices into sector.los_pairs) close enough at the start of the step to
-// lose separation within it (a distance bound, so exact); returns how many were written
-int near_pairs_scalar(const core::BatchState& b, const core::Sector& sec, Block blk, int32_t* pairs);
-int near_pairs_simd(const core::BatchState& b, const core::Sector& sec, Block blk, int32_t* pairs);
+// pairs of the block (indices into sector.los_pairs, ascending) close enough at the start of the
+// step to lose separation within it (a distance bound, so exact); returns how many were written.
+// grid: scratch for the neighbour grid (BatchState::StepScratch::grid), used if sector.neighbour_grid
+int near_pairs_scalar(const core::BatchState& b, const core::Sector& sec, Block blk, int32_t* pairs, int32_t* grid);
+int near_pairs_simd(const core::BatchState& b, const core::Sector& sec, Block blk, int32_t* pairs, int32_t* grid);
 // the pairs a block checks during one step; capacity 3 x sector.los_pairs (near pairs, plus the
 // pairs of every slot an aircraft enters during the step, each slot added once)
 struct PairList {
@@ -47,8 +48,9 @@ struct PairList {
 void separation_scalar(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
 void separation_simd(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
 // end of step: own features, N closest allowed neighbours, observations, closest distances
-void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
-void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk);
+// (grid: as near_pairs')
+void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk, int32_t* grid);
+void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk, int32_t* grid);
 // end of step, after observe: the reward of every aircraft that acted and stayed
 void reward_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
 void reward_simd(core::BatchState& b, const core::Sector& sec, Block blk);

@@ -68,8 +68,9 @@ void add_bench(CLI::App& app) {
     uint64_t seed = 1;
     bool json = false, no_learner = false, contend = false;
     int train_iterations = 40;
-    std::string dense = "uam-dense";  // issue 31: a sector with ~256 aircraft in the air at once
-    int dense_envs = 128, dense_warmup = 600, dense_steps = 200;
+    // issue 31: sectors with ~300 and ~1,200 aircraft in the air at once
+    std::vector<std::string> dense = {"uam-dense", "uam-dense-xl"};
+    int dense_envs = 128, dense_warmup = -1, dense_steps = 200;
     int safety_envs = 2048;
   };
   auto o = std::make_shared<Opts>();
@@ -92,13 +93,19 @@ void add_bench(CLI::App& app) {
   c->add_flag("--contend", o->contend,
               "measure again with another process busy on one core: the step and the training on --threads "
               "and on 1 thread (needs at least 2 cores)");
-  c->add_option("--dense", o->dense, "the dense sector measured beside --scenario, full (after --dense-warmup steps)")
+  c->add_option("--dense", o->dense,
+                "dense sectors measured beside --scenario, full (after --dense-warmup steps), with the "
+                "neighbour grid and with all pairs")
       ->capture_default_str();
-  c->add_option("--dense-envs", o->dense_envs, "its instances (0: skip it)")
+  c->add_option("--dense-envs", o->dense_envs,
+                "instances of the first dense sector; the others get about as many slots in all, in "
+                "multiples of 16 (0: skip them)")
       ->check(CLI::Range(0, 1 << 16))
       ->capture_default_str();
-  c->add_option("--dense-warmup", o->dense_warmup, "decision steps flown untimed before its timed runs")
-      ->check(CLI::NonNegativeNumber)
+  c->add_option("--dense-warmup", o->dense_warmup,
+                "decision steps flown untimed before the timed runs (-1: 1.2 x the longest route's transit "
+                "at the nominal speed, so that the sector is full)")
+      ->check(CLI::Range(-1, 1 << 20))
       ->capture_default_str();
   c->add_option("--dense-steps", o->dense_steps, "decision steps per timed run of it")
       ->check(CLI::PositiveNumber)
@@ -164,24 +171,51 @@ void add_bench(CLI::App& app) {
       j["step_stage_seconds"] = stage_json(st);
       j["step_stage_note"] = "seconds summed over threads for one run of steps_per_rep steps, vectorized step";
     }
-    if (o->dense_envs > 0) {
-      // the dense sector measured full: its rate per agent beside --scenario's, same threads, same run
-      core::Sector dsec = core::build_sector(core::load_scenario(o->dense));
-      auto d = bench::measure_step(dsec, o->dense_envs, o->threads, kernels::Impl::kSimd, o->dense_steps, o->reps,
-                                   o->seed, o->dense_warmup);
-      j["dense"] = {
-          {"scenario", dsec.scenario.name},
-          {"envs", o->dense_envs},
-          {"slots", dsec.n_slot},
-          {"warmup_steps", o->dense_warmup},
-          {"steps_per_rep", o->dense_steps},
-          {"substep_s", dsec.scenario.substep_s},
-          {"decision_interval_s", dsec.scenario.decision_interval_s},
-          {"mean_aircraft_in_air", d.agent_steps_per_step},
-          {"step_simd_agent_steps_per_s", d.agent_steps_per_s},
-          {"over_scenario", d.agent_steps_per_s / simd.agent_steps_per_s},
-          {"step_stage_seconds", stage_json(bench::measure_stages(dsec, o->dense_envs, o->threads, kernels::Impl::kSimd,
-                                                                  o->dense_steps, o->seed, o->dense_warmup))}};
+    if (o->dense_envs > 0 && !o->dense.empty()) {
+      // the dense sectors measured full: their rates per agent beside --scenario's, same threads, same
+      // run; each with the neighbour grid and with all pairs, from the same warmed state
+      nlohmann::json all = nlohmann::json::array();
+      int first_slots = 0;
+      for (const std::string& name : o->dense) {
+        core::Sector dsec = core::build_sector(core::load_scenario(name));
+        if (first_slots == 0) first_slots = dsec.n_slot;
+        const int envs =
+            all.empty() ? o->dense_envs
+                        : std::max(16, int(std::lround(double(o->dense_envs) * first_slots / dsec.n_slot / 16.0)) * 16);
+        double longest_nm = 0, nominal_kt = std::numeric_limits<double>::infinity();
+        for (const auto& r : dsec.routes) longest_nm = std::max(longest_nm, r.length_nm);
+        for (const auto& route : dsec.route_kinds)
+          for (const auto& [k, p] : route) nominal_kt = std::min(nominal_kt, dsec.kinds[std::size_t(k)].tas_init_kt);
+        const int warmup =
+            o->dense_warmup >= 0
+                ? o->dense_warmup
+                : int(std::ceil(1.2 * longest_nm / nominal_kt * 3600.0 / dsec.scenario.decision_interval_s));
+        const core::BatchState full = bench::warmed(dsec, envs, o->threads, o->seed, warmup);
+        core::Sector other = dsec;  // the other neighbour search
+        other.neighbour_grid = !dsec.neighbour_grid;
+        auto d = bench::measure_step(full, dsec, o->threads, kernels::Impl::kSimd, o->dense_steps, o->reps);
+        auto od = bench::measure_step(full, other, o->threads, kernels::Impl::kSimd, o->dense_steps, o->reps);
+        const double grid = dsec.neighbour_grid ? d.agent_steps_per_s : od.agent_steps_per_s;
+        const double pairs = dsec.neighbour_grid ? od.agent_steps_per_s : d.agent_steps_per_s;
+        all.push_back({{"scenario", dsec.scenario.name},
+                       {"envs", envs},
+                       {"slots", dsec.n_slot},
+                       {"neighbour_search", dsec.neighbour_grid ? "grid" : "all pairs"},
+                       {"warmup_steps", warmup},
+                       {"steps_per_rep", o->dense_steps},
+                       {"substep_s", dsec.scenario.substep_s},
+                       {"decision_interval_s", dsec.scenario.decision_interval_s},
+                       {"mean_aircraft_in_air", d.agent_steps_per_step},
+                       {"step_simd_agent_steps_per_s", d.agent_steps_per_s},
+                       {"over_scenario", d.agent_steps_per_s / simd.agent_steps_per_s},
+                       {"grid_agent_steps_per_s", grid},
+                       {"all_pairs_agent_steps_per_s", pairs},
+                       {"grid_over_all_pairs", grid / pairs},
+                       {"step_stage_seconds", stage_json(bench::measure_stages(
+                                                  full, dsec, o->threads, kernels::Impl::kSimd, o->dense_steps))}});
+      }
+      j["dense"] = all[0];  // the first (the key earlier versions wrote)
+      j["dense_sectors"] = all;
     }
     if (!o->no_learner) {
       // every implementation on the same inputs in this one run; the unsuffixed keys are the default (fp32)
@@ -280,12 +314,15 @@ void add_bench(CLI::App& app) {
         line += fmt::format(" {} {:.0f} %", k, 100 * double(v) / total);
       fmt::print("  step stages :{}\n", line);
     }
-    if (j.contains("dense")) {
-      const auto& d = j["dense"];
-      fmt::print(
-          "  dense sector {} ({} instances, {} slots, {:.0f} aircraft in the air): {:.0f} agent-steps/s, {:.2f}x {}\n",
-          std::string(d["scenario"]), o->dense_envs, int(d["slots"]), double(d["mean_aircraft_in_air"]),
-          double(d["step_simd_agent_steps_per_s"]), double(d["over_scenario"]), sec.scenario.name);
+    if (j.contains("dense_sectors")) {
+      for (const auto& d : j["dense_sectors"]) {
+        fmt::print(
+            "  dense sector {} ({} instances, {} slots, {:.0f} aircraft in the air): {:.0f} agent-steps/s, {:.2f}x {} "
+            "({}; the grid {:.2f}x all pairs)\n",
+            std::string(d["scenario"]), int(d["envs"]), int(d["slots"]), double(d["mean_aircraft_in_air"]),
+            double(d["step_simd_agent_steps_per_s"]), double(d["over_scenario"]), sec.scenario.name,
+            std::string(d["neighbour_search"]), double(d["grid_over_all_pairs"]));
+      }
     }
     if (!o->no_learner) {
       for (const char* name : {"eigen", "fp32", "bf16"}) {

@@ -142,7 +142,10 @@ void add_train(CLI::App& app) {
       std::stringstream ss(cfg.scenario);
       for (std::string n; std::getline(ss, n, ',');) names.push_back(n);
     } else {
-      names = core::builtin_scenario_names();
+      // (not the sectors that need the neighbour grid, uam-dense-xl: 4,800 flights an episode, a
+      // benchmark of the step; `airlane eval` scores a policy there)
+      for (const auto& n : core::builtin_scenario_names())
+        if (core::build_sector(core::load_scenario(n)).n_slot < core::Sector::kGridSlots) names.push_back(n);
     }
     nlohmann::json all = nlohmann::json::object();
     for (const auto& name : names) {

@@ -137,7 +137,7 @@ void act_batch(Policy& pol, const core::BatchState& b, const core::Sector& sec, 
           int e = int(i % b.n_env_pad), s = int(i / b.n_env_pad);
           uint64_t step = uint64_t(b.sub_index[e]) / uint64_t(sec.n_sub);
           double u = core::draw_uniform({seed, core::Stream::kPolicySample}, b.key(e), uint32_t(b.episode[e]),
-                                        step * core::Sector::kMaxSlots + uint64_t(s));
+                                        core::step_slot_draw(step, s));
           double cum = 0;
           choice = K - 1;
           for (int k = 0; k < K; ++k) {

@@ -175,3 +175,53 @@ TEST_CASE("with uncertainty, results do not depend on thread count or batch size
   check_threads_and_batch(
       core::build_sector(core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test")), 9);
 }
+
+// the neighbour grid (issue 31: per instance, ring by ring) lists the same neighbours, the same
+// closest distances and the same near pairs as all pairs of slots: the whole state compared
+// after every step, against the scalar all-pairs reference
+void check_grid(const core::Scenario& s, int envs, int steps, uint64_t seed) {
+  core::Sector pairs = core::build_sector(s);
+  pairs.neighbour_grid = false;
+  core::Sector grid = pairs;
+  grid.neighbour_grid = true;
+  core::BatchState a, b;
+  kernels::init_batch(a, pairs, envs, seed);
+  kernels::init_batch(b, grid, envs, seed);
+  kernels::observe_all(a, pairs, kernels::Impl::kScalar);
+  kernels::observe_all(b, grid, kernels::Impl::kSimd);
+  REQUIRE(core::first_difference(a, b) == "");
+  core::AlignedVec<int32_t> act(a.n_lanes(), 1);
+  for (int t = 0; t < steps; ++t) {
+    kernels::random_actions(a, pairs, act.data());
+    kernels::step(a, pairs, act.data(), kernels::Impl::kScalar, 1);
+    kernels::step(b, grid, act.data(), t % 2 ? kernels::Impl::kSimd : kernels::Impl::kScalar, 1);
+    std::string d = core::first_difference(a, b);
+    if (!d.empty()) {
+      FAIL_CHECK(s.name << " step " << t << ": " << d);
+      return;
+    }
+  }
+  CHECK(core::hash_state(a) == core::hash_state(b));
+}
+
+TEST_CASE("the neighbour grid gives the same state as all pairs, bitwise") {
+  check_grid(core::load_scenario("case1"), 16, 300, 3);
+  check_grid(timing("case3", 8), 16, 300, 4);
+  core::Scenario mixed = core::patch_uncertainty(timing("case3-mixed", 8), "realistic", "test");
+  check_grid(mixed, 16, 300, 5);
+  // surveillance with the ownship's own report and dropout: the seen grid and the live grid differ
+  core::Scenario uam = core::patch_uncertainty(timing("uam", 8), R"({"position_sigma_nm": 0.05, "own": true,
+      "speed_sigma_kt": 2, "dropout": 0.1, "response_s": [2, 6], "ignore": 0.05, "wind_max_kt": [0, 10]})",
+                                               "test");
+  check_grid(uam, 16, 400, 6);
+  check_grid(timing("uam-dense", 3), 4, 700, 7);  // full: ~270 aircraft in the air
+}
+
+TEST_CASE("the neighbour grid is on from kGridSlots slots") {
+  CHECK_FALSE(core::build_sector(core::load_scenario("uam-dense")).neighbour_grid);  // 656 slots
+  core::Scenario s = core::load_scenario("uam-dense");
+  for (auto& r : s.routes) r.arrival.choices_s = {45, 60, 75};  // twice the traffic: more slots
+  core::Sector big = core::build_sector(s);
+  CHECK(big.n_slot >= core::Sector::kGridSlots);
+  CHECK(big.neighbour_grid);
+}

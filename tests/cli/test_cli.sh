@@ -17,6 +17,11 @@ expect 2 "$tmp/comma.json: parse error at line 4" -- "$bin" scenario check "$tmp
 printf '{"routes": [{"waypoints": [[0, 0], [1, 0]], "arrival": {"choice_s": []}}]}' > "$tmp/empty.json"
 expect 2 "$tmp/empty.json: routes[0].arrival.choice_s: expected a non-empty array of gaps in seconds" -- "$bin" scenario check "$tmp/empty.json"
 expect 1 "/nonexistent.json: cannot open (No such file or directory)" -- "$bin" scenario check /nonexistent.json
+# a sector above the slot bound (5 routes of 100 nm, an aircraft every second)
+python3 -c "import json,sys; json.dump({'aircraft_per_episode': 6000, 'routes': [{'name': 'R%d' % k,
+  'waypoints': [[0, 10 * k], [100, 10 * k]], 'arrival': {'choice_s': [1]}} for k in range(5)]}, open(sys.argv[1], 'w'))" \
+  "$tmp/slots.json"
+expect 2 "$tmp/slots.json: routes: need 8695 aircraft slots, more than the 4096 supported" -- "$bin" scenario check "$tmp/slots.json"
 expect 1 "/nonexistent-config.json: cannot open (No such file or directory)" -- "$bin" train --config /nonexistent-config.json --out "$tmp/x"
 expect 2 "not a built-in scenario" -- "$bin" sim --scenario case7
 expect 2 "unknown baseline \"fast\"" -- "$bin" sim --policy fast --envs 1 --episodes 1

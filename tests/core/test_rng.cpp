@@ -3,6 +3,7 @@
 #include <set>
 
 #include "core/rng.hpp"
+#include "core/sector.hpp"
 
 using namespace airlane::core;
 
@@ -39,4 +40,13 @@ TEST_CASE("uniform draws have the moments of U[0,1)") {
   }
   CHECK(sum / n == doctest::Approx(0.5).epsilon(0.01));
   CHECK(sum2 / n - (sum / n) * (sum / n) == doctest::Approx(1.0 / 12).epsilon(0.02));
+}
+
+TEST_CASE("per-slot draw indices: the old layout below 1,024 slots, distinct up to the slot bound") {
+  CHECK(step_slot_draw(7, 5) == 7 * 1024 + 5);  // sectors under 1,024 slots draw what they drew
+  CHECK(step_slot_draw(0, 1023) == 1023);
+  std::set<uint64_t> seen;
+  for (uint64_t step = 0; step < 4; ++step)
+    for (int s = 0; s < Sector::kMaxSlots; ++s) seen.insert(step_slot_draw(step, s));
+  CHECK(seen.size() == std::size_t(4 * Sector::kMaxSlots));
 }

@@ -178,7 +178,7 @@ TEST_CASE("with uncertainty, results do not depend on thread count or batch size
 
 // the neighbour grid (issue 31: per instance, ring by ring) lists the same neighbours, the same
 // closest distances and the same near pairs as all pairs of slots: the whole state compared
-// after every step, against the scalar all-pairs reference
+// after every step, against the vectorized all-pairs step (equal to the scalar one: above)
 void check_grid(const core::Scenario& s, int envs, int steps, uint64_t seed) {
   core::Sector pairs = core::build_sector(s);
   pairs.neighbour_grid = false;
@@ -187,13 +187,13 @@ void check_grid(const core::Scenario& s, int envs, int steps, uint64_t seed) {
   core::BatchState a, b;
   kernels::init_batch(a, pairs, envs, seed);
   kernels::init_batch(b, grid, envs, seed);
-  kernels::observe_all(a, pairs, kernels::Impl::kScalar);
-  kernels::observe_all(b, grid, kernels::Impl::kSimd);
+  kernels::observe_all(a, pairs, kernels::Impl::kSimd);
+  kernels::observe_all(b, grid, kernels::Impl::kScalar);
   REQUIRE(core::first_difference(a, b) == "");
   core::AlignedVec<int32_t> act(a.n_lanes(), 1);
   for (int t = 0; t < steps; ++t) {
     kernels::random_actions(a, pairs, act.data());
-    kernels::step(a, pairs, act.data(), kernels::Impl::kScalar, 1);
+    kernels::step(a, pairs, act.data(), kernels::Impl::kSimd, 1);
     kernels::step(b, grid, act.data(), t % 2 ? kernels::Impl::kSimd : kernels::Impl::kScalar, 1);
     std::string d = core::first_difference(a, b);
     if (!d.empty()) {

@@ -214,7 +214,8 @@ TEST_CASE("the neighbour grid gives the same state as all pairs, bitwise") {
       "speed_sigma_kt": 2, "dropout": 0.1, "response_s": [2, 6], "ignore": 0.05, "wind_max_kt": [0, 10]})",
                                                "test");
   check_grid(uam, 16, 400, 6);
-  check_grid(timing("uam-dense", 3), 4, 700, 7);  // full: ~270 aircraft in the air
+  // full after 500 steps (~290 aircraft in the air); sanitized builds fly its first 150
+  check_grid(timing("uam-dense", 3), 4, test::kSanitized ? 150 : 700, 7);
 }
 
 TEST_CASE("the neighbour grid is on from kGridSlots slots") {

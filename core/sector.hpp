@@ -106,8 +106,8 @@ struct Sector {
   // the box fall into its edge cells)
   double grid_x0_nm = 0, grid_y0_nm = 0, grid_cell_nm = 1;
   int grid_nx = 1, grid_ny = 1;
-  // int32s of scratch one grid needs (cell starts, then two per slot)
-  std::size_t grid_memory() const { return std::size_t(grid_nx) * std::size_t(grid_ny) + 1 + 2 * std::size_t(n_slot); }
+  // int32s of scratch one grid needs (cell starts, then five per slot)
+  std::size_t grid_memory() const { return std::size_t(grid_nx) * std::size_t(grid_ny) + 1 + 5 * std::size_t(n_slot); }
   int n_sub = 12;  // physics sub-steps per decision interval
   double max_route_nm = 0;
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level

@@ -7,6 +7,7 @@
 // its edge cells, which keeps the bound: a clamped cell lies between the true position and the box.
 #pragma once
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -21,6 +22,13 @@ struct CellGrid {
   int32_t* start = nullptr;    // (nx * ny + 1): cell c holds items[start[c], start[c + 1])
   int32_t* items = nullptr;    // slots by cell, ascending within a cell
   int32_t* cell_of = nullptr;  // (n_slot) the build's scratch
+  // each item's position and one more field (e.g. its place along its route), copied in item order
+  // so that a search reads them in sequence (float bits in the int32 scratch)
+  int32_t* fields = nullptr;  // (3 x n_slot)
+  int n_items = 0;
+  float x(int k) const { return std::bit_cast<float>(fields[3 * k]); }
+  float y(int k) const { return std::bit_cast<float>(fields[3 * k + 1]); }
+  float aux(int k) const { return std::bit_cast<float>(fields[3 * k + 2]); }
 
   // the sector's grid, its cells merged `merge` x `merge` (a coarser grid for a longer reach), in
   // memory of sec.grid_memory() int32s
@@ -35,6 +43,7 @@ struct CellGrid {
     g.start = memory;
     g.items = memory + g.nx * g.ny + 1;
     g.cell_of = g.items + sec.n_slot;
+    g.fields = g.cell_of + sec.n_slot;
     return g;
   }
 
@@ -44,15 +53,16 @@ struct CellGrid {
   // less 1e-3 nm, more than a float position's rounding anywhere in a sector)
   float beyond(int r) const { return std::max(0.0f, float(r) * cell - 1e-3f); }
 
-  // fills the grid with the slots s < n_slot for which keep(s), at (x[s * stride], y[s * stride])
+  // fills the grid with the slots s < n_slot for which keep(s), at (px[s * stride], py[s * stride]),
+  // with pa[s * stride] as each one's aux() (pa may be px)
   template <class Keep>
-  void build(int n_slot, const float* x, const float* y, std::size_t stride, Keep&& keep) {
+  void build(int n_slot, const float* px, const float* py, const float* pa, std::size_t stride, Keep&& keep) {
     const int n_cell = nx * ny;
     std::fill(start, start + n_cell + 1, 0);
     for (int s = 0; s < n_slot; ++s) {
       int c = -1;
       if (keep(s)) {
-        c = row(y[std::size_t(s) * stride]) * nx + col(x[std::size_t(s) * stride]);
+        c = row(py[std::size_t(s) * stride]) * nx + col(px[std::size_t(s) * stride]);
         ++start[c + 1];
       }
       cell_of[s] = c;
@@ -63,16 +73,24 @@ struct CellGrid {
       if (cell_of[s] >= 0) items[start[cell_of[s]]++] = s;
     for (int c = n_cell; c > 0; --c) start[c] = start[c - 1];
     start[0] = 0;
+    n_items = start[n_cell];
+    for (int k = 0; k < n_items; ++k) {
+      const std::size_t i = std::size_t(items[k]) * stride;
+      fields[3 * k] = std::bit_cast<int32_t>(px[i]);
+      fields[3 * k + 1] = std::bit_cast<int32_t>(py[i]);
+      fields[3 * k + 2] = std::bit_cast<int32_t>(pa[i]);
+    }
   }
 
-  // calls f(slot) for every slot in the cells at Chebyshev distance r from cell (cx, cy); false
-  // when no such cell lies inside the grid (every ring from r on is empty: the search is over)
+  // calls f(k) for every item k (slot items[k]) in the cells at Chebyshev distance r from cell
+  // (cx, cy); false when no such cell lies inside the grid (every ring from r on is empty: the
+  // search is over)
   template <class F>
   bool ring(int cx, int cy, int r, F&& f) const {
     if (r > std::max(std::max(cx, nx - 1 - cx), std::max(cy, ny - 1 - cy))) return false;
     auto visit = [&](int x, int y) {
       const int c = y * nx + x;
-      for (int k = start[c]; k < start[c + 1]; ++k) f(items[k]);
+      for (int k = start[c]; k < start[c + 1]; ++k) f(k);
     };
     const int xa = std::max(cx - r, 0), xb = std::min(cx + r, nx - 1);
     if (r == 0) {

@@ -43,8 +43,8 @@ struct Candidates {
   // lower slot first on ties; the grid visits them in any order and breaks ties by slot (by_slot):
   // the same list either way
   template <class T>
-  void consider(List<T>& L, const Own<T>& own, const core::RoutePairRule& rule, int j, T seen, T other, T other_tas,
-                T d2, bool by_slot) const {
+  void consider(List<T>& L, const Own<T>& own, const core::RoutePairRule& rule, int j, T seen, T other,
+                const float* other_tas, T d2, bool by_slot) const {
     const T one(1.0f), zero(0.0f), inf(kInf);
     const int N = n;
     auto allow = seen == one;
@@ -81,7 +81,7 @@ struct Candidates {
       }
       const T s_per_h(3600.0f), two(2.0f);
       T t_own = own_left / own.tas * s_per_h;
-      T t_other = other_left / vmax(other_tas, one) * s_per_h;
+      T t_other = other_left / vmax(Lanes<T>::load(other_tas), one) * s_per_h;
       tc = vmin(t_own * T(inv_time), two) - one;
       gc = vmax(vmin((t_own - t_other) * T(inv_gap), one), -one);
     }
@@ -125,7 +125,14 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
   // minimum (the paper's design for non-uniform minima), the closest distance in units of each
   // pair's minimum
   const bool mixed = b.n_kind_rows > 0, scaled = sec.scaled;
-  const T scale0(sec.pair_scale2[0]);
+  // a true squared distance in units where the pair's minimum is separation_nm (a mixed fleet), of
+  // an ownship of kind ko and an aircraft of kind kj; lanes or one lane
+  auto scaled_d2 = [&](auto d2t, auto ko, auto kj) {
+    using V = decltype(d2t);
+    if (!scaled) return d2t;
+    return d2t *
+           (mixed ? gather_table(sec.pair_scale2.data(), ko * V(float(sec.n_kind())) + kj) : V(sec.pair_scale2[0]));
+  };
   const float min_scale2 = scaled ? *std::min_element(sec.pair_scale2.begin(), sec.pair_scale2.end()) : 1.0f;
   const T half_per_nm(float(0.5 / sec.sep_scale_nm)), n_kind(float(sec.n_kind()));
 
@@ -201,13 +208,13 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       const int k = e - blk.e0;
       CellGrid& sg = seen_grid[std::size_t(k)];
       sg = CellGrid::of(sec, 1, grid_memory + std::size_t(2 * k) * gm);
-      sg.build(b.n_slot, qx + e, qy + e, std::size_t(P),
+      sg.build(b.n_slot, qx + e, qy + e, palong + e, std::size_t(P),
                [&](int s) { return used[s] && qseen[b.slot_index(s, e)] == 1.0f; });
       live_grid[std::size_t(k)] = sg;
       if (surv) {
         CellGrid& lg = live_grid[std::size_t(k)];
         lg = CellGrid::of(sec, 1, grid_memory + std::size_t(2 * k + 1) * gm);
-        lg.build(b.n_slot, px + e, py + e, std::size_t(P),
+        lg.build(b.n_slot, px + e, py + e, px + e, std::size_t(P),
                  [&](int s) { return used[s] && pactive[b.slot_index(s, e)] == 1.0f; });
       }
     }
@@ -231,9 +238,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
         auto closest_on = [&](std::size_t ij) {
           auto aj = Lanes<T>::load(pactive + ij) == one;
           T d2t = dist2_lane(xt, yt, Lanes<T>::load(px + ij), Lanes<T>::load(py + ij));
-          T d2c = d2t;
-          if (scaled)
-            d2c = d2t * (mixed ? gather_table(sec.pair_scale2.data(), ko * n_kind + ld<T>(b.kind, ij)) : scale0);
+          T d2c = scaled_d2(d2t, ko, mixed ? ld<T>(b.kind, ij) : zero);
           c2 = select(mask_and(aj, d2c < c2), d2c, c2);
           return d2t;
         };
@@ -244,8 +249,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
           std::size_t ij = b.slot_index(j, e);
           T d2t = closest_on(ij);
           T d2 = surv ? dist2_lane(xo, yo, Lanes<T>::load(qx + ij), Lanes<T>::load(qy + ij)) : d2t;
-          cand.consider(L, own, rule, j, Lanes<T>::load(qseen + ij), Lanes<T>::load(palong + ij),
-                        Lanes<T>::load(ptas + ij), d2, false);
+          cand.consider(L, own, rule, j, Lanes<T>::load(qseen + ij), Lanes<T>::load(palong + ij), ptas + ij, d2, false);
         }
         // routes whose aircraft are never observed count only for the closest distance: they are
         // visited last, and skipped where no lane's closest can be beaten from their polyline (the
@@ -266,21 +270,22 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
         alignas(64) float lane_t[kMaxNeighbours][kW<T>], lane_g[kMaxNeighbours][kW<T>], lane_c2[kW<T>];
         for (int l = 0; l < kW<T>; ++l) {
           const std::size_t i = io + std::size_t(l);
-          const int k = e + l - blk.e0;
+          const std::size_t inst = std::size_t(e + l - blk.e0);  // in the block
           List<float> LL;
           LL.clear(N);
           float cc2 = kInf;
           if (pactive[i] == 1.0f) {
-            const CellGrid& g = seen_grid[std::size_t(k)];
+            const CellGrid& g = seen_grid[inst];
             const float xo = own_x[i], yo = own_y[i];
             const Own<float> own{own_along[i], std::max(own_tas[i], 1.0f)};
-            auto visit = [&](int j) {
+            // (the grid holds only seen aircraft, with their reported places along their routes)
+            auto visit = [&](int k) {
+              const int j = g.items[k];
               if (j == o) return;
               const core::RoutePairRule& rule = sec.rule(ro, sec.slot_route[j]);
               if (!rule.observes()) return;
-              std::size_t ij = b.slot_index(j, e + l);
-              cand.consider(LL, own, rule, j, qseen[ij], palong[ij], ptas[ij], dist2_lane(xo, yo, qx[ij], qy[ij]),
-                            true);
+              cand.consider(LL, own, rule, j, 1.0f, g.aux(k), ptas + b.slot_index(j, e + l),
+                            dist2_lane(xo, yo, g.x(k), g.y(k)), true);
             };
             // ring by ring from the ownship's cell until nothing beyond can enter the list
             const int cx = g.col(xo), cy = g.row(yo);
@@ -291,15 +296,13 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
           }
           if (b.acted[i] == 1.0f && b.departed[i] == 0.0f) {
             // the closest aircraft of any route (a minimum: any order gives it)
-            const CellGrid& g = live_grid[std::size_t(k)];
+            const CellGrid& g = live_grid[inst];
             const float xt = px[i], yt = py[i], ko = mixed ? b.kind[i] : 0.0f;
-            auto visit = [&](int j) {
+            auto visit = [&](int k) {
+              const int j = g.items[k];
               if (j == o) return;
-              std::size_t ij = b.slot_index(j, e + l);
-              float d2c = dist2_lane(xt, yt, px[ij], py[ij]);
-              if (scaled)
-                d2c = d2c * (mixed ? gather_table(sec.pair_scale2.data(), ko * float(sec.n_kind()) + b.kind[ij])
-                                   : sec.pair_scale2[0]);
+              const float kj = mixed ? b.kind[b.slot_index(j, e + l)] : 0.0f;
+              float d2c = scaled_d2(dist2_lane(xt, yt, g.x(k), g.y(k)), ko, kj);
               if (d2c < cc2) cc2 = d2c;
             };
             const int cx = g.col(xt), cy = g.row(yt);

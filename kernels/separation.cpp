@@ -33,20 +33,20 @@ int near_pairs_grid(const BatchState& b, const Sector& sec, Block blk, int32_t* 
     n = int(std::unique(pairs, pairs + n) - pairs);
   };
   for (int e = blk.e0; e < blk.e1; ++e) {
-    g.build(b.n_slot, px + e, py + e, P, [&](int s) { return pactive[b.slot_index(s, e)] == 1.0f; });
-    for (int i = 0; i < b.n_slot; ++i) {
-      const std::size_t ii = b.slot_index(i, e);
-      if (pactive[ii] != 1.0f) continue;
-      const int cx = g.col(px[ii]), cy = g.row(py[ii]);
-      auto visit = [&](int j) {
+    g.build(b.n_slot, px + e, py + e, px + e, P, [&](int s) { return pactive[b.slot_index(s, e)] == 1.0f; });
+    for (int a = 0; a < g.n_items; ++a) {
+      const int i = g.items[a];
+      const float xi = g.x(a), yi = g.y(a);
+      auto visit = [&](int k) {
+        const int j = g.items[k];
         if (j <= i) return;  // each pair once, as (i, j) with i < j like los_pairs
-        const std::size_t jj = b.slot_index(j, e);
-        if (!(dist2_lane(px[ii], py[ii], px[jj], py[jj]) < reach2)) return;
+        if (!(dist2_lane(xi, yi, g.x(k), g.y(k)) < reach2)) return;
         const std::vector<int>& of_i = sec.slot_los_pairs[std::size_t(i)];
         auto at = std::lower_bound(of_i.begin(), of_i.end(), std::make_pair(i, j),
                                    [&](int p, std::pair<int, int> ij) { return sec.los_pairs[std::size_t(p)] < ij; });
         if (at != of_i.end() && sec.los_pairs[std::size_t(*at)] == std::make_pair(i, j)) pairs[n++] = *at;
       };
+      const int cx = g.col(xi), cy = g.row(yi);
       g.ring(cx, cy, 0, visit);
       g.ring(cx, cy, 1, visit);
     }

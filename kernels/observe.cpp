@@ -37,7 +37,6 @@ struct Own {
 struct Candidates {
   int n;
   bool timing;
-  float inv_time, inv_gap;
   // slot j as a candidate for the list: its seen flag, place along its route and speed as observed,
   // d2 its squared distance as observed. All pairs visit slots in order, so strict < keeps the
   // lower slot first on ties; the grid visits them in any order and breaks ties by slot (by_slot):
@@ -82,8 +81,8 @@ struct Candidates {
       const T s_per_h(3600.0f), two(2.0f);
       T t_own = own_left / own.tas * s_per_h;
       T t_other = other_left / vmax(Lanes<T>::load(other_tas), one) * s_per_h;
-      tc = vmin(t_own * T(inv_time), two) - one;
-      gc = vmax(vmin((t_own - t_other) * T(inv_gap), one), -one);
+      tc = vmin(t_own * T(float(1.0 / Sector::kTimeScaleS)), two) - one;
+      gc = vmax(vmin((t_own - t_other) * T(float(1.0 / Sector::kGapScaleS)), one), -one);
     }
     // the list is sorted: no lane goes in above the first place some lane beats, so the
     // places before it are left as they are (the same result as walking them, far fewer selects)
@@ -197,7 +196,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
   // the N closest allowed aircraft: same route (or merged), or a crossing neither has passed; by
   // all pairs of slots, or with the neighbour grid by a ring search per instance, lane by lane
   const bool grid = sec.neighbour_grid;
-  const Candidates cand{N, timing, float(1.0 / Sector::kTimeScaleS), float(1.0 / Sector::kGapScaleS)};
+  const Candidates cand{N, timing};
   const std::size_t gm = sec.grid_memory();
   // the grids of the block's instances: `seen` what observers see (reported positions, seen
   // aircraft), `live` the true positions of every aircraft (the closest distance); without

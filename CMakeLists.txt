@@ -102,6 +102,7 @@ add_library(airlane_core STATIC
   core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp core/fleet.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen OpenMP::OpenMP_CXX)
+set_target_properties(airlane_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
 
 # output formats that the trainer, the command and the Python module write (output/: SVG plots,
 # tables, the HTML replay)
@@ -119,6 +120,10 @@ add_library(airlane_train STATIC
   train/checkpoint.cpp train/export.cpp train/config.cpp train/runlog.cpp train/dnnl_net.cpp train/trainer.cpp train/run_state.cpp train/selection.cpp train/sectors.cpp train/evaluate.cpp train/comm.cpp
   ${PROJECT_BINARY_DIR}/presets.cpp)
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
+# unity batches for the glue (their compile time is the JSON and Eigen headers); the two heavy
+# network sources compile on their own, beside the batches
+set_target_properties(airlane_train PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+set_source_files_properties(train/mlp.cpp train/dnnl_net.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # the version a run directory records (RUN/version.txt): git describe at build time (every build
 # runs cmake/version.cmake; version.cpp changes, and is recompiled, only when the description does)
 add_custom_target(airlane_version ALL
@@ -148,6 +153,9 @@ add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tool
   tools/cmd_render.cpp tools/cmd_plot.cpp tools/cmd_capacity.cpp tools/cmd_robustness.cpp tools/cmd_safety.cpp
   tools/cmd_ceiling.cpp)
 target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
+# the command's sources are glue over the libraries, and their compile time is all headers (CLI11,
+# nlohmann-json, fmt, Eigen): two unity batches parse them twice instead of fifteen times
+set_target_properties(airlane PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -15,8 +15,9 @@
 
 namespace airlane::test {
 
-// under a sanitizer (ASan, TSan) the long randomised checks fly a quarter of their seeds: that build
-// looks for memory errors and races, which the first seeds find as well as the last
+// under a sanitizer (ASan, TSan) the long randomised checks fly an eighth of their seeds and the
+// dense sector's first steps: that build looks for memory errors and races, which the first seeds
+// find as well as the last (the bits themselves are proven by the optimized and portable builds)
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 inline constexpr bool kSanitized = true;
 #elif defined(__has_feature)
@@ -28,7 +29,19 @@ inline constexpr bool kSanitized = false;
 #else
 inline constexpr bool kSanitized = false;
 #endif
-inline int sanitized_seeds(int seeds) { return kSanitized ? (seeds + 3) / 4 : seeds; }
+inline int sanitized_seeds(int seeds) { return kSanitized ? (seeds + 7) / 8 : seeds; }
+// a long check's size (steps, instances): `full`, or `reduced` under a sanitizer
+inline int unless_sanitized(int full, int reduced) { return kSanitized ? reduced : full; }
+
+// the error text of a scenario document that does not build, "" when it builds
+inline std::string error_of(const std::string& text) {
+  try {
+    core::build_sector(core::parse_scenario(text, "f.json"));
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
 
 // routes given as waypoint lists; every route spawns one aircraft at t = 0 and then none for a
 // long time, so a test owns the traffic

@@ -40,14 +40,14 @@ Sweep parse_sweep(const std::string& text) {
   return s;
 }
 
-struct Point {
+struct SweepPoint {
   std::string value;
   PointStats stats;
 };
 
 struct Row {
   std::string controller, factor;
-  std::vector<Point> points;
+  std::vector<SweepPoint> points;
 };
 
 double as_number(const std::string& v) {

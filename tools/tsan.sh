@@ -15,8 +15,12 @@ CC=clang CXX=clang++ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithD
   -DAIRLANE_PYTHON=OFF -DAIRLANE_BUILD_BENCH=OFF -DAIRLANE_WERROR=$werror > /dev/null
 cmake --build "$build" -j "${JOBS:-$(nproc)}" --target test_parity test_kernels test_train
 export TSAN_OPTIONS="halt_on_error=1 ignore_noninstrumented_modules=1 ${TSAN_OPTIONS:-}" OMP_NUM_THREADS=2
-for t in test_kernels test_parity test_train; do
-  echo "== TSan: $t"
-  "$build/tests/$t"
-done
+# test_parity: only its cases that step on several threads (the rest compare one-thread steps,
+# where there is nothing for TSan to find)
+echo "== TSan: test_kernels"
+"$build/tests/test_kernels"
+echo "== TSan: test_parity (the thread-count cases)"
+"$build/tests/test_parity" --test-case="*thread count*"
+echo "== TSan: test_train"
+"$build/tests/test_train"
 echo "== TSan: no data race reported"

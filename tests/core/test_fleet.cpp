@@ -8,19 +8,12 @@
 #include "core/fleet.hpp"
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "tests/helpers.hpp"
 
 using namespace airlane;
+using test::error_of;
 
 namespace {
-
-std::string error_of(const std::string& json) {
-  try {
-    core::build_sector(core::parse_scenario(json, "f.json"));
-  } catch (const core::InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // one route of a scenario with a mix, and extra top-level blocks
 std::string with_mix(const std::string& mix, const std::string& extra = "") {

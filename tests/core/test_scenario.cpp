@@ -5,8 +5,10 @@
 
 #include "core/scenario.hpp"
 #include "core/sector.hpp"
+#include "tests/helpers.hpp"
 
 using namespace airlane::core;
+using airlane::test::error_of;
 
 namespace {
 
@@ -14,16 +16,6 @@ const std::string kGood = R"({
   "name": "t",
   "routes": [{"name": "A", "waypoints": [[0, 0], [10, 0]], "arrival": {"choice_s": [240]}}]
 })";
-
-// the error text for a document, "" when it parses
-std::string error_of(const std::string& text) {
-  try {
-    build_sector(parse_scenario(text, "f.json"));
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 std::string with_routes(const std::string& routes) { return R"({"routes": )" + routes + "}"; }
 

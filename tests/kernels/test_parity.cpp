@@ -118,7 +118,7 @@ TEST_CASE("scalar == simd, bitwise, with mixed fleets") {
 
 // the dense sector (issue 31): 656 slots, about 270 aircraft in the air after the first 2,000 s
 TEST_CASE("scalar == simd, bitwise, on the dense sector, full") {
-  check_parity(timing("uam-dense", 8), 1, 4, 700, 50, true);
+  check_parity(timing("uam-dense", 8), 1, 4, test::unless_sanitized(700, 200), 50, true);
   core::BatchState b;
   core::Sector sec = core::build_sector(core::load_scenario("uam-dense"));
   kernels::init_batch(b, sec, 4, 1);
@@ -142,7 +142,7 @@ TEST_CASE("pair pruning by distance bound changes nothing") {
     core::Sector full = pruned;
     full.prune_pairs = false;
     core::BatchState a, b;
-    const int envs = dense ? 16 : 32, steps = dense ? 700 : 500;
+    const int envs = test::unless_sanitized(dense ? 16 : 32, 4), steps = dense ? test::unless_sanitized(700, 200) : 500;
     kernels::init_batch(a, pruned, envs, 5);
     kernels::init_batch(b, full, envs, 5);
     core::AlignedVec<int32_t> act(a.n_lanes(), 1);
@@ -215,7 +215,7 @@ TEST_CASE("the neighbour grid gives the same state as all pairs, bitwise") {
                                                "test");
   check_grid(uam, 16, 400, 6);
   // full after 500 steps (~290 aircraft in the air); sanitized builds fly its first 150
-  check_grid(timing("uam-dense", 3), 4, test::kSanitized ? 150 : 700, 7);
+  check_grid(timing("uam-dense", 3), 4, test::unless_sanitized(700, 150), 7);
 }
 
 TEST_CASE("the neighbour grid is on from kGridSlots slots") {

@@ -7,7 +7,7 @@ target_compile_definitions(airlane_test_main PUBLIC AIRLANE_SOURCE_DIR="${PROJEC
 # several processes declares the cores it uses (PROCESSORS), so ctest never runs two such tests
 # beside each other on a 2-core machine. Timeouts are at least 5x the quiet duration (README, Tests).
 set(AIRLANE_TEST_CORES 2)
-# the sanitizers run the same tests 3-10x slower (ASan test_parity: 315 s quiet at -O1)
+# the sanitizers run the same tests 3-10x slower (ASan test_parity: 189 s at -O1, with fewer seeds)
 set(AIRLANE_TEST_TIMEOUT 900)
 if(AIRLANE_SANITIZE OR AIRLANE_FUZZ OR AIRLANE_TSAN)
   set(AIRLANE_TEST_TIMEOUT 3600)

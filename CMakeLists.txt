@@ -15,6 +15,9 @@ option(AIRLANE_SIMD "use xsimd kernels (OFF: the simd variants run on plain floa
 option(AIRLANE_WERROR "treat warnings as errors" OFF)
 option(AIRLANE_SANITIZE "build with ASan + UBSan" OFF)
 option(AIRLANE_BUILD_BENCH "build the Google Benchmark binaries" ON)
+# unity batches where compile time is headers (the command, the core and trainer glue, the tests):
+# a third less build time; OFF recompiles one file per edit instead of its batch
+option(AIRLANE_UNITY "compile the header-heavy targets as unity batches" ON)
 option(AIRLANE_FUZZ "build the libFuzzer harnesses (clang), everything with ASan + UBSan" OFF)
 option(AIRLANE_TSAN "build with ThreadSanitizer (clang + LLVM's libomp)" OFF)
 
@@ -102,7 +105,7 @@ add_library(airlane_core STATIC
   core/scenario.cpp core/sector.cpp core/batch.cpp core/metrics.cpp core/io.cpp core/generate.cpp core/threads.cpp core/stats.cpp core/signals.cpp core/fleet.cpp
   ${PROJECT_BINARY_DIR}/builtin_scenarios.cpp)
 target_link_libraries(airlane_core PUBLIC airlane_flags nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen OpenMP::OpenMP_CXX)
-set_target_properties(airlane_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+set_target_properties(airlane_core PROPERTIES UNITY_BUILD ${AIRLANE_UNITY} UNITY_BUILD_BATCH_SIZE 6)
 
 # output formats that the trainer, the command and the Python module write (output/: SVG plots,
 # tables, the HTML replay)
@@ -122,7 +125,7 @@ add_library(airlane_train STATIC
 target_link_libraries(airlane_train PUBLIC airlane_kernels airlane_output Eigen3::Eigen DNNL::dnnl)
 # unity batches for the glue (their compile time is the JSON and Eigen headers); the two heavy
 # network sources compile on their own, beside the batches
-set_target_properties(airlane_train PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+set_target_properties(airlane_train PROPERTIES UNITY_BUILD ${AIRLANE_UNITY} UNITY_BUILD_BATCH_SIZE 8)
 set_source_files_properties(train/mlp.cpp train/dnnl_net.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # the version a run directory records (RUN/version.txt): git describe at build time (every build
 # runs cmake/version.cmake; version.cpp changes, and is recompiled, only when the description does)
@@ -155,7 +158,7 @@ add_executable(airlane tools/main.cpp tools/cmd_sim.cpp tools/cmd_bench.cpp tool
 target_link_libraries(airlane PRIVATE airlane_train airlane_bench CLI11::CLI11)
 # the command's sources are glue over the libraries, and their compile time is all headers (CLI11,
 # nlohmann-json, fmt, Eigen): two unity batches parse them twice instead of fifteen times
-set_target_properties(airlane PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+set_target_properties(airlane PROPERTIES UNITY_BUILD ${AIRLANE_UNITY} UNITY_BUILD_BATCH_SIZE 8)
 
 include(CTest)
 if(BUILD_TESTING)

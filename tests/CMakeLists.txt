@@ -16,7 +16,7 @@ function(airlane_test name label cores)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE airlane_test_main ${AIRLANE_TEST_LIBS})
   # one unity batch per test binary: its sources share their (heavy) headers
-  set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 16)
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ${AIRLANE_UNITY} UNITY_BUILD_BATCH_SIZE 16)
   add_test(NAME ${name} COMMAND ${name})
   # OpenMP's default team (the controllers' and shields' loops over instances) is that many threads too
   set_tests_properties(${name} PROPERTIES LABELS "${label}" PROCESSORS ${cores} TIMEOUT ${AIRLANE_TEST_TIMEOUT}

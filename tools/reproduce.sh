@@ -199,6 +199,15 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario "$c" ${run#*:} --uncertainty "$w" --episodes 20000 --seed 2024 \
       -o "$R/safety-$c-$name$sfx-2e4.json" > "$R/safety-$c-$name$sfx-2e4.txt" 2>/dev/null
   done
+  # the realistic level over 10^5 episodes (2 threads): the rule against the best learned controller
+  # of each sector at 2 x 10^4 (case1: robust, 5 nm buffer, behind cpa; case2: robust, unshielded)
+  for run in "case1 rule:--baseline rule" "case2 rule:--baseline rule" \
+             "case2 robust:--policy runs/u-robust-case2/ckpt_best.bin" "case1 robust-buf5-cpa:--policy $B5 --shield cpa"; do
+    head="${run%%:*}" c="${head%% *}" name="${head##* }"
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario "$c" ${run#*:} --uncertainty realistic --episodes 100000 --seed 2024 --threads 2 \
+      -o "$R/safety-$c-$name-realistic-1e5.json" > "$R/safety-$c-$name-realistic-1e5.txt" 2>/dev/null
+  done
   # the robust case1-dense policy over a million exact episodes (~70 minutes on one thread), behind
   # the cpa shield over 10^5; robust case3 behind it over 5 x 10^4
   "$bin" safety --scenario case1-dense --policy "$D1" --episodes 1000000 --seed 2024 \

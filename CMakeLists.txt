@@ -78,7 +78,7 @@ endif()
 target_include_directories(airlane_flags INTERFACE ${PROJECT_SOURCE_DIR})
 
 # built-in scenarios ship as files and are embedded into the library
-set(AIRLANE_BUILTIN_SCENARIOS case1 case2 case1-dense case3 case1-rotated case1-mixed case2-mixed case3-mixed uam uam-dense uam-dense-xl)
+set(AIRLANE_BUILTIN_SCENARIOS case1 case2 case1-dense case3 case1-rotated case1-mixed case1-dense-mixed case2-mixed case3-mixed uam uam-dense uam-dense-xl)
 set(_embed "")
 foreach(name ${AIRLANE_BUILTIN_SCENARIOS})
   file(READ ${PROJECT_SOURCE_DIR}/scenarios/${name}.json _text)

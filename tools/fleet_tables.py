@@ -8,10 +8,12 @@ import sys
 
 d = pathlib.Path(sys.argv[1])
 rows = [("case1 (single type, B744)", "eval-case1-single.json"), ("case2 (single type, B744)", "eval-case2-single.json"),
-        ("case1-mixed", "eval-mixed-case1.json"), ("case2-mixed", "eval-mixed-case2.json"),
+        ("case1-mixed", "eval-mixed-case1.json"), ("case1-dense-mixed", "eval-mixed-case1-dense.json"),
+        ("case2-mixed", "eval-mixed-case2.json"),
         ("case3-mixed", "eval-mixed-case3.json"), ("uam", "eval-mixed-uam.json"),
         ("case1, fuel-aware training", "eval-fuel-case1.json"), ("case1-mixed, fuel-aware training", "eval-fuel-case1-mixed.json"),
-        ("case1, fuel- and advisory-aware training", "eval-fuel-adv-case1.json")]
+        ("case1, fuel- and advisory-aware training", "eval-fuel-adv-case1.json"),
+        ("case1, fuel- and advisory-aware training, 5 nm ring", "eval-fuel-ring-case1.json")]
 
 
 def fmt(v, spec):
@@ -39,7 +41,7 @@ print()
 print("| sector | seed | goals | resolution | LOS pairs | delay [s] | advisories / aircraft | fuel / aircraft [kg] "
       "| vs rule: resolution >=, LOS <=, fuel <=, advisories <= 2x |")
 print("|---|---|---|---|---|---|---|---|---|")
-for sector in ("case1", "case2", "case3", "uam"):
+for sector in ("case1", "case1-dense", "case2", "case3", "uam"):
     files = [d / f"eval-mixed-{sector}.json"] + [d / f"eval-mixed-{sector}-seed{k}.json" for k in (2, 3)]
     if not all(f.exists() for f in files):
         continue

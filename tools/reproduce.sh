@@ -53,13 +53,13 @@ if [ "$set_name" = fleet ]; then
   R=docs/results/fleet
   mkdir -p "$R"
   # the default preset on each mixed sector, and fuel-aware training (reward.fuel_per_kg, no delay term)
-  for x in mixed-case1 mixed-case2 mixed-case3 mixed-uam fuel-case1 fuel-case1-mixed fuel-adv-case1 fuel-ring-case1; do
+  for x in mixed-case1 mixed-case1-dense mixed-case2 mixed-case3 mixed-uam fuel-case1 fuel-case1-mixed fuel-adv-case1 fuel-ring-case1; do
     "$bin" train --experiment "experiments/$x.json" --seed 1 --out "runs/$x" | tail -1
     sc=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["scenario"])' "experiments/$x.json")
     "$bin" eval --policy "runs/$x/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json > "$R/eval-$x.json"
   done
   # seeds 2 and 3 of the mixed sectors, for as many iterations as seed 1 ran (load-independent)
-  for x in mixed-case1:271:case1-mixed mixed-case2:287:case2-mixed mixed-case3:155:case3-mixed mixed-uam:141:uam; do
+  for x in mixed-case1:271:case1-mixed mixed-case1-dense:130:case1-dense-mixed mixed-case2:287:case2-mixed mixed-case3:155:case3-mixed mixed-uam:141:uam; do
     IFS=: read -r name n sc <<< "$x"
     for seed in 2 3; do
       "$bin" train --experiment "experiments/$name.json" --seed "$seed" --iterations "$n" --max-minutes 0 \

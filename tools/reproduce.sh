@@ -273,6 +273,27 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" ceiling --scenario case1 --uncertainty "{\"uncooperative\": $u}" --episodes 200 --seed 2024 --check rule \
       --check hold --json > "$R/ceiling-case1-uncooperative-$u.json"
   done
+  # case3: the robust ranges trained behind the cpa shield from the start, 15 minutes on 2 threads
+  # (seeds 2 and 3 for the 326 iterations seed 1 ran), at 200 episodes and over 2 x 10^4 realistic ones
+  "$bin" train --experiment experiments/robust-shielded-case3.json --seed 1 --out runs/u-robust-shielded-case3 | tail -1
+  for s in 2 3; do
+    "$bin" train --experiment experiments/robust-shielded-case3.json --seed "$s" --iterations 326 --max-minutes 0 \
+      --eval-episodes 0 --out "runs/u-robust-shielded-case3-seed$s" | tail -1
+  done
+  for s in 1 2 3; do
+    P=runs/u-robust-shielded-case3/ckpt_best.bin
+    [ "$s" = 1 ] || P="runs/u-robust-shielded-case3-seed$s/ckpt_best.bin"
+    for w in exact realistic; do
+      "$bin" eval --policy "$P" --scenario case3 --episodes 200 --seed 2024 --uncertainty "$w" --shield cpa --json \
+        > "$R/eval-robustcpa-s$s-case3-$w.json"
+    done
+  done
+  for sh in "" cpa; do
+    # shellcheck disable=SC2046
+    "$bin" safety --scenario case3 --policy runs/u-robust-shielded-case3/ckpt_best.bin $([ -n "$sh" ] && echo --shield "$sh") \
+      --uncertainty realistic --episodes 20000 --seed 2024 -o "$R/safety-case3-robustcpa${sh:+-$sh}-realistic-2e4.json" \
+      > "$R/safety-case3-robustcpa${sh:+-$sh}-realistic-2e4.txt" 2>/dev/null
+  done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0
 fi

@@ -7,11 +7,16 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 namespace airlane::output {
 
 namespace {
+
+double resolution_of(const kernels::EpisodeRecord& r) { return r.m.spawned ? double(r.m.goals) / r.m.spawned : 0.0; }
+double los_pairs_of(const kernels::EpisodeRecord& r) { return double(r.m.los_pairs); }
 
 struct Column {
   std::string name;
@@ -22,9 +27,9 @@ std::vector<Column> columns(const core::Sector& sec) {
   std::vector<Column> c = {
       {"goals", [](const auto& r) { return double(r.m.goals); }},
       {"conflicted aircraft", [](const auto& r) { return double(r.m.conflicted); }},
-      {"LOS pairs", [](const auto& r) { return double(r.m.los_pairs); }},
+      {"LOS pairs", los_pairs_of},
       {"spawned", [](const auto& r) { return double(r.m.spawned); }},
-      {"resolution rate", [](const auto& r) { return r.m.spawned ? double(r.m.goals) / r.m.spawned : 0.0; }},
+      {"resolution rate", resolution_of},
       {"mean delay [s]", [](const auto& r) { return r.m.mean_delay_s(); }},
       // the cost of a flight: early and late apart, so being early never counts as a benefit by itself
       {"early [s]", [](const auto& r) { return r.m.mean_early_s(); }},
@@ -64,7 +69,34 @@ Schedule schedule_of(const ControllerResult& r) {
   return {p95(early), p95(late)};
 }
 
+const ControllerResult* rule_of(const std::vector<ControllerResult>& results) {
+  for (const auto& r : results)
+    if (r.name == "rule") return &r;
+  return nullptr;
+}
+
 }  // namespace
+
+std::optional<PairedDiff> paired_difference(const ControllerResult& c, const ControllerResult& rule,
+                                            const std::function<double(const kernels::EpisodeRecord&)>& metric) {
+  if (c.episodes.size() != rule.episodes.size() || c.episodes.size() < 2) return std::nullopt;
+  std::map<std::pair<int, int>, double> base;
+  for (const auto& ep : rule.episodes) base[{ep.env, ep.episode}] = metric(ep);
+  if (base.size() != rule.episodes.size()) return std::nullopt;
+  std::vector<double> d;
+  for (const auto& ep : c.episodes) {
+    auto it = base.find({ep.env, ep.episode});
+    if (it == base.end()) return std::nullopt;
+    d.push_back(metric(ep) - it->second);
+  }
+  const double n = double(d.size());
+  double mean = 0, ss = 0;
+  for (double v : d) mean += v;
+  mean /= n;
+  for (double v : d) ss += (v - mean) * (v - mean);
+  const double half = 1.96 * std::sqrt(ss / (n - 1.0) / n);
+  return PairedDiff{int(d.size()), mean, mean - half, mean + half};
+}
 
 std::string episode_table(const core::Sector& sec, const std::vector<ControllerResult>& results) {
   std::string out;
@@ -85,6 +117,18 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
       out += fmt::format(" | {:>9.3f} ± {:<7.3f} med {:>7.2f}", s.mean, s.std, s.median);
     }
     out += "\n";
+  }
+  if (const ControllerResult* rule = rule_of(results)) {
+    for (const auto& [label, metric] :
+         {std::pair{"resolution - rule", &resolution_of}, std::pair{"LOS pairs - rule", &los_pairs_of}}) {
+      out += fmt::format("{:<22}", label);
+      for (const auto& r : results) {
+        auto p = &r == rule ? std::nullopt : paired_difference(r, *rule, metric);
+        out += p ? fmt::format(" | {:>30}", fmt::format("{:+.4f} [{:+.4f}, {:+.4f}]", p->mean, p->lo, p->hi))
+                 : fmt::format(" | {:>30}", "-");
+      }
+      out += "\n";
+    }
   }
   for (const char* which : {"early p95 [s]", "late p95 [s]"}) {
     out += fmt::format("{:<22}", which);
@@ -137,6 +181,14 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
     c["mean_advisories"] = get("advisories / aircraft")["mean"];
     c["mean_fuel_kg"] = sec.any_fuel ? get("fuel / aircraft [kg]")["mean"] : nlohmann::json();
     if (r.shield_rate >= 0) c["shield_intervention_rate"] = r.shield_rate;
+    const ControllerResult* rule = rule_of(results);
+    if (rule && rule != &r) {
+      auto res = paired_difference(r, *rule, resolution_of), los = paired_difference(r, *rule, los_pairs_of);
+      if (res && los) {
+        auto js = [](const PairedDiff& p) { return nlohmann::json{{"mean", p.mean}, {"lo", p.lo}, {"hi", p.hi}}; };
+        c["vs_rule"] = {{"episodes", res->n}, {"resolution_rate", js(*res)}, {"los_pairs", js(*los)}};
+      }
+    }
     doc["controllers"][r.name] = c;
   }
   return doc.dump(2);

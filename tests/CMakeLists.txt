@@ -40,7 +40,8 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TAR
 set_tests_properties(cli PROPERTIES LABELS cli PROCESSORS ${AIRLANE_TEST_CORES} TIMEOUT 1200)
 
 set(AIRLANE_TEST_LIBS airlane_train)
-airlane_test(test_train train ${AIRLANE_TEST_CORES} train/test_network.cpp train/test_dnnl.cpp train/test_rollout.cpp train/test_checkpoint.cpp)
+airlane_test(test_train train ${AIRLANE_TEST_CORES} train/test_network.cpp train/test_dnnl.cpp train/test_rollout.cpp train/test_checkpoint.cpp
+  train/test_tables.cpp)
 airlane_test(test_learning learning ${AIRLANE_TEST_CORES} train/test_learning.cpp)
 airlane_test(test_case2_score slow ${AIRLANE_TEST_CORES} train/test_case2_score.cpp)
 

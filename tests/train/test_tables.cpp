@@ -1,0 +1,79 @@
+// The paired difference to the rule that `airlane eval` prints: hand-computed means and intervals,
+// episodes matched by (instance, episode) whatever their order, and no comparison where the
+// episodes differ.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/scenario.hpp"
+#include "core/sector.hpp"
+#include "output/tables.hpp"
+
+using namespace airlane;
+
+namespace {
+
+kernels::EpisodeRecord record(int env, int goals, int los_pairs, std::size_t n_cp) {
+  kernels::EpisodeRecord r;
+  r.env = env;
+  r.m.spawned = 30;
+  r.m.goals = goals;
+  r.m.los_pairs = los_pairs;
+  r.los_per_cp.assign(n_cp + 1, 0);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("paired difference to the rule: hand-computed mean and 95 % interval, episodes matched by key") {
+  const core::Sector sec = core::build_sector(core::load_scenario("case1"));
+  const std::size_t n_cp = sec.conflict_points.size();
+  output::ControllerResult rule{"rule", {}}, learned{"learned (greedy)", {}};
+  // the rule per instance 0..3: resolution 0.9, 1, 0.8, 1; LOS pairs 2, 0, 3, 0
+  const int rule_goals[] = {27, 30, 24, 30}, rule_los[] = {2, 0, 3, 0};
+  for (int e = 0; e < 4; ++e) rule.episodes.push_back(record(e, rule_goals[e], rule_los[e], n_cp));
+  // the policy in another order (as threads may finish them): resolution 1, 1, 0.9, 1; LOS 0, 0, 1, 0
+  const int goals[] = {30, 30, 27, 30}, los[] = {0, 0, 1, 0};
+  for (int e = 3; e >= 0; --e) learned.episodes.push_back(record(e, goals[e], los[e], n_cp));
+
+  // resolution differences +0.1, 0, +0.1, 0: mean 0.05, sd sqrt(0.01 / 3), half 1.96 sd / 2
+  auto res = output::paired_difference(learned, rule, [](const auto& r) { return double(r.m.goals) / r.m.spawned; });
+  REQUIRE(res);
+  CHECK(res->n == 4);
+  CHECK(res->mean == doctest::Approx(0.05));
+  CHECK(res->lo == doctest::Approx(0.05 - 1.96 * std::sqrt(0.01 / 3.0 / 4.0)));
+  CHECK(res->hi == doctest::Approx(0.106580).epsilon(1e-5));
+  // LOS differences -2, 0, -2, 0: mean -1, sd sqrt(4 / 3)
+  auto lp = output::paired_difference(learned, rule, [](const auto& r) { return double(r.m.los_pairs); });
+  REQUIRE(lp);
+  CHECK(lp->mean == doctest::Approx(-1.0));
+  CHECK(lp->lo == doctest::Approx(-2.131607).epsilon(1e-5));
+  CHECK(lp->hi == doctest::Approx(0.131607).epsilon(1e-5));
+
+  // JSON: every controller but the rule has vs_rule, with the same figures
+  output::ControllerResult hold{"hold", rule.episodes};
+  auto doc = nlohmann::json::parse(output::episode_json(sec, {learned, rule, hold}));
+  CHECK_FALSE(doc["controllers"]["rule"].contains("vs_rule"));
+  const auto& v = doc["controllers"]["learned (greedy)"]["vs_rule"];
+  CHECK(v["episodes"] == 4);
+  CHECK(v["resolution_rate"]["mean"].get<double>() == doctest::Approx(0.05));
+  CHECK(v["los_pairs"]["lo"].get<double>() == doctest::Approx(-2.131607).epsilon(1e-5));
+  CHECK(doc["controllers"]["hold"]["vs_rule"]["los_pairs"]["mean"].get<double>() == 0.0);
+  // the text table has the two rows, with "-" under the rule
+  const std::string table = output::episode_table(sec, {learned, rule});
+  CHECK(table.find("resolution - rule") != std::string::npos);
+  CHECK(table.find("+0.0500 [-0.0066, +0.1066]") != std::string::npos);
+  CHECK(table.find("-1.0000 [-2.1316, +0.1316]") != std::string::npos);
+
+  // not the same episodes: no comparison
+  output::ControllerResult other = learned;
+  other.episodes[0].env = 7;
+  CHECK_FALSE(output::paired_difference(other, rule, [](const auto& r) { return double(r.m.goals); }));
+  other.episodes.pop_back();
+  CHECK_FALSE(output::paired_difference(other, rule, [](const auto& r) { return double(r.m.goals); }));
+  CHECK(nlohmann::json::parse(output::episode_json(sec, {other, rule}))["controllers"]["learned (greedy)"].count(
+            "vs_rule") == 0);
+  output::ControllerResult one{"one", {rule.episodes[0]}}, rule1{"rule", {rule.episodes[0]}};
+  CHECK_FALSE(output::paired_difference(one, rule1, [](const auto& r) { return double(r.m.goals); }));
+}

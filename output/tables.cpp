@@ -155,6 +155,7 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
 std::string episode_json(const core::Sector& sec, const std::vector<ControllerResult>& results) {
   nlohmann::json doc;
   doc["scenario"] = sec.scenario.name;
+  const ControllerResult* rule = rule_of(results);
   for (const auto& r : results) {
     nlohmann::json c;
     c["episodes"] = r.episodes.size();
@@ -181,7 +182,6 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
     c["mean_advisories"] = get("advisories / aircraft")["mean"];
     c["mean_fuel_kg"] = sec.any_fuel ? get("fuel / aircraft [kg]")["mean"] : nlohmann::json();
     if (r.shield_rate >= 0) c["shield_intervention_rate"] = r.shield_rate;
-    const ControllerResult* rule = rule_of(results);
     if (rule && rule != &r) {
       auto res = paired_difference(r, *rule, resolution_of), los = paired_difference(r, *rule, los_pairs_of);
       if (res && los) {

@@ -288,11 +288,11 @@ if [ "$set_name" = uncertainty ]; then
         > "$R/eval-robustcpa-s$s-case3-$w.json"
     done
   done
-  for sh in "" cpa; do
-    # shellcheck disable=SC2046
-    "$bin" safety --scenario case3 --policy runs/u-robust-shielded-case3/ckpt_best.bin $([ -n "$sh" ] && echo --shield "$sh") \
-      --uncertainty realistic --episodes 20000 --seed 2024 -o "$R/safety-case3-robustcpa${sh:+-$sh}-realistic-2e4.json" \
-      > "$R/safety-case3-robustcpa${sh:+-$sh}-realistic-2e4.txt" 2>/dev/null
+  for run in "robustcpa:" "robustcpa-cpa:--shield cpa"; do
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario case3 --policy runs/u-robust-shielded-case3/ckpt_best.bin ${run#*:} --uncertainty realistic \
+      --episodes 20000 --seed 2024 -o "$R/safety-case3-${run%%:*}-realistic-2e4.json" \
+      > "$R/safety-case3-${run%%:*}-realistic-2e4.txt" 2>/dev/null
   done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0

@@ -168,11 +168,12 @@ inline constexpr float kInfF = std::numeric_limits<float>::infinity();
 inline constexpr int kWatchBins = 50;  // the closest-approach histogram of the safety watch
 
 // one pair of aircraft entering loss of separation (BatchState::los_log): the episode, the ids and
-// routes of both aircraft (lower slot first) and whether each follows no advisory
-// (uncertainty.uncooperative)
+// routes of both aircraft (lower slot first), whether each follows no advisory
+// (uncertainty.uncooperative) and the leg of its route each is on
 struct LosEvent {
   int32_t episode, id_a, id_b, route_a, route_b;
   bool uncoop_a, uncoop_b;
+  int32_t leg_a, leg_b;
 };
 
 struct BatchState {

@@ -361,8 +361,13 @@ void on_los(BatchState& b, const Sector& sec, int i_slot, int j_slot, int e) {
     b.los_cp_current[std::size_t(bucket) * b.n_env_pad + e]++;
     if (!b.los_log.empty()) {
       auto uncoop = [&](std::size_t k) { return b.n_pilot > 0 && b.uncoop[k] != 0.0f; };
-      b.los_log[std::size_t(e)].push_back(
-          {b.episode[e], b.ac_id[a], b.ac_id[c], sec.slot_route[i_slot], sec.slot_route[j_slot], uncoop(a), uncoop(c)});
+      auto leg = [&](int slot, std::size_t k) {  // the last leg that starts at or before its place
+        const std::vector<float>& s0 = sec.routes[sec.slot_route[slot]].f_s0;
+        return int32_t(std::upper_bound(s0.begin() + 1, s0.end(), b.along[k]) - s0.begin()) - 1;
+      };
+      b.los_log[std::size_t(e)].push_back({b.episode[e], b.ac_id[a], b.ac_id[c], sec.slot_route[i_slot],
+                                           sec.slot_route[j_slot], uncoop(a), uncoop(c), leg(i_slot, a),
+                                           leg(j_slot, c)});
     }
   }
 }

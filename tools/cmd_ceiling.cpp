@@ -24,9 +24,10 @@ void add_ceiling(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* c =
       app.add_subcommand("ceiling",
-                         "the loss-of-separation pairs no speed advisory can avoid (two uncooperative aircraft; on "
-                         "straight routes, an uncooperative aircraft and one that neither maximum nor minimum "
-                         "cruise saves), so the highest resolution rate any controller can reach");
+                         "the loss-of-separation pairs no speed advisory can avoid (two uncooperative aircraft; an "
+                         "uncooperative aircraft and one that neither maximum nor minimum cruise saves; two "
+                         "cooperative aircraft that neither pair of opposite extremes saves), so the highest "
+                         "resolution rate any controller can reach");
   c->add_option("--scenario", o->scenario, builtin_list() + " | FILE.json")->required();
   add_uncertainty_option(c, o->uncertainty);
   c->add_option("--episodes", o->episodes, "episodes, one per instance (as eval, capacity and robustness fly them)")
@@ -43,7 +44,7 @@ void add_ceiling(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--json", o->json,
               "print JSON: {scenario, world, episodes, seed, flights, unavoidable_pairs: {both_uncooperative, "
-              "one_uncooperative}, unavoidable_aircraft, resolution_ceiling, checks: [{controller, "
+              "one_uncooperative, both_cooperative}, unavoidable_aircraft, resolution_ceiling, checks: [{controller, "
               "resolution_rate, unavoidable_lost, unavoidable_avoided, episodes_not_compared}]}");
   c->callback([o] {
     core::spread_threads(o->threads);  // core/threads.hpp: a busy machine
@@ -85,22 +86,26 @@ void add_ceiling(CLI::App& app) {
                         {"episodes_not_compared", delayed}});
     }
     if (o->json) {
-      nlohmann::json doc = {
-          {"scenario", world.name},
-          {"world", world_name(world)},
-          {"episodes", ceil.episodes},
-          {"seed", o->seed},
-          {"flights", ceil.flights},
-          {"unavoidable_pairs", {{"both_uncooperative", ceil.pairs_both}, {"one_uncooperative", ceil.pairs_one}}},
-          {"unavoidable_aircraft", ceil.aircraft},
-          {"resolution_ceiling", ceil.resolution()},
-          {"checks", checks}};
+      nlohmann::json doc = {{"scenario", world.name},
+                            {"world", world_name(world)},
+                            {"episodes", ceil.episodes},
+                            {"seed", o->seed},
+                            {"flights", ceil.flights},
+                            {"unavoidable_pairs",
+                             {{"both_uncooperative", ceil.pairs_both},
+                              {"one_uncooperative", ceil.pairs_one},
+                              {"both_cooperative", ceil.pairs_coop}}},
+                            {"unavoidable_aircraft", ceil.aircraft},
+                            {"resolution_ceiling", ceil.resolution()},
+                            {"checks", checks}};
       fmt::print("{}\n", doc.dump(2));
     } else {
       fmt::print("{} ({}), {} episodes from seed {}: {} flights\n", world.name, world_name(world), ceil.episodes,
                  o->seed, ceil.flights);
-      fmt::print("unavoidable LOS pairs: {} of two uncooperative aircraft, {} of one; {} aircraft in them\n",
-                 ceil.pairs_both, ceil.pairs_one, ceil.aircraft);
+      fmt::print(
+          "unavoidable LOS pairs: {} of two uncooperative aircraft, {} of one, {} of two cooperative; {} "
+          "aircraft in them\n",
+          ceil.pairs_both, ceil.pairs_one, ceil.pairs_coop, ceil.aircraft);
       fmt::print("resolution ceiling: {:.4f} (no speed-advisory controller resolves more)\n", ceil.resolution());
       for (const auto& ck : checks) {
         fmt::print("  {}: resolution {:.4f}, unavoidable pairs lost {}, avoided {}{}\n",

@@ -167,13 +167,14 @@ def safety(d):
 
 
 def ceiling(d):
-    out = ["| file | sector | world | episodes | flights | unavoidable pairs: both / one uncooperative | aircraft in them | resolution ceiling | checked: resolution (unavoidable pairs avoided) |",
+    out = ["| file | sector | world | episodes | flights | unavoidable pairs: both / one uncooperative / both cooperative | aircraft in them | resolution ceiling | checked: resolution (unavoidable pairs avoided) |",
            "|---|---|---|---|---|---|---|---|---|"]
     for f, j in json_files(d, "ceiling-"):
         u = j["unavoidable_pairs"]
         checks = ", ".join(f"{c['controller']} {c['resolution_rate']:.4f} ({c['unavoidable_avoided']})" for c in j["checks"])
         out.append(f"| {f} | {j['scenario']} | {world(j['world'])} | {j['episodes']} | {j['flights']} | "
-                   f"{u['both_uncooperative']} / {u['one_uncooperative']} | {j['unavoidable_aircraft']} | "
+                   f"{u['both_uncooperative']} / {u['one_uncooperative']} / {u.get('both_cooperative', '-')} | "
+                   f"{j['unavoidable_aircraft']} | "
                    f"{j['resolution_ceiling']:.5f} | {checks} |")
     return "\n".join(out)
 

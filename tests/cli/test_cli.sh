@@ -355,7 +355,7 @@ expect 0 "shield interventions" -- "$bin" sim --scenario case1 --policy rule --e
 python3 - "$tmp/ceiling.json" <<'PY' || { echo "FAIL: ceiling JSON"; fail=1; }
 import json, sys
 d = json.load(open(sys.argv[1]))
-n = d["unavoidable_pairs"]["both_uncooperative"] + d["unavoidable_pairs"]["one_uncooperative"]
+n = sum(d["unavoidable_pairs"].values())
 assert d["flights"] == 24 * 30 and n > 0, d
 assert d["resolution_ceiling"] == 1 - d["unavoidable_aircraft"] / d["flights"], d
 for c in d["checks"]:

@@ -1,7 +1,7 @@
 // The resolution ceiling (kernels/ceiling.hpp): on a hand-made crossing it counts exactly the pairs
-// no speed profile can save (two uncooperative aircraft; one uncooperative aircraft met where the
-// other cannot get clear), none where the cooperative one can, and controllers flown in the
-// realistic world lose every pair it calls unavoidable.
+// no speed profile can save (two uncooperative aircraft; one uncooperative aircraft, or two
+// cooperative ones, met where neither extreme gets clear), none where a cooperative one can, and
+// controllers flown in the realistic world lose every pair it calls unavoidable.
 #include <doctest/doctest.h>
 
 #include <set>
@@ -50,8 +50,9 @@ TEST_CASE(
     CAPTURE(d);
     const core::Scenario sc = crossing(d);
     std::vector<int> n = uncooperative_per_episode(sc, ro);
-    int64_t one = 0, two = 0;
+    int64_t none = 0, one = 0, two = 0;
     for (int k : n) {
+      none += k == 0;
       one += k == 1;
       two += k == 2;
     }
@@ -61,23 +62,28 @@ TEST_CASE(
     CHECK(c.episodes == 64);
     CHECK(c.flights == 128);
     CHECK(c.pairs_both == two);
-    // 2.97 nm apart at spawn and closing: lost whatever either does; 40 nm out the cooperative one
-    // gets clear by slowing down (or speeding up)
+    // 2.97 nm apart at spawn and closing: lost whatever either does; 40 nm out a cooperative one
+    // gets clear by slowing down (or speeding up), and of two cooperative ones either can
     CHECK(c.pairs_one == (d < 3 ? one : 0));
-    CHECK(c.aircraft == 2 * (c.pairs_both + c.pairs_one));
+    CHECK(c.pairs_coop == (d < 3 ? none : 0));
+    CHECK(c.aircraft == 2 * (c.pairs_both + c.pairs_one + c.pairs_coop));
     CHECK(c.resolution() == doctest::Approx(1.0 - double(c.aircraft) / 128.0));
     for (std::size_t k = 0; k < n.size(); ++k) {
-      const bool lost = n[k] == 2 || (d < 3 && n[k] == 1);
+      const bool lost = n[k] == 2 || d < 3;
       CHECK(c.pairs[k].size() == std::size_t(lost));
       if (lost) CHECK(c.pairs[k][0] == std::pair<int32_t, int32_t>(0, 1));
     }
   }
-  // nobody uncooperative: nothing is claimed
-  core::Scenario sc = crossing(2.1);
-  sc.uncertainty.uncooperative = {};
-  const kernels::Ceiling c = kernels::resolution_ceiling(sc, ro);
-  CHECK(c.pairs_both + c.pairs_one == 0);
-  CHECK(c.resolution() == 1.0);
+  // nobody uncooperative: 40 nm out nothing is claimed, 2.97 nm apart at spawn every pair
+  for (double d : {2.1, 40.0}) {
+    CAPTURE(d);
+    core::Scenario sc = crossing(d);
+    sc.uncertainty.uncooperative = {};
+    const kernels::Ceiling c = kernels::resolution_ceiling(sc, ro);
+    CHECK(c.pairs_both + c.pairs_one == 0);
+    CHECK(c.pairs_coop == (d < 3 ? 64 : 0));
+    CHECK(c.resolution() == (d < 3 ? 0.0 : 1.0));
+  }
 }
 
 TEST_CASE("ceiling: controllers flown in the realistic world lose every pair it calls unavoidable") {
@@ -88,7 +94,7 @@ TEST_CASE("ceiling: controllers flown in the realistic world lose every pair it 
   ro.seed = 7;
   ro.threads = 1;
   const kernels::Ceiling c = kernels::resolution_ceiling(world, ro);
-  REQUIRE(c.pairs_both + c.pairs_one > 0);
+  REQUIRE(c.pairs_both + c.pairs_one + c.pairs_coop > 0);
   core::Sector sec = core::build_sector(world);
   for (auto which : {kernels::Baseline::kRule, kernels::Baseline::kRandom, kernels::Baseline::kHold}) {
     kernels::BaselineController ctl(which);
@@ -107,24 +113,41 @@ TEST_CASE("ceiling: controllers flown in the realistic world lose every pair it 
       }
       CHECK(eps[k].m.spawned - eps[k].m.goals >= int32_t(ids.size()));  // never more resolved than the ceiling
     }
-    CHECK(lost == c.pairs_both + c.pairs_one);
+    CHECK(lost == c.pairs_both + c.pairs_one + c.pairs_coop);
   }
 }
 
-TEST_CASE("ceiling: on a route with a bend only pairs of two uncooperative aircraft are claimed") {
-  core::Scenario sc = crossing(2.1);
-  sc.routes[0].waypoints = {{-2.1, 0}, {2.1, 0}, {10, 5}};
+TEST_CASE("ceiling: a pair is claimed only where both extremes enter LOS on the same legs; the log has the legs") {
   kernels::RunOptions ro;
   ro.envs = 64;
   ro.episodes = 1;
   ro.seed = 3;
   ro.threads = 1;
-  int64_t two = 0;
-  for (int k : uncooperative_per_episode(sc, ro)) two += k == 2;
+  // a bend after the crossing: the LOS at spawn is on the first legs in every run, so claimed
+  core::Scenario sc = crossing(2.1);
+  sc.routes[0].waypoints = {{-2.1, 0}, {2.1, 0}, {10, 5}};
+  int64_t one = 0, two = 0;
+  for (int k : uncooperative_per_episode(sc, ro)) {
+    one += k == 1;
+    two += k == 2;
+  }
   REQUIRE(two > 5);
   const kernels::Ceiling c = kernels::resolution_ceiling(sc, ro);
   CHECK(c.pairs_both == two);
-  CHECK(c.pairs_one == 0);
+  CHECK(c.pairs_one == one);
+  // a bend 10 nm before the crossing, both 20 nm out: at one speed they meet on route 0's second leg
+  core::Scenario bent = test::make_scenario({{{-20, 1}, {-10, 0}, {10, 0}}, {{0, -20}, {0, 20}}});
+  core::Sector sec = core::build_sector(bent);
+  kernels::BaselineController hold(kernels::Baseline::kHold);
+  kernels::RunOptions o = ro;
+  o.envs = 4;
+  o.los_events = true;
+  for (const auto& ep : kernels::run_episodes(sec, hold, o)) {
+    REQUIRE(ep.los.size() == 1);
+    CHECK(ep.los[0].route_a == 0);
+    CHECK(ep.los[0].leg_a == 1);
+    CHECK(ep.los[0].leg_b == 0);
+  }
   sc.on_conflict = core::OnConflict::kRemove;  // flights that end at a LOS: refused
   CHECK_THROWS_WITH_AS(kernels::resolution_ceiling(sc, ro), doctest::Contains("on_conflict"), core::InputError);
 }

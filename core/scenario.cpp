@@ -160,9 +160,26 @@ std::vector<std::pair<std::string, double>> read_mix(const Reader& r, const json
 Scenario read_scenario(const Reader& r, const json& doc) {
   if (!doc.is_object()) r.fail("(top level)", "expected a JSON object");
   r.only_keys(doc, "",
-              {"name", "description", "flight_level", "aircraft", "initial_cas_kt", "initial_cas_range_kt",
-               "aircraft_per_episode", "separation_nm", "decision_interval_s", "substep_s", "on_conflict", "neighbours",
-               "observation", "reward", "uncertainty", "routes", "types", "classes", "class_pairs"});
+              {"name",
+               "description",
+               "flight_level",
+               "aircraft",
+               "initial_cas_kt",
+               "initial_cas_range_kt",
+               "aircraft_per_episode",
+               "separation_nm",
+               "decision_interval_s",
+               "substep_s",
+               "on_conflict",
+               "neighbours",
+               "observation",
+               "observe_envelope",
+               "reward",
+               "uncertainty",
+               "routes",
+               "types",
+               "classes",
+               "class_pairs"});
   Scenario s;
   s.source = r.source();
   if (doc.contains("name")) s.name = r.string(doc["name"], "name");
@@ -227,6 +244,11 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     std::string v = r.string(doc["observation"], "observation");
     if (!observation_from(v, s.observation))
       r.fail("observation", "expected \"paper\" or \"timing\", got \"" + v + "\"");
+  }
+  if (doc.contains("observe_envelope")) {
+    if (!doc["observe_envelope"].is_boolean())
+      r.fail("observe_envelope", "expected true or false, got " + doc["observe_envelope"].dump());
+    s.observe_envelope = doc["observe_envelope"].get<bool>();
   }
   if (doc.contains("reward")) {
     const json& w = doc["reward"];
@@ -341,6 +363,7 @@ std::string scenario_to_json(const Scenario& s) {
   doc["on_conflict"] = s.on_conflict == OnConflict::kRemove ? "remove" : "continue";
   doc["neighbours"] = s.neighbours;
   if (s.observation != Observation::kPaper) doc["observation"] = observation_name(s.observation);
+  if (s.observe_envelope) doc["observe_envelope"] = true;
   doc["reward"] = {{"alpha", s.reward_alpha},
                    {"beta", s.reward_beta},
                    {"los_nm", s.reward_los_nm},

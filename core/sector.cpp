@@ -341,7 +341,8 @@ Sector build_sector(const Scenario& s, double slot_headwind_kt) {
   // speeds: commanded as CAS, flown as TAS at the flight level
   sec.tas_init_kt = cas_to_tas_kt(s.initial_cas_kt, s.flight_level);
   sec.n_sub = int(std::lround(s.decision_interval_s / s.substep_s));
-  sec.n_obs = Sector::kOwnFeatures + Sector::kNeighbourFeatures * s.neighbours;
+  sec.n_own = Sector::kOwnFeatures + (s.observe_envelope ? Sector::kEnvelopeFeatures : 0);
+  sec.n_obs = sec.n_own + Sector::kNeighbourFeatures * s.neighbours;
 
   // slots per route: the most aircraft a route can hold at once (slowest transit / shortest gap),
   // plus one for sub-step rounding of spawn times; never more than the episode's total

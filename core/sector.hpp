@@ -111,10 +111,14 @@ struct Sector {
   int n_sub = 12;  // physics sub-steps per decision interval
   double max_route_nm = 0;
   double tas_min_kt = 0, tas_max_kt = 0, tas_init_kt = 0;  // ISA at the flight level
-  int n_obs = 0;                                           // observation width: 6 + 8 * neighbours
+  int n_obs = 0;                                           // observation width: n_own + 8 * neighbours
+  int n_own = 0;  // own features: kOwnFeatures, + kEnvelopeFeatures with Scenario::observe_envelope
   static constexpr int kOwnFeatures = 6;
   // own features I, in order: to exit, speed, acceleration, to the next conflict point, route code, half LOS
   static constexpr int kToExit = 0, kSpeed = 1, kAccel = 2, kToConflict = 3, kRouteCode = 4, kHalfLos = 5;
+  // then, with observe_envelope, the type's minimum and maximum cruise TAS on kSpeed's scale (the
+  // ownship's only: a neighbour block holds the kOwnFeatures)
+  static constexpr int kEnvelopeFeatures = 2, kEnvMin = 6, kEnvMax = 7;
   // a neighbour block: distance, the pair's separation, then the neighbour's own features I
   static constexpr int kNeighbourFeatures = 8;
   static constexpr int kNbDistance = 0, kNbSeparation = 1, kNbOwn = 2;

@@ -136,6 +136,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
   const T half_per_nm(float(0.5 / sec.sep_scale_nm)), n_kind(float(sec.n_kind()));
 
   const bool timing = sc.observation == core::Observation::kTiming;
+  const bool envelope = sec.n_own > Sector::kOwnFeatures;
   const T min_tas(1.0f);
   std::array<bool, Sector::kMaxSlots> used;
   slots_in_use<T>(b, blk, used);
@@ -189,6 +190,12 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       for (int k = 0; k < Sector::kOwnFeatures; ++k) {
         st<T>(b.obs, k * SP + i, select(act, f[k], zero));
         st<T>(b.feat, k * SP + i, select(act, surv ? q[k] : f[k], zero));
+      }
+      if (envelope) {  // the type's cruise envelope (one type: the sector's, so -1 and 1)
+        T lo = mixed ? ld<T>(b.k_tas_min, i) : T(float(sec.tas_min_kt));
+        T hi = mixed ? ld<T>(b.k_tas_max, i) : T(float(sec.tas_max_kt));
+        st<T>(b.obs, Sector::kEnvMin * SP + i, select(act, (lo - T(mid)) * T(inv_half), zero));
+        st<T>(b.obs, Sector::kEnvMax * SP + i, select(act, (hi - T(mid)) * T(inv_half), zero));
       }
     }
   }
@@ -326,7 +333,7 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       // (and for a free ownship slot, whatever its lane computed)
       for (int k = 0; k < N; ++k) {
         auto valid = mask_and(own_active, L.d[k] < inf);
-        std::size_t base = std::size_t(Sector::kOwnFeatures + Sector::kNeighbourFeatures * k) * SP + io;
+        std::size_t base = std::size_t(sec.n_own + Sector::kNeighbourFeatures * k) * SP + io;
         T dfeat = vmin(vsqrt(L.d[k]) * inv_dist, two) - one;
         st<T>(b.obs, base + Sector::kNbDistance * SP, select(valid, dfeat, zero));
         T slot = select(valid, L.j[k], T(-1.0f));

@@ -146,9 +146,9 @@ CheckpointMeta CheckpointMeta::from_json(const std::string& text, const std::str
 
 std::string shape_problem(const NetShape& h) {
   const int F = core::Sector::kNeighbourFeatures, N = core::Sector::kMaxNeighbours;
-  if (h.own != core::Sector::kOwnFeatures || h.nb < F || h.nb % F || h.nb > N * F || h.actions != 3) {
-    return fmt::format("expected own {}, nb a multiple of {} up to {}, actions 3", core::Sector::kOwnFeatures, F,
-                       N * F);
+  const int own = core::Sector::kOwnFeatures, own_env = own + core::Sector::kEnvelopeFeatures;
+  if ((h.own != own && h.own != own_env) || h.nb < F || h.nb % F || h.nb > N * F || h.actions != 3) {
+    return fmt::format("expected own {} or {}, nb a multiple of {} up to {}, actions 3", own, own_env, F, N * F);
   }
   if (h.enc < 1 || h.enc > 4096 || h.hidden < 1 || h.hidden > 4096) return "expected enc and hidden in [1, 4096]";
   if (h.heads < 1 || h.heads > 64 || h.head_dim < 1 || h.head_dim > 512)

@@ -17,7 +17,7 @@ static_assert(NetShape::kNbFeatures == core::Sector::kNeighbourFeatures);
 
 NetShape shape_for(const core::Sector& sec) {
   NetShape s;
-  s.own = core::Sector::kOwnFeatures;
+  s.own = sec.n_own;
   s.nb = core::Sector::kNeighbourFeatures * sec.scenario.neighbours;
   s.observation = sec.scenario.observation;
   return s;
@@ -37,6 +37,7 @@ NetShape shape_for(const core::Sector& sec, const TrainConfig& cfg) {
 core::Scenario observed_by(core::Scenario sc, const NetShape& policy) {
   sc.neighbours = policy.neighbours();
   sc.observation = policy.observation;
+  sc.observe_envelope = policy.own > core::Sector::kOwnFeatures;
   return sc;
 }
 

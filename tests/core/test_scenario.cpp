@@ -101,6 +101,8 @@ TEST_CASE("field errors name the field and what was expected") {
         "f.json: neighbours: expected an integer in [1, 16], got 17");
   CHECK(error_of(R"({"observation": "eta", "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
         "f.json: observation: expected \"paper\" or \"timing\", got \"eta\"");
+  CHECK(error_of(R"({"observe_envelope": 1, "routes": [{"waypoints": [[0, 0], [1, 0]]}]})") ==
+        "f.json: observe_envelope: expected true or false, got 1");
 }
 
 TEST_CASE("geometry the model cannot fly is refused with the routes named") {

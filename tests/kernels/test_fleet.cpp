@@ -203,3 +203,42 @@ TEST_CASE("type draws follow the route's mix") {
     CHECK(std::fabs(double(count[std::size_t(k)]) / total - p) < 4 * std::sqrt(p * (1 - p) / total));
   }
 }
+
+TEST_CASE("observe_envelope: two own features, the type's cruise envelope; the rest of the observation as without") {
+  core::Scenario plain = core::load_scenario("case1-mixed");
+  core::Scenario with = plain;
+  with.observe_envelope = true;
+  const core::Sector sp = core::build_sector(plain), sw = core::build_sector(with);
+  REQUIRE(sp.n_own == core::Sector::kOwnFeatures);
+  REQUIRE(sw.n_own == core::Sector::kOwnFeatures + 2);
+  CHECK(sw.n_obs == sp.n_obs + 2);
+  for (auto impl : {kernels::Impl::kScalar, kernels::Impl::kSimd}) {
+    core::BatchState a, b;
+    kernels::init_batch(a, sp, 16, 5);
+    kernels::init_batch(b, sw, 16, 5);
+    core::AlignedVec<int32_t> act(a.n_lanes(), 1);
+    for (int t = 0; t < 40; ++t) {
+      kernels::random_actions(a, sp, act.data());
+      kernels::step(a, sp, act.data(), impl, 1);
+      kernels::step(b, sw, act.data(), impl, 1);
+    }
+    const std::size_t SP = a.n_lanes();
+    const double mid = 0.5 * (sp.tas_max_kt + sp.tas_min_kt), half = 0.5 * (sp.tas_max_kt - sp.tas_min_kt);
+    int checked = 0;
+    for (std::size_t i = 0; i < SP; ++i) {
+      for (int k = 0; k < core::Sector::kOwnFeatures; ++k) REQUIRE(b.obs[k * SP + i] == a.obs[k * SP + i]);
+      for (int k = core::Sector::kOwnFeatures; k < sp.n_obs; ++k) REQUIRE(b.obs[(k + 2) * SP + i] == a.obs[k * SP + i]);
+      const float lo = b.obs[core::Sector::kEnvMin * SP + i], hi = b.obs[core::Sector::kEnvMax * SP + i];
+      if (b.active[i] == 0.0f) {
+        CHECK(lo == 0.0f);
+        CHECK(hi == 0.0f);
+        continue;
+      }
+      CHECK(lo == doctest::Approx((b.k_tas_min[i] - mid) / half).epsilon(1e-5));
+      CHECK(hi == doctest::Approx((b.k_tas_max[i] - mid) / half).epsilon(1e-5));
+      CHECK(lo < hi);
+      ++checked;
+    }
+    CHECK(checked > 50);
+  }
+}

@@ -113,6 +113,7 @@ TEST_CASE("scalar == simd, bitwise, with mixed fleets") {
       "speed_sigma_kt": 2, "dropout": 0.05, "response_s": [2, 6], "ignore": 0.05, "uncooperative": 0.05,
       "wind_max_kt": [0, 10], "wind_change_s": [300, 900]})",
                                                "test");
+  uam.observe_envelope = true;  // and the type's envelope observed
   check_parity(uam, 4, 16, 1100);
 }
 

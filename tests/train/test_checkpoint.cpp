@@ -563,6 +563,27 @@ TEST_CASE("attention encoder: 1 thread = 2 threads bitwise, resume checks the en
   fs::remove_all(b);
 }
 
+TEST_CASE("observe_envelope: an 8-feature ownship in the checkpoint and the export; evaluation observes with it") {
+  auto c = small_config(1);
+  c.scenario_patch["observe_envelope"] = true;
+  std::string a = tmpdir("env1");
+  REQUIRE(train::run_training(c, a, false, true).exit_code == 0);
+  auto ck = train::load_checkpoint(a + "/ckpt_last.bin");
+  CHECK(ck.meta.shape.own == core::Sector::kOwnFeatures + core::Sector::kEnvelopeFeatures);
+  CHECK(ck.meta.scenario["observe_envelope"] == true);
+  core::Scenario seen = train::observed_by(core::load_scenario("case1"), ck.meta.shape);
+  CHECK(seen.observe_envelope);
+  CHECK(core::build_sector(seen).n_obs == ck.meta.shape.inputs());
+  CHECK_FALSE(train::observed_by(seen, train::NetShape{}).observe_envelope);
+  train::export_safetensors(a + "/ckpt_last.bin", a + "/p.safetensors");
+  CHECK(train::load_policy(a + "/p.safetensors", 1).policy->shape().own == ck.meta.shape.own);
+  // a 7-feature ownship is no network of this program
+  train::NetShape odd;
+  odd.own = 7;
+  CHECK(train::shape_problem(odd).find("expected own 6 or 8") == 0);
+  fs::remove_all(a);
+}
+
 TEST_CASE(
     "timing observation: the checkpoint and the export record it, evaluation observes with it, init refuses a mix") {
   auto c = small_config(2);

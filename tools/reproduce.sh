@@ -273,6 +273,9 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" ceiling --scenario case1 --uncertainty "{\"uncooperative\": $u}" --episodes 200 --seed 2024 --check rule \
       --check hold --json > "$R/ceiling-case1-uncooperative-$u.json"
   done
+  # case3 in the exact world: no pair of cooperative aircraft is unavoidable
+  "$bin" ceiling --scenario case3 --episodes 200 --seed 2024 --check rule --check hold --check random --json \
+    > "$R/ceiling-case3-exact.json"
   # case3: the robust ranges trained behind the cpa shield from the start, 15 minutes on 2 threads
   # (seeds 2 and 3 for the 326 iterations seed 1 ran), at 200 episodes and over 2 x 10^4 realistic ones
   "$bin" train --experiment experiments/robust-shielded-case3.json --seed 1 --out runs/u-robust-shielded-case3 | tail -1

@@ -68,6 +68,18 @@ if [ "$set_name" = fleet ]; then
         > "$R/eval-$name-seed$seed.json"
     done
   done
+  # the type's envelope observed (observe_envelope) against the same runs without it, 271 iterations, three seeds
+  mkdir -p "$R/envelope"
+  for seed in 1 2 3; do
+    for name in mixed-envelope-case1:env-case1-mixed mixed-case1:mixed-case1; do
+      "$bin" train --experiment "experiments/${name%%:*}.json" --seed "$seed" --iterations 271 --max-minutes 0 \
+        --out "runs/${name#*:}-ab$seed" | tail -1
+      for k in 7 2024; do
+        "$bin" eval --policy "runs/${name#*:}-ab$seed/ckpt_best.bin" --scenario case1-mixed --episodes 200 --seed "$k" \
+          --json > "$R/envelope/eval-${name#*:}-seed$seed-s$k.json"
+      done
+    done
+  done
   # today's single-type controllers (the uncertainty set's exact-trained ones) with fuel, advisories, early/late
   for c in case1 case2; do
     "$bin" eval --policy "runs/u-exact-$c/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --json > "$R/eval-$c-single.json"

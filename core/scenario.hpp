@@ -95,7 +95,7 @@ struct Scenario {
   int neighbours = 3;
   Observation observation = Observation::kPaper;
   // two more own features: the ownship type's minimum and maximum cruise TAS on the speed feature's
-  // scale (a mixed fleet's policy learns where its own envelope ends; README, "Observation")
+  // scale (a mixed fleet's policy learns where its own envelope ends; docs/model.md, "Fleets")
   bool observe_envelope = false;
   double reward_alpha = 0.1, reward_beta = 0.005;
   double reward_los_nm = 3, reward_outer_nm = 10;

@@ -41,9 +41,20 @@ void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, 
   const int n_watch = b.n_watch, n_watch_pairs = b.n_watch_pairs, n_kind_rows = b.n_kind_rows;
   constexpr int kOwnFeat = BatchState::kOwnFeat;
   const std::size_t P = b.n_env_pad;
-#define AIRLANE_ALLOC(type, name, rows, init) b.name.assign(std::size_t(rows) * P, init);
-  AIRLANE_BATCH_ARRAYS(AIRLANE_ALLOC)
-#undef AIRLANE_ALLOC
+  // each array on whole cache lines of one block (core/aligned.hpp)
+  auto bytes_of = [](std::size_t n, std::size_t size) { return (n * size + 63) / 64 * 64; };
+  std::size_t total = 0;
+#define AIRLANE_SIZE(type, name, rows, init) total += bytes_of(std::size_t(rows) * P, sizeof(type));
+  AIRLANE_BATCH_ARRAYS(AIRLANE_SIZE)
+#undef AIRLANE_SIZE
+  std::shared_ptr<unsigned char> block = arena(total);
+  std::size_t at = 0;
+#define AIRLANE_PLACE(type, name, rows, init)                                           \
+  b.name.place(reinterpret_cast<type*>(block.get() + at), std::size_t(rows) * P, init); \
+  at += bytes_of(std::size_t(rows) * P, sizeof(type));
+  AIRLANE_BATCH_ARRAYS(AIRLANE_PLACE)
+#undef AIRLANE_PLACE
+  b.arena = std::move(block);  // (the arrays have left the previous block, if any)
   (void)n_slot, (void)n_route, (void)n_cp, (void)n_obs, (void)n_nb, (void)kOwnFeat;
   (void)n_surv, (void)n_pilot, (void)n_wind, (void)n_unc, (void)n_watch, (void)n_watch_pairs, (void)n_kind_rows;
   b.scratch.clear();

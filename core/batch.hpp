@@ -16,6 +16,7 @@
 #pragma once
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -196,6 +197,11 @@ struct BatchState {
 #define AIRLANE_DECLARE(type, name, rows, init) AlignedVec<type> name;
   AIRLANE_BATCH_ARRAYS(AIRLANE_DECLARE)
 #undef AIRLANE_DECLARE
+  // allocate_batch places every array in this one block, on huge pages: a block of instances reads
+  // some 80 rows per slot, each in its own 4 KiB page otherwise (arrays under 2 MiB had no huge pages;
+  // case1's step at 4096 instances, one thread, ran 4-24 % faster on a Zen 4). A copy of the state
+  // owns copies of the arrays and merely shares this
+  std::shared_ptr<unsigned char> arena;
   // per instance (n_env_pad): metrics of the episode running now, and of the one that just ended
   std::vector<EpisodeMetrics> current, finished;
   // a step's working memory per thread (pair pruning, kernels/step.cpp): not state (never hashed,

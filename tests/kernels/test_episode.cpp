@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <cstdint>
 #include <map>
 #include <set>
 
@@ -137,6 +138,37 @@ TEST_CASE("same seed gives the same episodes; another seed different ones") {
   };
   CHECK(hash_after(3) == hash_after(3));
   CHECK(hash_after(3) != hash_after(4));
+}
+
+TEST_CASE("the state's arrays share one block; a copy owns its own and flies on alone") {
+  core::Sector sec = core::build_sector(core::load_scenario("case1"));
+  core::BatchState b;
+  kernels::init_batch(b, sec, 8, 5);
+  const unsigned char* lo = b.arena.get();
+  for (const void* p : {static_cast<const void*>(b.along.data()), static_cast<const void*>(b.obs.data()),
+                        static_cast<const void*>(b.ac_id.data()), static_cast<const void*>(b.pair_los.data())}) {
+    CHECK(static_cast<const unsigned char*>(p) >= lo);
+    CHECK(reinterpret_cast<std::uintptr_t>(p) % 64 == 0);
+  }
+  CHECK(reinterpret_cast<const unsigned char*>(b.obs.data() + b.obs.size()) <= b.pair_los.data());  // list order
+  core::AlignedVec<int32_t> a(b.n_lanes(), 2);
+  auto fly = [&](core::BatchState& s, int steps) {
+    for (int t = 0; t < steps; ++t) kernels::step(s, sec, a.data(), kernels::Impl::kSimd, 1);
+  };
+  fly(b, 20);
+  core::BatchState c = b;
+  CHECK(c.along.data() != b.along.data());
+  CHECK(core::hash_state(c) == core::hash_state(b));
+  fly(c, 20);
+  const uint64_t c_after = core::hash_state(c);
+  // b's block may go (b allocated again, here from scratch): the copy is unaffected
+  kernels::init_batch(b, sec, 8, 5);
+  CHECK(core::hash_state(c) == c_after);
+  fly(b, 40);
+  CHECK(core::hash_state(b) == c_after);
+  core::BatchState d;
+  d = std::move(c);
+  CHECK(core::hash_state(d) == c_after);
 }
 
 TEST_CASE("the rule-based baseline beats holding speed on case1") {

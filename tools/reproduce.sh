@@ -309,6 +309,31 @@ if [ "$set_name" = uncertainty ]; then
       --episodes 20000 --seed 2024 -o "$R/safety-case3-${run%%:*}-realistic-2e4.json" \
       > "$R/safety-case3-${run%%:*}-realistic-2e4.txt" 2>/dev/null
   done
+  # case3: the same behind the rule's shield (612 iterations in 15 minutes on the 2-core Zen 4;
+  # seeds 2 and 3 for those 612), at 200 episodes, along the sweeps and over 2 x 10^4 realistic ones
+  "$bin" train --experiment experiments/robust-ruleshielded-case3.json --seed 1 --out runs/u-robust-ruleshielded-case3 \
+    | tail -1
+  for s in 2 3; do
+    "$bin" train --experiment experiments/robust-ruleshielded-case3.json --seed "$s" --iterations 612 --max-minutes 0 \
+      --eval-episodes 0 --out "runs/u-robust-ruleshielded-case3-seed$s" | tail -1
+  done
+  rs=(runs/u-robust-ruleshielded-case3/ckpt_best.bin runs/u-robust-ruleshielded-case3-seed2/ckpt_best.bin
+    runs/u-robust-ruleshielded-case3-seed3/ckpt_best.bin)
+  for s in 1 2 3; do
+    for w in exact realistic; do
+      "$bin" eval --policy "${rs[$((s - 1))]}" --scenario case3 --episodes 200 --seed 2024 --uncertainty "$w" \
+        --shield rule --json > "$R/eval-robustrule-s$s-case3-$w.json"
+    done
+  done
+  "$bin" robustness --scenario case3 --policy "${rs[0]}" --policy "${rs[1]}" --policy "${rs[2]}" --baseline rule \
+    --baseline hold --episodes 200 --seed 2024 --json -o "$R/robustness-case3-robustrule.svg" \
+    > "$R/robustness-case3-robustrule.json"
+  for run in "robustrule:${rs[0]}" "robustrule-rule:${rs[0]} --shield rule" "robustrule-cpa:${rs[0]} --shield cpa" \
+    "robustrule-s2:${rs[1]}" "robustrule-s3:${rs[2]}"; do
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario case3 --policy ${run#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
+      -o "$R/safety-case3-${run%%:*}-realistic-2e4.json" > "$R/safety-case3-${run%%:*}-realistic-2e4.txt" 2>/dev/null
+  done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0
 fi

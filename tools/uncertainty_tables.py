@@ -15,12 +15,12 @@ EVAL = re.compile(r"^eval-(?P<policy>[a-z]+)-(?:s(?P<seed>\d)-)?(?P<sector>case\
 def short(controller):
     """runs/u-exact-case1-seed2/ckpt_best.bin + shield cpa -> exact s2 + shield cpa"""
     path, _, shield = controller.partition(" + shield ")
-    m = re.search(r"runs/(u-exact|u-robust-buf5|u-robust-shielded|u-robust|default|u-generalist|shielded|finetune-exact)"
+    m = re.search(r"runs/(u-exact|u-robust-buf5|u-robust-shielded|u-robust-ruleshielded|u-robust|default|u-generalist|shielded|finetune-exact)"
                   r"(?:-case\d(?:-dense)?)?(?:-seed(\d))?/", path)
     if not m:
         return controller
     name = {"u-exact": "exact", "u-robust-buf5": "robust 5 nm", "u-robust-shielded": "robust behind cpa",
-            "u-robust": "robust", "default": "default",
+            "u-robust-ruleshielded": "robust behind rule", "u-robust": "robust", "default": "default",
             "u-generalist": "generalist", "shielded": "robust + trained behind cpa",
             "finetune-exact": "robust + exact fine-tune"}[m.group(1)]
     if name != "generalist":
@@ -31,7 +31,7 @@ def short(controller):
 def label(policy, seed):
     name = {"exact": "exact", "robust": "robust", "robustbuf": "robust 5 nm", "default": "default",
             "generalist": "generalist", "shielded": "robust + trained behind cpa",
-            "robustcpa": "robust behind cpa"}[policy]
+            "robustcpa": "robust behind cpa", "robustrule": "robust behind rule"}[policy]
     return name if policy == "generalist" else f"{name} s{seed or 1}"
 
 
@@ -187,7 +187,8 @@ if __name__ == "__main__":
             print(f"\n### {sector}: 200 greedy episodes, seed 2024\n")
             print(evals(rows))
             print(summary(rows, sector))
-        for suffix, title in (("", ""), ("-robustcpa", ", the robust policies trained behind cpa")):
+        for suffix, title in (("", ""), ("-robustcpa", ", the robust policies trained behind cpa"),
+                              ("-robustrule", ", the robust policies trained behind the rule's shield")):
             f = os.path.join(d, f"robustness-{sector}{suffix}.json")
             if os.path.exists(f):
                 print(f"\n### {sector}: one factor at a time (the others exact){title}\n")

@@ -334,6 +334,12 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario case3 --policy ${run#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
       -o "$R/safety-case3-${run%%:*}-realistic-2e4.json" > "$R/safety-case3-${run%%:*}-realistic-2e4.txt" 2>/dev/null
   done
+  # what made the difference: the cpa experiment for the same 612 iterations, on held-out seed 7
+  "$bin" train --experiment experiments/robust-shielded-case3.json --seed 1 --iterations 612 --max-minutes 0 \
+    --eval-episodes 0 --out runs/u-robust-shielded-case3-612 | tail -1
+  for P in runs/u-robust-shielded-case3-612/ckpt_best.bin "${rs[0]}"; do
+    "$bin" safety --scenario case3 --policy "$P" --uncertainty realistic --episodes 20000 --seed 7 2>/dev/null | sed -n 2p
+  done
   python3 tools/uncertainty_tables.py "$R" > "$R/tables.md"
   exit 0
 fi

@@ -13,11 +13,14 @@
 
 namespace airlane::core {
 
+// bytes rounded up to whole 64-byte cache lines (at least one line)
+inline std::size_t line_bytes(std::size_t bytes) { return (std::max<std::size_t>(bytes, 1) + 63) / 64 * 64; }
+
 // at least `bytes` of 64-byte aligned memory, for std::free; from 2 MiB on, on 2 MiB boundaries with
 // transparent huge pages: the SoA rows are far apart, and 4 KiB pages would cost a TLB miss per row
 inline void* alloc_lines(std::size_t bytes) {
   constexpr std::size_t kHuge = std::size_t(2) << 20;
-  bytes = (std::max<std::size_t>(bytes, 1) + 63) / 64 * 64;
+  bytes = line_bytes(bytes);
   const std::size_t align = bytes >= kHuge ? kHuge : 64;
   bytes = (bytes + align - 1) / align * align;
   void* p = std::aligned_alloc(align, bytes);

@@ -42,16 +42,15 @@ void allocate_batch(BatchState& b, const Sector& sec, int n_env, uint64_t seed, 
   constexpr int kOwnFeat = BatchState::kOwnFeat;
   const std::size_t P = b.n_env_pad;
   // each array on whole cache lines of one block (core/aligned.hpp)
-  auto bytes_of = [](std::size_t n, std::size_t size) { return (n * size + 63) / 64 * 64; };
   std::size_t total = 0;
-#define AIRLANE_SIZE(type, name, rows, init) total += bytes_of(std::size_t(rows) * P, sizeof(type));
+#define AIRLANE_SIZE(type, name, rows, init) total += line_bytes(std::size_t(rows) * P * sizeof(type));
   AIRLANE_BATCH_ARRAYS(AIRLANE_SIZE)
 #undef AIRLANE_SIZE
   std::shared_ptr<unsigned char> block = arena(total);
   std::size_t at = 0;
 #define AIRLANE_PLACE(type, name, rows, init)                                           \
   b.name.place(reinterpret_cast<type*>(block.get() + at), std::size_t(rows) * P, init); \
-  at += bytes_of(std::size_t(rows) * P, sizeof(type));
+  at += line_bytes(std::size_t(rows) * P * sizeof(type));
   AIRLANE_BATCH_ARRAYS(AIRLANE_PLACE)
 #undef AIRLANE_PLACE
   b.arena = std::move(block);  // (the arrays have left the previous block, if any)

@@ -254,8 +254,11 @@ Scenario read_scenario(const Reader& r, const json& doc) {
     const json& w = doc["reward"];
     if (!w.is_object()) r.fail("reward", "expected an object");
     r.only_keys(w, "reward",
-                {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s", "fuel_per_kg", "per_advisory"});
+                {"alpha", "beta", "los_nm", "outer_nm", "closest_over", "delay_per_s", "fuel_per_kg",
+                 "fuel_excess_per_kg", "per_advisory"});
     if (w.contains("fuel_per_kg")) s.reward_fuel_per_kg = r.number(w["fuel_per_kg"], "reward.fuel_per_kg", 0, 10);
+    if (w.contains("fuel_excess_per_kg"))
+      s.reward_fuel_excess_per_kg = r.number(w["fuel_excess_per_kg"], "reward.fuel_excess_per_kg", 0, 10);
     if (w.contains("per_advisory")) s.reward_per_advisory = r.number(w["per_advisory"], "reward.per_advisory", 0, 10);
     if (w.contains("delay_per_s")) s.reward_delay_per_s = r.number(w["delay_per_s"], "reward.delay_per_s", 0, 1);
     if (w.contains("alpha")) s.reward_alpha = r.number(w["alpha"], "reward.alpha", 0, 100);
@@ -371,6 +374,7 @@ std::string scenario_to_json(const Scenario& s) {
                    {"closest_over", s.closest_over == ClosestOver::kAll ? "all" : "neighbours"}};
   if (s.reward_delay_per_s != 0) doc["reward"]["delay_per_s"] = s.reward_delay_per_s;
   if (s.reward_fuel_per_kg != 0) doc["reward"]["fuel_per_kg"] = s.reward_fuel_per_kg;
+  if (s.reward_fuel_excess_per_kg != 0) doc["reward"]["fuel_excess_per_kg"] = s.reward_fuel_excess_per_kg;
   if (s.reward_per_advisory != 0) doc["reward"]["per_advisory"] = s.reward_per_advisory;
   if (s.uncertainty.any()) doc["uncertainty"] = json::parse(uncertainty_to_json(s.uncertainty));
   json routes = json::array();

@@ -105,8 +105,14 @@ struct Scenario {
   // the cost terms (off in the paper): -w per kg of fuel burnt, -w per advisory (a change of the
   // commanded speed), charged in the step they happen
   double reward_fuel_per_kg = 0, reward_per_advisory = 0;
+  // -w per kg burnt beyond what the aircraft's nominal cruise burns over the same distance flown:
+  // like the delay term, it sums to -w (fuel - the nominal flight's fuel) over a flight, but each
+  // step's charge is >= 0 near the nominal cruise (the least fuel per nmi), so flying slow, which
+  // burns less per second and more per nmi, is never paid as a saving step by step
+  double reward_fuel_excess_per_kg = 0;
   bool reward_accumulates() const {
-    return reward_delay_per_s != 0 || reward_fuel_per_kg != 0 || reward_per_advisory != 0;
+    return reward_delay_per_s != 0 || reward_fuel_per_kg != 0 || reward_per_advisory != 0 ||
+           reward_fuel_excess_per_kg != 0;
   }
   ClosestOver closest_over = ClosestOver::kAll;
   Uncertainty uncertainty;

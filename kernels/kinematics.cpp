@@ -73,6 +73,7 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
   const core::Kind& k0 = sec.kinds[0];
   const bool fuel = sec.any_fuel;
   const float fuel_w = float(sec.scenario.reward_fuel_per_kg);
+  const float excess_w = float(sec.scenario.reward_fuel_excess_per_kg);
   if (wind) {  // the episode's one change of wind, when it is due
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       auto now = ld<T>(b.wind_change_sub, e) <= ld<T>(b.sub_index, e);
@@ -99,19 +100,24 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       T dv_lim = mixed ? ld<T>(b.k_dv, i) : max_dv;
       T dv = vmin(vmax(ld<T>(b.tas_cmd, i) - tas, -dv_lim), dv_lim);
       T air = tas + half * dv;  // mean TAS over the sub-step
-      if (fuel) {
+      // the kind's fuel flow [kg/s] at TAS v
+      auto flow = [&](T v) {
         T flo = mixed ? ld<T>(b.k_f_lo, i) : T(k0.f_lo), fhi = mixed ? ld<T>(b.k_f_hi, i) : T(k0.f_hi);
         T fc = mixed ? ld<T>(b.k_f_center, i) : T(k0.f_center), fs = mixed ? ld<T>(b.k_f_inv, i) : T(k0.f_inv_scale);
-        T x = (vmin(vmax(air, flo), fhi) - fc) * fs;
+        T x = (vmin(vmax(v, flo), fhi) - fc) * fs;
         // outside the table: the drag law of that side, flow ~ v^2 above it, ~ 1 / v^2 below it
         // (one division: r = (max(v, hi) / hi) (lo / min(v, lo)), 1 inside the table)
-        T r = (vmax(air, fhi) * flo) / (fhi * vmin(air, flo));
+        T r = (vmax(v, fhi) * flo) / (fhi * vmin(v, flo));
         T ff = mixed ? ld<T>(b.k_f_c4, i) : T(k0.f_c[4]);
         ff = ff * x + (mixed ? ld<T>(b.k_f_c3, i) : T(k0.f_c[3]));
         ff = ff * x + (mixed ? ld<T>(b.k_f_c2, i) : T(k0.f_c[2]));
         ff = ff * x + (mixed ? ld<T>(b.k_f_c1, i) : T(k0.f_c[1]));
         ff = ff * x + (mixed ? ld<T>(b.k_f_c0, i) : T(k0.f_c[0]));
-        T kg = ff * (r * r) * t_dt;
+        return ff * (r * r);
+      };
+      T kg = zero;
+      if (fuel) {
+        kg = flow(air) * t_dt;
         st<T>(b.fuel_kg, i, select(act, ld<T>(b.fuel_kg, i) + kg, ld<T>(b.fuel_kg, i)));
         if (fuel_w != 0.0f) {  // charged to the aircraft that acted (as the delay term below)
           auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
@@ -134,6 +140,14 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       st<T>(b.accel, i, select(act, dv * inv_dt, ld<T>(b.accel, i)));
       st<T>(b.x, i, select(act, x, ld<T>(b.x, i)));
       st<T>(b.y, i, select(act, y, ld<T>(b.y, i)));
+      if (fuel && excess_w != 0.0f) {
+        // the fuel beyond the nominal cruise's over the distance flown (kg per nm there: flow x 3600 / TAS)
+        auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
+                               mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
+        T nominal = vmax(ld<T>(b.tas_init, i), one);
+        T excess = kg - flow(nominal) * T(3600.0f) / nominal * (along_n - along);
+        st<T>(b.reward, i, select(acting, ld<T>(b.reward, i) - T(excess_w) * excess, ld<T>(b.reward, i)));
+      }
       if (delay_w != 0.0f) {
         // the delay this sub-step adds, charged to the aircraft that acted (not one that entered the
         // slot during the step, nor one that already left: its reward is final)

@@ -63,3 +63,28 @@ for sector in ("case1", "case1-dense", "case2", "case3", "uam"):
     mean = {key: sum(c["learned (greedy)"][key] for c in docs) / 3 for key in keys}
     row("mean of 3", mean)
     row("rule", rule)
+
+# the fuel-excess configuration (experiments/fuelx-X.json) on the single-type sectors, seed 2024: does
+# it beat the rule on goals and fuel together? (eval-fuelx-X.json seed 1, eval-fuelx-X-seedN.json)
+print()
+print("| sector | seed | goals | LOS pairs | delay [s] | late p95 [s] | advisories / aircraft | fuel / aircraft [kg] "
+      "| vs rule: goals >=, fuel <= |")
+print("|---|---|---|---|---|---|---|---|---|")
+for sector in ("case1", "case2", "case1-dense", "case3"):
+    files = [d / f"eval-fuelx-{sector}.json"] + [d / f"eval-fuelx-{sector}-seed{k}.json" for k in (2, 3)]
+    docs = [json.loads(f.read_text())["controllers"] for f in files if f.exists()]
+    if not docs:
+        continue
+    rule = docs[0]["rule"]
+
+    def fx_row(label, c):
+        goals_ok, fuel_ok = c["mean_goals"] >= rule["mean_goals"], c["mean_fuel_kg"] <= rule["mean_fuel_kg"]
+        verdict = "" if label in ("rule", "hold") else f"{'yes' if goals_ok else 'no'} / {'yes' if fuel_ok else 'no'}"
+        late = c["schedule"]["late_p95_s"]
+        print(f"| {sector} | {label} | {c['mean_goals']:.3f} | {c['los_pairs']:.3f} | {c['mean_delay_s']:.1f} "
+              f"| {fmt(late, '.0f')} | {c['mean_advisories']:.2f} | {c['mean_fuel_kg']:.1f} | {verdict} |")
+
+    for k, c in enumerate(docs):
+        fx_row(str(k + 1), c["learned (greedy)"])
+    fx_row("rule", rule)
+    fx_row("hold", docs[0]["hold"])

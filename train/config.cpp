@@ -159,6 +159,10 @@ void apply_config(TrainConfig& c, const json& given, const std::string& source) 
   if (c.select != "mean" && c.select != "worst") {
     throw core::InputError(fmt::format("{}: select: expected mean or worst, got \"{}\"", source, c.select));
   }
+  if (c.select_tiebreak != "delay" && c.select_tiebreak != "fuel") {
+    throw core::InputError(
+        fmt::format("{}: select_tiebreak: expected delay or fuel, got \"{}\"", source, c.select_tiebreak));
+  }
   if (!c.family.empty() && c.family != "generated") {
     throw core::InputError(fmt::format("{}: family: expected \"generated\" or \"\", got \"{}\"", source, c.family));
   }

@@ -55,6 +55,9 @@ struct TrainConfig {
   // how a policy's scores on several sectors (arrival scales, sectors, held-out generated ones) make
   // its selection score: "mean" over them, or the "worst" one (what a capacity figure depends on)
   std::string select = "mean";
+  // among checkpoints of equal goals, the better one: "delay" (less late) or "fuel" (less fuel per
+  // aircraft, for a reward with a fuel term: there being late can be the cheaper flight)
+  std::string select_tiebreak = "delay";
   // the world trained in: a named level (exact, realistic) or a JSON object of the scenario's
   // uncertainty block patched over each sector's own; a level given as [lo, hi] is drawn per
   // episode, so every instance meets a range of worlds ("" = the scenario's)
@@ -135,6 +138,8 @@ struct TrainConfig {
     "train each sector at each of these inter-arrival multipliers too, e.g. "                                   \
     "1,0.8,0.6 (< 1: denser)")                                                                                  \
   X(select, select, "mean | worst: the best checkpoint by the mean over the sectors evaluated or by the worst") \
+  X(select_tiebreak, select_tiebreak,                                                                           \
+    "delay | fuel: among checkpoints of equal goals, the less late or the less fuel")                           \
   X(uncertainty, uncertainty,                                                                                   \
     "the world trained in: exact | realistic | a JSON uncertainty block; [lo, hi] levels "                      \
     "are drawn per episode")                                                                                    \

@@ -17,18 +17,22 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   // per sector, then the mean over sectors or the worst sector (each sector's episodes split evenly)
   const int n_sec = int(sectors.size());
   const int screen = std::max(16, cfg.select_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
-  auto score_of = [](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
+  const bool by_fuel = cfg.select_tiebreak == "fuel";
+  auto score_of = [by_fuel](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
     SelectionScore s;
     for (const auto& r : eps) {
       s.goals += r.m.goals;
       s.los_pairs += r.m.los_pairs;
       s.delay_s += r.m.mean_delay_s();
+      s.fuel_kg += r.m.mean_fuel_kg();
     }
     s.episodes = int(eps.size());
     s.goals /= s.episodes;
     s.los_pairs /= s.episodes;
     s.delay_s /= s.episodes;
-    s.score = s.goals - 1e-4 * std::max(0.0, s.delay_s);
+    s.fuel_kg /= s.episodes;
+    // the tiebreak is far below a goal's worth: 100 s late or 1,000 kg per aircraft cost 0.01 goals
+    s.score = s.goals - (by_fuel ? 1e-5 * s.fuel_kg : 1e-4 * std::max(0.0, s.delay_s));
     s.confirmed = confirmed;
     return s;
   };
@@ -43,6 +47,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
     } else {
       for (const auto& s : v) {
         m.goals += s.goals / n_sec, m.los_pairs += s.los_pairs / n_sec, m.delay_s += s.delay_s / n_sec;
+        m.fuel_kg += s.fuel_kg / n_sec;
         m.score += s.score / n_sec, m.episodes += s.episodes;
       }
     }
@@ -69,7 +74,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   }
   SelectionScore c = combine(per, true);
   // the logged evaluation stays the screening's, comparable across iterations
-  c.goals = s.goals, c.los_pairs = s.los_pairs, c.delay_s = s.delay_s;
+  c.goals = s.goals, c.los_pairs = s.los_pairs, c.delay_s = s.delay_s, c.fuel_kg = s.fuel_kg;
   return c;
 }
 

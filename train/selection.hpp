@@ -11,8 +11,9 @@
 namespace airlane::train {
 
 // a policy's greedy score for best-checkpoint selection: goals first; among equals, less delay
+// (cfg.select_tiebreak "fuel": less fuel per aircraft)
 struct SelectionScore {
-  double goals = 0, los_pairs = 0, delay_s = 0, score = 0;
+  double goals = 0, los_pairs = 0, delay_s = 0, fuel_kg = 0, score = 0;
   int episodes = 0;
   bool confirmed = false;  // the confirmation episodes are included
 };

@@ -158,6 +158,47 @@ TEST_CASE("advisories: each change of the command counts once; the cost terms ch
   }
 }
 
+TEST_CASE("the fuel-excess term: nothing at the nominal cruise, the fuel beyond its per-nm burn elsewhere") {
+  for (const char* type : {"A320", "B744"}) {
+    core::Scenario s = one_route(type);
+    s.reward_fuel_excess_per_kg = 0.01;
+    core::Sector sec = core::build_sector(s);
+    const core::FuelModel& model = sec.scenario.fleet.types.at(type).fuel;
+    const double v0 = double(float(sec.kinds[0].tas_init_kt));
+    const double per_nm0 = model.flow(v0) * 3600.0 / v0;  // kg per nm at the nominal cruise
+    for (kernels::Impl impl : kImpls) {
+      INFO(type);
+      core::BatchState b;
+      kernels::init_batch(b, sec, 1, 1);
+      kernels::observe_all(b, sec, impl);
+      const std::size_t i = b.slot_index(sec.routes[0].first_slot, 0);
+      REQUIRE(b.active[i] == 1.0f);
+      // held at the nominal cruise: the fuel burnt is the nominal's per nm x the distance, so ~0
+      float fuel = b.fuel_kg[i], along = b.along[i];
+      test::step_all(b, sec, int(kernels::Action::kHold), impl);
+      const double held_kg = double(b.fuel_kg[i] - fuel);
+      CHECK(held_kg > 0);
+      CHECK(std::abs(double(b.reward[i])) < 0.01 * held_kg * 1e-3);
+      // slowed step by step toward the minimum cruise: each step's reward is minus the weight times
+      // the fuel beyond the nominal's per nm for the distance flown (the kernels' float fit against
+      // the double one: within 1e-4 of the flow, so 3e-4 of the step's fuel)
+      double excess = 0;
+      for (int t = 0; t < 10; ++t) {
+        fuel = b.fuel_kg[i], along = b.along[i];
+        test::step_all(b, sec, int(kernels::Action::kSlow), impl);
+        const double kg = double(b.fuel_kg[i] - fuel), nm = double(b.along[i] - along);
+        excess = kg - per_nm0 * nm;
+        CHECK(std::abs(double(b.reward[i]) + 0.01 * excess) <= 0.01 * 3e-4 * kg);
+      }
+      // 116 kt below the nominal cruise (10 steps at 0.97 kt/s), far below the least fuel per nm: a
+      // charge, though it burns less per second than the nominal cruise (the plain term's saving)
+      CHECK(b.tas[i] == doctest::Approx(v0 - 120 * double(sec.kinds[0].accel_kt_s)).epsilon(1e-3));
+      CHECK(excess > 0.1 * held_kg);
+      CHECK(double(b.fuel_kg[i] - fuel) < held_kg);
+    }
+  }
+}
+
 TEST_CASE("the rule flies each type's nominal cruise and slows to its own minimum") {
   core::Sector sec = core::build_sector(core::load_scenario("case1-mixed"));
   REQUIRE(sec.n_kind() == 5);

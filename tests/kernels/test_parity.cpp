@@ -106,6 +106,7 @@ void check_threads_and_batch(const core::Sector& sec, uint64_t seed) {
 TEST_CASE("scalar == simd, bitwise, with mixed fleets") {
   core::Scenario jets = timing("case3-mixed", 8);
   jets.reward_fuel_per_kg = 1e-4;
+  jets.reward_fuel_excess_per_kg = 1e-3;
   jets.reward_per_advisory = 0.01;
   jets.reward_delay_per_s = 0.001;
   check_parity(jets, 8, 16, 600);

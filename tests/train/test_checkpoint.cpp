@@ -347,6 +347,19 @@ TEST_CASE("the best checkpoint's score is over the screening and the confirmatio
   goals /= double(eps.size());
   delay /= double(eps.size());
   CHECK(saved == doctest::Approx(goals - 1e-4 * std::max(0.0, delay)).epsilon(1e-12));
+  // select_tiebreak fuel: among equal goals, less fuel per aircraft (1e-5 per kg), same episodes
+  double fuel = 0;
+  for (const auto& r : eps) fuel += r.m.mean_fuel_kg();
+  fuel /= double(eps.size());
+  REQUIRE(fuel > 2000);  // case2's B744s burn about 2,900 kg each
+  auto by_fuel = cfg;
+  by_fuel.select_tiebreak = "fuel";
+  train::SelectionScore f = train::selection_score(sec, *lp.policy, by_fuel, -1e300);
+  CHECK(f.fuel_kg == doctest::Approx(fuel).epsilon(1e-12));
+  CHECK(f.score == doctest::Approx(goals - 1e-5 * fuel).epsilon(1e-12));
+  CHECK_THROWS_WITH_AS(train::apply_config(by_fuel, nlohmann::json{{"select_tiebreak", "goals"}}, "cfg.json"),
+                       doctest::Contains("cfg.json: select_tiebreak: expected delay or fuel, got \"goals\""),
+                       core::InputError);
   // and it differs from the screening score alone (a short training still loses aircraft)
   double screen = 0;
   for (int k = 0; k < cfg.select_episodes; ++k) screen += eps[k].m.goals;

@@ -80,6 +80,35 @@ if [ "$set_name" = fleet ]; then
       done
     done
   done
+  # the fuel beyond the nominal cruise (reward.fuel_excess_per_kg, select_tiebreak fuel): case1 three
+  # seeds (10 minutes each), case1-dense and case3 one seed (15 minutes); seed 7 first, then 2024; the
+  # case3 variant with the delay term for the iterations its plain run had; the rule-shielded
+  # fuel-ring runs that show the plain term's bias to slowing down
+  mkdir -p "$R/fuelx-s7"
+  for x in fuelx-case1:1:case1 fuelx-case1:2:case1 fuelx-case1:3:case1 fuelx-case1-dense:1:case1-dense fuelx-case3:1:case3; do
+    IFS=: read -r name seed sc <<< "$x"
+    sfx=""
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment "experiments/$name.json" --seed "$seed" --out "runs/$name$sfx" | tail -1
+    "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 7 --json > "$R/fuelx-s7/eval-$name$sfx.json"
+    "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json > "$R/eval-$name$sfx.json"
+  done
+  "$bin" train --experiment experiments/fuelx-case2.json --seed 1 --iterations 750 --max-minutes 0 --out runs/fuelx-case2 | tail -1
+  for k in 7 2024; do
+    out="$R/eval-fuelx-case2.json"
+    [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-case2.json"
+    "$bin" eval --policy runs/fuelx-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed "$k" --json > "$out"
+  done
+  "$bin" train --experiment experiments/fuelx-delay-case3.json --seed 1 --iterations 713 --max-minutes 0 \
+    --out runs/fuelx-delay-case3 | tail -1
+  for k in 7 2024; do
+    "$bin" eval --policy runs/fuelx-delay-case3/ckpt_best.bin --scenario case3 --episodes 200 --seed "$k" --json \
+      > "$R/fuelx-s7/eval-fuelx-delay-case3-s$k.json"
+  done
+  for sc in case3 case1-dense; do
+    "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
+    cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"
+  done
   # today's single-type controllers (the uncertainty set's exact-trained ones) with fuel, advisories, early/late
   for c in case1 case2; do
     "$bin" eval --policy "runs/u-exact-$c/ckpt_best.bin" --scenario "$c" --episodes 200 --seed 2024 --json > "$R/eval-$c-single.json"

@@ -100,6 +100,12 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       T dv_lim = mixed ? ld<T>(b.k_dv, i) : max_dv;
       T dv = vmin(vmax(ld<T>(b.tas_cmd, i) - tas, -dv_lim), dv_lim);
       T air = tas + half * dv;  // mean TAS over the sub-step
+      // the lanes a reward term charges: an aircraft that acted (not one that entered the slot during
+      // the step, nor one that already left: its reward is final)
+      auto acting = [&] {
+        return mask_and(mask_and(act, ld<T>(b.acted, i) == one),
+                        mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
+      };
       // the kind's fuel flow [kg/s] at TAS v
       auto flow = [&](T v) {
         T flo = mixed ? ld<T>(b.k_f_lo, i) : T(k0.f_lo), fhi = mixed ? ld<T>(b.k_f_hi, i) : T(k0.f_hi);
@@ -119,10 +125,8 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       if (fuel) {
         kg = flow(air) * t_dt;
         st<T>(b.fuel_kg, i, select(act, ld<T>(b.fuel_kg, i) + kg, ld<T>(b.fuel_kg, i)));
-        if (fuel_w != 0.0f) {  // charged to the aircraft that acted (as the delay term below)
-          auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
-                                 mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
-          st<T>(b.reward, i, select(acting, ld<T>(b.reward, i) - T(fuel_w) * kg, ld<T>(b.reward, i)));
+        if (fuel_w != 0.0f) {
+          st<T>(b.reward, i, select(acting(), ld<T>(b.reward, i) - T(fuel_w) * kg, ld<T>(b.reward, i)));
         }
       }
       if (wind) {  // ground speed = TAS + the wind's component along the leg flown now
@@ -142,19 +146,14 @@ void kinematics_t(BatchState& b, const Sector& sec, Block blk) {
       st<T>(b.y, i, select(act, y, ld<T>(b.y, i)));
       if (fuel && excess_w != 0.0f) {
         // the fuel beyond the nominal cruise's over the distance flown (kg per nm there: flow x 3600 / TAS)
-        auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
-                               mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
         T nominal = vmax(ld<T>(b.tas_init, i), one);
         T excess = kg - flow(nominal) * T(3600.0f) / nominal * (along_n - along);
-        st<T>(b.reward, i, select(acting, ld<T>(b.reward, i) - T(excess_w) * excess, ld<T>(b.reward, i)));
+        st<T>(b.reward, i, select(acting(), ld<T>(b.reward, i) - T(excess_w) * excess, ld<T>(b.reward, i)));
       }
       if (delay_w != 0.0f) {
-        // the delay this sub-step adds, charged to the aircraft that acted (not one that entered the
-        // slot during the step, nor one that already left: its reward is final)
-        auto acting = mask_and(mask_and(act, ld<T>(b.acted, i) == one),
-                               mask_and(ld<T>(b.departed, i) == zero, ld<T>(b.fresh, i) == zero));
+        // the delay this sub-step adds
         T late = T(dt) - (along_n - along) * T(3600.0f) / ld<T>(b.tas_init, i);
-        st<T>(b.reward, i, select(acting, ld<T>(b.reward, i) - T(delay_w) * late, ld<T>(b.reward, i)));
+        st<T>(b.reward, i, select(acting(), ld<T>(b.reward, i) - T(delay_w) * late, ld<T>(b.reward, i)));
       }
     }
   }

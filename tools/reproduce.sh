@@ -93,6 +93,26 @@ if [ "$set_name" = fleet ]; then
     "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 7 --json > "$R/fuelx-s7/eval-$name$sfx.json"
     "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json > "$R/eval-$name$sfx.json"
   done
+  # case1-dense with the 4 nm reward ring, three seeds (15 minutes each); then the tries that missed
+  # on seed 7 (mixed case1: the term, with the advisory term, with w 0.03; case3 with smaller weights)
+  for seed in 1 2 3; do
+    sfx=""
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment experiments/fuelx-buf4-case1-dense.json --seed "$seed" --out "runs/fuelx-buf4-case1-dense$sfx" | tail -1
+    "$bin" eval --policy "runs/fuelx-buf4-case1-dense$sfx/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed 7 \
+      --json > "$R/fuelx-s7/eval-fuelx-buf4-case1-dense$sfx.json"
+    "$bin" eval --policy "runs/fuelx-buf4-case1-dense$sfx/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed 2024 \
+      --json > "$R/eval-fuelx-buf4-case1-dense$sfx.json"
+  done
+  for x in fuelx-mixed-case1:case1-mixed fuelx-adv-mixed-case1:case1-mixed fuelx-w0.03-adv-mixed-case1:case1-mixed \
+           fuelx-w0.003-case3:case3 fuelx-w0.005-adv-case3:case3; do
+    "$bin" train --experiment "experiments/${x%%:*}.json" --seed 1 --out "runs/${x%%:*}" | tail -1
+    "$bin" eval --policy "runs/${x%%:*}/ckpt_best.bin" --scenario "${x#*:}" --episodes 200 --seed 7 --json \
+      > "$R/fuelx-s7/eval-${x%%:*}.json"
+  done
+  "$bin" train --experiment experiments/fuelx-adv-case2.json --seed 1 --iterations 750 --max-minutes 0 --out runs/fuelx-adv-case2 | tail -1
+  "$bin" eval --policy runs/fuelx-adv-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed 7 --json \
+    > "$R/fuelx-s7/eval-fuelx-adv-case2.json"
   "$bin" train --experiment experiments/fuelx-case2.json --seed 1 --iterations 750 --max-minutes 0 --out runs/fuelx-case2 | tail -1
   for k in 7 2024; do
     out="$R/eval-fuelx-case2.json"

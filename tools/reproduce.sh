@@ -81,11 +81,13 @@ if [ "$set_name" = fleet ]; then
     done
   done
   # the fuel beyond the nominal cruise (reward.fuel_excess_per_kg, select_tiebreak fuel): case1 three
-  # seeds (10 minutes each), case1-dense and case3 one seed (15 minutes); seed 7 first, then 2024; the
+  # seeds (10 minutes each), case1-dense and case3 one seed (15 minutes), case1-dense with the 4 nm
+  # reward ring three seeds (15 minutes); seed 7 first, then 2024; the
   # case3 variant with the delay term for the iterations its plain run had; the rule-shielded
   # fuel-ring runs that show the plain term's bias to slowing down
   mkdir -p "$R/fuelx-s7"
-  for x in fuelx-case1:1:case1 fuelx-case1:2:case1 fuelx-case1:3:case1 fuelx-case1-dense:1:case1-dense fuelx-case3:1:case3; do
+  for x in fuelx-case1:1:case1 fuelx-case1:2:case1 fuelx-case1:3:case1 fuelx-case1-dense:1:case1-dense fuelx-case3:1:case3 \
+           fuelx-buf4-case1-dense:1:case1-dense fuelx-buf4-case1-dense:2:case1-dense fuelx-buf4-case1-dense:3:case1-dense; do
     IFS=: read -r name seed sc <<< "$x"
     sfx=""
     [ "$seed" != 1 ] && sfx="-seed$seed"
@@ -93,17 +95,8 @@ if [ "$set_name" = fleet ]; then
     "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 7 --json > "$R/fuelx-s7/eval-$name$sfx.json"
     "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 2024 --json > "$R/eval-$name$sfx.json"
   done
-  # case1-dense with the 4 nm reward ring, three seeds (15 minutes each); then the tries that missed
-  # on seed 7 (mixed case1: the term, with the advisory term, with w 0.03; case3 with smaller weights)
-  for seed in 1 2 3; do
-    sfx=""
-    [ "$seed" != 1 ] && sfx="-seed$seed"
-    "$bin" train --experiment experiments/fuelx-buf4-case1-dense.json --seed "$seed" --out "runs/fuelx-buf4-case1-dense$sfx" | tail -1
-    "$bin" eval --policy "runs/fuelx-buf4-case1-dense$sfx/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed 7 \
-      --json > "$R/fuelx-s7/eval-fuelx-buf4-case1-dense$sfx.json"
-    "$bin" eval --policy "runs/fuelx-buf4-case1-dense$sfx/ckpt_best.bin" --scenario case1-dense --episodes 200 --seed 2024 \
-      --json > "$R/eval-fuelx-buf4-case1-dense$sfx.json"
-  done
+  # the tries that missed on seed 7 (mixed case1: the term, with the advisory term, with w 0.03;
+  # case3 with smaller weights)
   for x in fuelx-mixed-case1:case1-mixed fuelx-adv-mixed-case1:case1-mixed fuelx-w0.03-adv-mixed-case1:case1-mixed \
            fuelx-w0.003-case3:case3 fuelx-w0.005-adv-case3:case3; do
     "$bin" train --experiment "experiments/${x%%:*}.json" --seed 1 --out "runs/${x%%:*}" | tail -1

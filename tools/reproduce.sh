@@ -262,9 +262,11 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario "$c" ${run#*:} --uncertainty realistic --episodes 100000 --seed 2024 --threads 2 \
       -o "$R/safety-$c-$name-realistic-1e5.json" > "$R/safety-$c-$name-realistic-1e5.txt" 2>/dev/null
   done
-  # the rule over 10^6 realistic case1 episodes (about 11 minutes on the 2-core Zen 5)
-  "$bin" safety --scenario case1 --baseline rule --uncertainty realistic --episodes 1000000 --seed 2024 --threads 2 \
-    -o "$R/safety-case1-rule-realistic-1e6.json" > "$R/safety-case1-rule-realistic-1e6.txt" 2>/dev/null
+  # the rule over 10^6 realistic episodes of each sector (10-19 minutes each on the 2-core Zen 5)
+  for c in case1 case2 case1-dense case3; do
+    "$bin" safety --scenario "$c" --baseline rule --uncertainty realistic --episodes 1000000 --seed 2024 --threads 2 \
+      -o "$R/safety-$c-rule-realistic-1e6.json" > "$R/safety-$c-rule-realistic-1e6.txt" 2>/dev/null
+  done
   # the robust case1-dense policy over a million exact episodes (~70 minutes on one thread), behind
   # the cpa shield over 10^5; robust case3 behind it over 5 x 10^4
   "$bin" safety --scenario case1-dense --policy "$D1" --episodes 1000000 --seed 2024 \

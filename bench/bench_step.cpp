@@ -86,10 +86,10 @@ BENCHMARK_CAPTURE(BM_Kernel, separation_simd, [](auto& b, auto& s, auto blk) {
   kernels::separation_simd(b, s, blk, nullptr);
 }) -> Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, observe_scalar, [](auto& b, auto& s, auto blk) {
-  kernels::observe_scalar(b, s, blk, b.scratch[0].grid.data());
+  kernels::observe_scalar(b, s, blk, b.scratch[0].grid.data(), true);
 }) -> Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Kernel, observe_simd, [](auto& b, auto& s, auto blk) {
-  kernels::observe_simd(b, s, blk, b.scratch[0].grid.data());
+  kernels::observe_simd(b, s, blk, b.scratch[0].grid.data(), true);
 }) -> Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

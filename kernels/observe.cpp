@@ -107,7 +107,7 @@ struct Candidates {
 };
 
 template <class T>
-void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory) {
+void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory, bool in_step) {
   const core::Scenario& sc = sec.scenario;
   const std::size_t SP = b.n_lanes();
   const int P = b.n_env_pad;
@@ -171,6 +171,18 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(s, e);
       auto act = ld<T>(b.active, i) == one;
+      if (!any(act)) {                                            // no aircraft in this lane group: its rows are zeros
+        if (in_step && !any(ld<T>(b.acted, i) == one)) continue;  // and were at the last observation (below)
+        for (int k = 0; k < Sector::kOwnFeatures; ++k) {
+          st<T>(b.obs, k * SP + i, zero);
+          st<T>(b.feat, k * SP + i, zero);
+        }
+        if (envelope) {
+          st<T>(b.obs, Sector::kEnvMin * SP + i, zero);
+          st<T>(b.obs, Sector::kEnvMax * SP + i, zero);
+        }
+        continue;
+      }
       // the features of (along, tas): the ownship's own row, and the row others gather of it
       auto features = [&](T along, T tas, T* f) {
         T next = inf;
@@ -233,7 +245,16 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       L.clear(N);
       T c2 = inf;
       auto own_active = ld<T>(b.active, io) == one;
-      auto stayed = mask_and(ld<T>(b.acted, io) == one, ld<T>(b.departed, io) == zero);
+      auto acted = ld<T>(b.acted, io) == one;
+      // Within a step, a lane group whose rows are zeros already is left alone: the observation's
+      // arrays are the state's largest and most of a block's slots are empty. Its rows hold the
+      // last observation, where no lane was active: begin_step copied that activity into `acted`
+      // (the arena starts at zero, and nothing between an observation and the next step spawns).
+      if (in_step && !any(own_active) && !any(acted)) {
+        st<T>(b.closest_nb, io, inf);
+        continue;
+      }
+      auto stayed = mask_and(acted, ld<T>(b.departed, io) == zero);
       if (used[o] && !grid) {
         T xt = ld<T>(b.x, io), yt = ld<T>(b.y, io);  // true, for the closest distance
         T xo = ld<T>(own_x, io), yo = ld<T>(own_y, io);
@@ -334,6 +355,11 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       for (int k = 0; k < N; ++k) {
         auto valid = mask_and(own_active, L.d[k] < inf);
         std::size_t base = std::size_t(sec.n_own + Sector::kNeighbourFeatures * k) * SP + io;
+        if (!any(valid)) {  // no lane has a k-th neighbour: the block is zeros (no gathers)
+          for (int f = 0; f < Sector::kNeighbourFeatures; ++f) st<T>(b.obs, base + f * SP, zero);
+          st<T>(b.nb_mask, k * SP + io, zero);
+          continue;
+        }
         T dfeat = vmin(vsqrt(L.d[k]) * inv_dist, two) - one;
         st<T>(b.obs, base + Sector::kNbDistance * SP, select(valid, dfeat, zero));
         T slot = select(valid, L.j[k], T(-1.0f));
@@ -344,6 +370,8 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
         }
         st<T>(b.obs, base + Sector::kNbSeparation * SP, select(valid, sep_k, zero));
         for (int f = 0; f < Sector::kOwnFeatures; ++f) {
+          // (the timing observation writes its own two in place of these: not gathered)
+          if (timing && (f == Sector::kToConflict || f == Sector::kHalfLos)) continue;
           st<T>(b.obs, base + (Sector::kNbOwn + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
         }
         if (timing) {  // in place of the neighbour's distance to its next conflict point and half LOS
@@ -361,6 +389,10 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
 
 }  // namespace
 
-void observe_scalar(BatchState& b, const Sector& sec, Block blk, int32_t* grid) { observe_t<float>(b, sec, blk, grid); }
-void observe_simd(BatchState& b, const Sector& sec, Block blk, int32_t* grid) { observe_t<VF>(b, sec, blk, grid); }
+void observe_scalar(BatchState& b, const Sector& sec, Block blk, int32_t* grid, bool in_step) {
+  observe_t<float>(b, sec, blk, grid, in_step);
+}
+void observe_simd(BatchState& b, const Sector& sec, Block blk, int32_t* grid, bool in_step) {
+  observe_t<VF>(b, sec, blk, grid, in_step);
+}
 }  // namespace airlane::kernels

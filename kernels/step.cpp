@@ -53,7 +53,7 @@ void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block b
   }
   finish_episodes(b, sec, blk);
   clk.lap(&StageSeconds::finish);
-  Stages<T>::observe(b, sec, blk, scratch.grid.data());
+  Stages<T>::observe(b, sec, blk, scratch.grid.data(), true);
   clk.lap(&StageSeconds::observe);
   Stages<T>::reward(b, sec, blk);
   clk.lap(&StageSeconds::reward);
@@ -105,9 +105,9 @@ void observe_all(BatchState& b, const Sector& sec, Impl impl) {
   for_blocks(b, threads, [&](Block blk, int thread) {
     int32_t* grid = b.scratch[std::size_t(thread)].grid.data();
     if (impl == Impl::kSimd)
-      observe_simd(b, sec, blk, grid);
+      observe_simd(b, sec, blk, grid, false);
     else
-      observe_scalar(b, sec, blk, grid);
+      observe_scalar(b, sec, blk, grid, false);
   });
 }
 

@@ -48,9 +48,10 @@ struct PairList {
 void separation_scalar(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
 void separation_simd(core::BatchState& b, const core::Sector& sec, Block blk, PairList* list);
 // end of step: own features, N closest allowed neighbours, observations, closest distances
-// (grid: as near_pairs')
-void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk, int32_t* grid);
-void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk, int32_t* grid);
+// (grid: as near_pairs'). in_step: called at the end of step(), after begin_step set `acted`; lane
+// groups with no aircraft now nor at the last observation keep their rows (zeros) unwritten
+void observe_scalar(core::BatchState& b, const core::Sector& sec, Block blk, int32_t* grid, bool in_step);
+void observe_simd(core::BatchState& b, const core::Sector& sec, Block blk, int32_t* grid, bool in_step);
 // end of step, after observe: the reward of every aircraft that acted and stayed
 void reward_scalar(core::BatchState& b, const core::Sector& sec, Block blk);
 void reward_simd(core::BatchState& b, const core::Sector& sec, Block blk);

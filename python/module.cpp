@@ -156,16 +156,22 @@ class VecEnv {
     if (closed_) throw std::runtime_error("VecEnv is closed");
   }
 
-  // (E, S, k) view of an array laid out [k][slot][env] (k = 0: (E, S))
+  // (E, S, k) view of an array laid out [k][slot][env] (k = 0: (E, S)). Read-only: the views are
+  // the simulator's own state (the step leaves an empty slot's observation rows as they are)
   template <class T>
   py::array_t<T> slot_view(py::object self, const T* data, int k = 0) const {
     const py::ssize_t P = b_.n_env_pad, S = b_.n_slot, sz = sizeof(T);
-    if (k == 0) return py::array_t<T>({py::ssize_t(num_envs_), S}, {sz, P * sz}, data, self);
-    return py::array_t<T>({py::ssize_t(num_envs_), S, py::ssize_t(k)}, {sz, P * sz, P * S * sz}, data, self);
+    if (k == 0) return read_only(py::array_t<T>({py::ssize_t(num_envs_), S}, {sz, P * sz}, data, self));
+    return read_only(py::array_t<T>({py::ssize_t(num_envs_), S, py::ssize_t(k)}, {sz, P * sz, P * S * sz}, data, self));
   }
   template <class T>
   py::array_t<T> env_view(py::object self, const T* data) const {
-    return py::array_t<T>({py::ssize_t(num_envs_)}, {py::ssize_t(sizeof(T))}, data, self);
+    return read_only(py::array_t<T>({py::ssize_t(num_envs_)}, {py::ssize_t(sizeof(T))}, data, self));
+  }
+  template <class A>
+  static A read_only(A a) {
+    a.attr("setflags")(py::arg("write") = false);
+    return a;
   }
 
   py::dict info(py::object self) const {

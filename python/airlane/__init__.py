@@ -9,7 +9,8 @@ Layout. Arrays returned by ``reset``/``step`` are numpy *views* of the simulator
 copy per step). Slot arrays have shape (num_envs, max_aircraft) and observations (num_envs,
 max_aircraft, obs_dim); they are strided, not C-contiguous: element [e, s, k] lives at byte
 4 * (k * S * P + s * P + e), P = num_envs rounded up to 16, S = max_aircraft. They stay valid until
-the next ``step`` or ``reset`` of the same env, which overwrites them; copy what you keep.
+the next ``step`` or ``reset`` of the same env, which overwrites them; copy what you keep. They
+are read-only (a write would change the simulation: a step leaves an empty slot's zeros as they are).
 
 Semantics (the C++ ones, see core/batch.hpp). Every slot belongs to one route for life. After a
 step, per slot: ``info["acted"]`` = the aircraft present when the step began flew the action given,

@@ -42,6 +42,11 @@ def test_shapes_strides_and_zero_copy():
     # masks say which slots hold aircraft; inactive slots observe zeros
     assert ((info2["active"] == 0) | (info2["active"] == 1)).all()
     assert np.all(obs2[info2["active"] == 0] == 0)
+    # read-only: the views are the simulator's state (a write would outlive the next step)
+    for view in (obs2, reward, term, info2["active"], info2["episode_done"]):
+        assert not view.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        obs2[0, 0, 0] = 1.0
 
 
 def test_bitwise_scalar_equals_simd_through_python_over_whole_episodes():

@@ -2,6 +2,9 @@
 // number of threads or the batch size
 #include <doctest/doctest.h>
 
+#include <cstring>
+#include <vector>
+
 #include "kernels/control.hpp"
 #include "tests/helpers.hpp"
 
@@ -59,6 +62,40 @@ TEST_CASE("scalar == simd, bitwise, over whole case2 episodes for 64 seeds") { c
 TEST_CASE("scalar == simd with the timing observation") {
   check_parity(timing("case3", 8), 16, 16, 600);
   check_parity(timing("case1-dense", 16), 16, 16, 600);
+}
+
+// within a step, observe skips the lane groups empty now and at the last observation (their rows
+// are zeros): a full observation of the same state, every row written, finds the same bits
+TEST_CASE("the step's observation equals a full observation of the same state") {
+  const std::vector<core::Scenario> cases = {
+      core::load_scenario("case1"), timing("case3", 8), core::load_scenario("uam"),
+      core::patch_uncertainty(core::load_scenario("case1"), "realistic", "test")};
+  for (const core::Scenario& s : cases) {
+    core::Sector sec = core::build_sector(s);
+    for (kernels::Impl impl : {kernels::Impl::kScalar, kernels::Impl::kSimd}) {
+      INFO(s.name << (impl == kernels::Impl::kSimd ? " simd" : " scalar"));
+      core::BatchState b;
+      kernels::init_batch(b, sec, 16, 3);
+      kernels::observe_all(b, sec, impl);
+      core::AlignedVec<int32_t> a(b.n_lanes(), 1);
+      int departed = 0;
+      for (int t = 0; t < test::unless_sanitized(400, 100); ++t) {
+        kernels::random_actions(b, sec, a.data());
+        kernels::step(b, sec, a.data(), impl, 1);
+        for (std::size_t i = 0; i < b.n_lanes(); ++i) departed += b.departed[i] == 1.0f;
+        const core::AlignedVec<float> obs = b.obs, feat = b.feat, mask = b.nb_mask, nb = b.closest_nb;
+        kernels::observe_all(b, sec, impl);
+        auto same = [](const core::AlignedVec<float>& x, const core::AlignedVec<float>& y) {
+          return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(float)) == 0;
+        };
+        REQUIRE(same(obs, b.obs));
+        REQUIRE(same(feat, b.feat));
+        REQUIRE(same(mask, b.nb_mask));
+        REQUIRE(same(nb, b.closest_nb));
+      }
+      CHECK(departed > 16);  // slots emptied: the rows the step leaves unwritten were written before
+    }
+  }
 }
 
 TEST_CASE("scalar == simd with on_conflict = remove, closest over neighbours and the delay term") {

@@ -30,6 +30,28 @@ void st(core::AlignedVec<float>& v, std::size_t i, T x) {
   Lanes<T>::store(v.data() + i, x);
 }
 
+// a store that bypasses the caches (whole 64-byte lines: the obs rows are written once per step
+// and read by someone else later); scalar: a plain store
+inline void st_stream(core::AlignedVec<float>& v, std::size_t i, float x) { v[i] = x; }
+#ifndef AIRLANE_NO_SIMD
+inline void st_stream(core::AlignedVec<float>& v, std::size_t i, VF x) {
+#if defined(__AVX512F__)
+  _mm512_stream_ps(v.data() + i, x);
+#elif defined(__AVX2__)
+  _mm256_stream_ps(v.data() + i, x);
+#else
+  x.store_aligned(v.data() + i);
+#endif
+}
+#endif
+// after a kernel's streamed stores: they are ordered before the stores that follow (the step's
+// join then makes them visible to the other threads)
+inline void stream_fence() {
+#if !defined(AIRLANE_NO_SIMD) && (defined(__AVX512F__) || defined(__AVX2__))
+  _mm_sfence();
+#endif
+}
+
 // which slots hold an aircraft in some instance of the block (lets whole slots be skipped)
 template <class T>
 void slots_in_use(const core::BatchState& b, Block blk, std::array<bool, core::Sector::kMaxSlots>& used) {

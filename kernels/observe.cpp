@@ -174,12 +174,12 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       if (!any(act)) {                                            // no aircraft in this lane group: its rows are zeros
         if (in_step && !any(ld<T>(b.acted, i) == one)) continue;  // and were at the last observation (below)
         for (int k = 0; k < Sector::kOwnFeatures; ++k) {
-          st<T>(b.obs, k * SP + i, zero);
+          st_stream(b.obs, k * SP + i, zero);
           st<T>(b.feat, k * SP + i, zero);
         }
         if (envelope) {
-          st<T>(b.obs, Sector::kEnvMin * SP + i, zero);
-          st<T>(b.obs, Sector::kEnvMax * SP + i, zero);
+          st_stream(b.obs, Sector::kEnvMin * SP + i, zero);
+          st_stream(b.obs, Sector::kEnvMax * SP + i, zero);
         }
         continue;
       }
@@ -200,14 +200,14 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
       features(ld<T>(own_along, i), ld<T>(own_tas, i), f);
       if (surv) features(Lanes<T>::load(palong + i), Lanes<T>::load(ptas + i), q);
       for (int k = 0; k < Sector::kOwnFeatures; ++k) {
-        st<T>(b.obs, k * SP + i, select(act, f[k], zero));
+        st_stream(b.obs, k * SP + i, select(act, f[k], zero));
         st<T>(b.feat, k * SP + i, select(act, surv ? q[k] : f[k], zero));
       }
       if (envelope) {  // the type's cruise envelope (one type: the sector's, so -1 and 1)
         T lo = mixed ? ld<T>(b.k_tas_min, i) : T(float(sec.tas_min_kt));
         T hi = mixed ? ld<T>(b.k_tas_max, i) : T(float(sec.tas_max_kt));
-        st<T>(b.obs, Sector::kEnvMin * SP + i, select(act, (lo - T(mid)) * T(inv_half), zero));
-        st<T>(b.obs, Sector::kEnvMax * SP + i, select(act, (hi - T(mid)) * T(inv_half), zero));
+        st_stream(b.obs, Sector::kEnvMin * SP + i, select(act, (lo - T(mid)) * T(inv_half), zero));
+        st_stream(b.obs, Sector::kEnvMax * SP + i, select(act, (hi - T(mid)) * T(inv_half), zero));
       }
     }
   }
@@ -356,35 +356,36 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
         auto valid = mask_and(own_active, L.d[k] < inf);
         std::size_t base = std::size_t(sec.n_own + Sector::kNeighbourFeatures * k) * SP + io;
         if (!any(valid)) {  // no lane has a k-th neighbour: the block is zeros (no gathers)
-          for (int f = 0; f < Sector::kNeighbourFeatures; ++f) st<T>(b.obs, base + f * SP, zero);
-          st<T>(b.nb_mask, k * SP + io, zero);
+          for (int f = 0; f < Sector::kNeighbourFeatures; ++f) st_stream(b.obs, base + f * SP, zero);
+          st_stream(b.nb_mask, k * SP + io, zero);
           continue;
         }
         T dfeat = vmin(vsqrt(L.d[k]) * inv_dist, two) - one;
-        st<T>(b.obs, base + Sector::kNbDistance * SP, select(valid, dfeat, zero));
+        st_stream(b.obs, base + Sector::kNbDistance * SP, select(valid, dfeat, zero));
         T slot = select(valid, L.j[k], T(-1.0f));
         T sep_k = sep_feat;
         if (mixed) {
           T kj = gather_slot(b.kind.data(), slot, P, e);
           sep_k = gather_table(sec.pair_sep_feat.data(), ld<T>(b.kind, io) * n_kind + kj);
         }
-        st<T>(b.obs, base + Sector::kNbSeparation * SP, select(valid, sep_k, zero));
+        st_stream(b.obs, base + Sector::kNbSeparation * SP, select(valid, sep_k, zero));
         for (int f = 0; f < Sector::kOwnFeatures; ++f) {
           // (the timing observation writes its own two in place of these: not gathered)
           if (timing && (f == Sector::kToConflict || f == Sector::kHalfLos)) continue;
-          st<T>(b.obs, base + (Sector::kNbOwn + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
+          st_stream(b.obs, base + (Sector::kNbOwn + f) * SP, gather_slot(b.feat.data() + f * SP, slot, P, e));
         }
         if (timing) {  // in place of the neighbour's distance to its next conflict point and half LOS
-          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kToConflict) * SP, select(valid, L.t[k], zero));
-          st<T>(b.obs, base + (Sector::kNbOwn + Sector::kHalfLos) * SP, select(valid, L.g[k], zero));
+          st_stream(b.obs, base + (Sector::kNbOwn + Sector::kToConflict) * SP, select(valid, L.t[k], zero));
+          st_stream(b.obs, base + (Sector::kNbOwn + Sector::kHalfLos) * SP, select(valid, L.g[k], zero));
         }
-        st<T>(b.nb_mask, k * SP + io, select(valid, one, zero));
+        st_stream(b.nb_mask, k * SP + io, select(valid, one, zero));
       }
       // the closest aircraft (any, and among the filtered neighbours) for the reward stage
       st<T>(b.closest_nb, io, select(own_active, vsqrt(L.d[0]), inf));
       st<T>(b.closest, io, select(stayed, vsqrt(c2), ld<T>(b.closest, io)));
     }
   }
+  stream_fence();
 }
 
 }  // namespace

@@ -267,6 +267,13 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario "$c" --baseline rule --uncertainty realistic --episodes 1000000 --seed 2024 --threads 2 \
       -o "$R/safety-$c-rule-realistic-1e6.json" > "$R/safety-$c-rule-realistic-1e6.txt" 2>/dev/null
   done
+  # the best learned controllers of case2 and case1 over 10^6 realistic episodes (35-70 minutes each on the 2-core Zen 5)
+  for run in "case2 robust:--policy runs/u-robust-case2/ckpt_best.bin" "case1 robust-buf5-cpa:--policy $B5 --shield cpa"; do
+    head="${run%%:*}" c="${head%% *}" name="${head##* }"
+    # shellcheck disable=SC2086
+    "$bin" safety --scenario "$c" ${run#*:} --uncertainty realistic --episodes 1000000 --seed 2024 --threads 2 \
+      -o "$R/safety-$c-$name-realistic-1e6.json" > "$R/safety-$c-$name-realistic-1e6.txt" 2>/dev/null
+  done
   # the robust case1-dense policy over a million exact episodes (~70 minutes on one thread), behind
   # the cpa shield over 10^5; robust case3 behind it over 5 x 10^4
   "$bin" safety --scenario case1-dense --policy "$D1" --episodes 1000000 --seed 2024 \

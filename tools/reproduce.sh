@@ -112,6 +112,27 @@ if [ "$set_name" = fleet ]; then
     [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-case2.json"
     "$bin" eval --policy runs/fuelx-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed "$k" --json > "$out"
   done
+  # case2: w 0.03, 0.01 per advisory and the paper's shaping ring cut to 5 nm (15 minutes; seeds 2
+  # and 3 for the 1,312 iterations seed 1 ran); without the ring it missed on seed 7
+  "$bin" train --experiment experiments/fuelx-w0.03-adv-case2.json --seed 1 --out runs/fuelx-w0.03-adv-case2 | tail -1
+  "$bin" eval --policy runs/fuelx-w0.03-adv-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed 7 --json \
+    > "$R/fuelx-s7/eval-fuelx-w0.03-adv-case2.json"
+  # the same on case1-mixed (seeds 2 and 3 for seed 1's 1,141 iterations)
+  for x in case2:case2:1312 mixed-case1:case1-mixed:1141; do
+    IFS=: read -r name sc its <<< "$x"
+    for seed in 1 2 3; do
+      sfx="" limit=()
+      [ "$seed" != 1 ] && sfx="-seed$seed" limit=(--iterations "$its" --max-minutes 0)
+      "$bin" train --experiment "experiments/fuelx-w0.03-adv-ring5-$name.json" --seed "$seed" "${limit[@]}" \
+        --out "runs/fuelx-w0.03-adv-ring5-$name$sfx" | tail -1
+      for k in 7 2024; do
+        out="$R/eval-fuelx-w0.03-adv-ring5-$name$sfx.json"
+        [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-w0.03-adv-ring5-$name$sfx.json"
+        "$bin" eval --policy "runs/fuelx-w0.03-adv-ring5-$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 \
+          --seed "$k" --json > "$out"
+      done
+    done
+  done
   "$bin" train --experiment experiments/fuelx-delay-case3.json --seed 1 --iterations 713 --max-minutes 0 \
     --out runs/fuelx-delay-case3 | tail -1
   for k in 7 2024; do

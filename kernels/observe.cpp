@@ -171,18 +171,8 @@ void observe_t(BatchState& b, const Sector& sec, Block blk, int32_t* grid_memory
     for (int e = blk.e0; e < blk.e1; e += kW<T>) {
       std::size_t i = b.slot_index(s, e);
       auto act = ld<T>(b.active, i) == one;
-      if (!any(act)) {                                            // no aircraft in this lane group: its rows are zeros
-        if (in_step && !any(ld<T>(b.acted, i) == one)) continue;  // and were at the last observation (below)
-        for (int k = 0; k < Sector::kOwnFeatures; ++k) {
-          st_stream(b.obs, k * SP + i, zero);
-          st<T>(b.feat, k * SP + i, zero);
-        }
-        if (envelope) {
-          st_stream(b.obs, Sector::kEnvMin * SP + i, zero);
-          st_stream(b.obs, Sector::kEnvMax * SP + i, zero);
-        }
-        continue;
-      }
+      // (a lane group with no aircraft now nor at the last observation: its rows are zeros already)
+      if (in_step && !any(act) && !any(ld<T>(b.acted, i) == one)) continue;
       // the features of (along, tas): the ownship's own row, and the row others gather of it
       auto features = [&](T along, T tas, T* f) {
         T next = inf;

@@ -112,12 +112,12 @@ if [ "$set_name" = fleet ]; then
     [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-case2.json"
     "$bin" eval --policy runs/fuelx-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed "$k" --json > "$out"
   done
-  # case2: w 0.03, 0.01 per advisory and the paper's shaping ring cut to 5 nm (15 minutes; seeds 2
-  # and 3 for the 1,312 iterations seed 1 ran); without the ring it missed on seed 7
+  # case2: w 0.03 and 0.01 per advisory, without and with the paper's shaping ring cut to 5 nm (15
+  # minutes each); without the ring it missed on seed 7
   "$bin" train --experiment experiments/fuelx-w0.03-adv-case2.json --seed 1 --out runs/fuelx-w0.03-adv-case2 | tail -1
   "$bin" eval --policy runs/fuelx-w0.03-adv-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed 7 --json \
     > "$R/fuelx-s7/eval-fuelx-w0.03-adv-case2.json"
-  # the same on case1-mixed (seeds 2 and 3 for seed 1's 1,141 iterations)
+  # with the ring: case2 and case1-mixed (seeds 2 and 3 for seed 1's 1,312 and 1,141 iterations)
   for x in case2:case2:1312 mixed-case1:case1-mixed:1141; do
     IFS=: read -r name sc its <<< "$x"
     for seed in 1 2 3; do

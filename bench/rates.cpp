@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 #include <vector>
 
 #include "core/rng.hpp"
@@ -31,24 +32,29 @@ core::BatchState warmed(const core::Sector& sec, int envs, int threads, uint64_t
 StepRate measure_step(const core::BatchState& from, const core::Sector& sec, int threads, kernels::Impl impl, int steps,
                       int reps) {
   core::AlignedVec<int32_t> actions(from.n_lanes(), 1);
-  std::vector<double> rates;
+  std::vector<std::pair<double, double>> runs;  // (rate, mean threads)
   double agents = 0;
+  core::ThreadTuner tuner = from.step_threads;
   for (int r = 0; r < reps; ++r) {
     core::BatchState b = from;
-    double secs = 0, acted = 0;
+    b.step_threads = tuner;  // what the runs before learned of the machine's load, as a long run keeps it
+    double secs = 0, acted = 0, thread_steps = 0;
     for (int t = 0; t < steps; ++t) {
       kernels::random_actions(b, sec, actions.data());
       auto t0 = std::chrono::steady_clock::now();
       kernels::step(b, sec, actions.data(), impl, threads);
       secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      thread_steps += b.step_threads.running();
       for (int s = 0; s < b.n_slot; ++s)
         for (int e = 0; e < b.n_env; ++e) acted += b.acted[b.slot_index(s, e)];
     }
-    rates.push_back(acted / secs);
+    runs.emplace_back(acted / secs, thread_steps / steps);
+    tuner = b.step_threads;
     agents = acted;
   }
-  std::sort(rates.begin(), rates.end());
-  return {rates[rates.size() / 2], agents / (double(steps) * from.n_env)};
+  std::sort(runs.begin(), runs.end());
+  const auto& median = runs[runs.size() / 2];
+  return {median.first, agents / (double(steps) * from.n_env), median.second};
 }
 
 // agent-steps/s over whole episodes: every run starts all instances from reset and steps them

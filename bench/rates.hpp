@@ -12,6 +12,7 @@ namespace airlane::bench {
 struct StepRate {
   double agent_steps_per_s = 0;
   double agent_steps_per_step = 0;
+  double mean_threads = 0;  // threads the steps ran with, on average (core::ThreadTuner), median run
 };
 
 // where the vectorized step's time goes: one more run of measure_step's work with every stage

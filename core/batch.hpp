@@ -23,6 +23,7 @@
 #include "core/aligned.hpp"
 #include "core/metrics.hpp"
 #include "core/sector.hpp"
+#include "core/threads.hpp"
 
 namespace airlane::core {
 
@@ -213,6 +214,9 @@ struct BatchState {
     std::vector<int32_t> grid;        // two neighbour grids per instance of a block (kernels/grid.hpp)
   };
   std::vector<StepScratch> scratch;
+  // how many of the step's threads run (core/threads.hpp: fewer while another process holds a
+  // core); not state, like scratch
+  ThreadTuner step_threads;
   // optional (kernels::RunOptions::los_events): per instance, every pair entering LOS, in order; not
   // state (never hashed, compared or saved); empty = not recorded. Only the thread stepping
   // instance e appends to los_log[e].

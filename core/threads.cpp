@@ -75,4 +75,55 @@ int spread_threads(int threads) {
   return pinned;
 }
 
+int ThreadTuner::next(int max) {
+  if (max != max_) {
+    max_ = max < 1 ? 1 : max, cur_ = max_, phase_ = Phase::kSteady, interval_ = left_ = kFirstProbe;
+    idle_avg_ = 0, n_steady_ = 0;
+    score_[0] = score_[1] = 1;
+    calls_.assign(std::size_t(max_) + 1, 0);  // only when the bound changes, never per call
+  }
+  // a quiet machine never probes: nothing to gain at max, and a probe costs
+  if (max_ > 1 && phase_ == Phase::kSteady && left_ == 0 && (cur_ < max_ || idle_avg_ > kIdleBusy)) {
+    dir_ = cur_ == 1 ? 1 : cur_ == max_ ? -1 : -dir_;  // alternate between fewer and more where both exist
+    phase_ = Phase::kProbe, left_ = kRun, sum_probe_ = 0, sum_before_ = 0;
+    for (double t : recent_) sum_before_ += t;
+  }
+  running_ = phase_ == Phase::kProbe ? cur_ + dir_ : cur_;
+  ++calls_[std::size_t(running_)];
+  return running_;
+}
+
+void ThreadTuner::record(double seconds, double idle) {
+  if (running_ > 1) idle_avg_ += (idle - idle_avg_) * kIdleWeight;  // one thread never waits for another
+  switch (phase_) {
+    case Phase::kSteady:
+      recent_[std::size_t(n_steady_++ % kRun)] = seconds;  // the last kRun, for the next probe
+      if (left_ > 0) --left_;
+      break;
+    case Phase::kProbe:
+      sum_probe_ += seconds;
+      if (--left_ == 0) phase_ = Phase::kAfter, left_ = kRun, sum_after_ = 0;
+      break;
+    case Phase::kAfter: {
+      sum_after_ += seconds;
+      if (--left_ > 0) break;
+      // the runs either side bracket the probe, so a trend (a sector filling up) cancels. (Not the
+      // faster of the two: with a core busy, the long steps of a team of two are rare stalls, and
+      // the faster run is the one that missed them.)
+      const double ref = 0.5 * (sum_before_ + sum_after_);
+      double& score = score_[dir_ > 0];
+      score = 0.5 * score + 0.5 * (ref > 0 ? sum_probe_ / ref : 1.0);
+      if (score < kSwitchBelow) {
+        cur_ += dir_;
+        score_[0] = score_[1] = 1;
+        interval_ = kFirstProbe;  // the best count moved: look again soon
+      } else {
+        interval_ = interval_ * 2 < kProbeEvery ? interval_ * 2 : kProbeEvery;
+      }
+      phase_ = Phase::kSteady, left_ = interval_;
+      break;
+    }
+  }
+}
+
 }  // namespace airlane::core

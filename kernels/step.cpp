@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include "kernels/block.hpp"
@@ -59,30 +60,50 @@ void run_block(BatchState& b, const Sector& sec, const int32_t* actions, Block b
   clk.lap(&StageSeconds::reward);
 }
 
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// returns the wall time and the share of the team's thread-time not spent in blocks: waking late
+// and waiting at the join, which another process on a core makes large (core::ThreadTuner)
 template <class F>
-void for_blocks(const BatchState& b, int threads, F&& f) {
+std::pair<double, double> for_blocks(const BatchState& b, int threads, F&& f) {
   const int live = core::live_envs(b.n_env);  // the padding past it is never stepped
   const int n_block = (live + kBlockEnvs - 1) / kBlockEnvs;
   const int n_threads = threads > 0 ? threads : omp_get_max_threads();
+  const auto t0 = std::chrono::steady_clock::now();
+  double working = 0;
+  int team = 1;
   // dynamic: a thread whose core another process shares takes fewer blocks (issue 31); a block's
   // result does not depend on the thread that steps it
-#pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
-  for (int k = 0; k < n_block; ++k) {
-    f(Block{k * kBlockEnvs, std::min(live, (k + 1) * kBlockEnvs)}, omp_get_thread_num());
+#pragma omp parallel num_threads(n_threads) reduction(+ : working)
+  {
+    const auto in = std::chrono::steady_clock::now();
+#pragma omp for schedule(dynamic, 1) nowait
+    for (int k = 0; k < n_block; ++k) {
+      f(Block{k * kBlockEnvs, std::min(live, (k + 1) * kBlockEnvs)}, omp_get_thread_num());
+    }
+    working += seconds_since(in);
+    if (omp_get_thread_num() == 0) team = omp_get_num_threads();
   }
+  const double wall = seconds_since(t0);
+  return {wall, wall > 0 ? std::max(0.0, 1.0 - working / (team * wall)) : 0.0};
 }
 
 }  // namespace
 
 void step(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, int threads) {
-  reserve_scratch(b, sec, threads > 0 ? threads : omp_get_max_threads());  // allocates only past the machine's threads
-  for_blocks(b, threads, [&](Block blk, int thread) {
+  const int max = threads > 0 ? threads : omp_get_max_threads();
+  reserve_scratch(b, sec, max);  // allocates only past the machine's threads
+  const int run = b.step_threads.next(max);
+  const auto [wall, idle] = for_blocks(b, run, [&](Block blk, int thread) {
     NoClock clk;
     if (impl == Impl::kSimd)
       run_block<VF>(b, sec, actions, blk, thread, clk);
     else
       run_block<float>(b, sec, actions, blk, thread, clk);
   });
+  b.step_threads.record(wall, idle);
 }
 
 void step_timed(BatchState& b, const Sector& sec, const int32_t* actions, Impl impl, int threads, StageSeconds& out) {

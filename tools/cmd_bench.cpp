@@ -159,6 +159,7 @@ void add_bench(CLI::App& app) {
     j["step_scalar_agent_steps_per_s"] = scalar.agent_steps_per_s;
     j["step_simd_agent_steps_per_s"] = simd.agent_steps_per_s;
     j["simd_over_scalar"] = simd.agent_steps_per_s / scalar.agent_steps_per_s;
+    j["step_simd_mean_threads"] = simd.mean_threads;  // core::ThreadTuner: below --threads on a busy core
     auto stage_json = [](const kernels::StageSeconds& st) {
       return nlohmann::json{{"begin_step", st.begin_step}, {"near_pairs", st.near_pairs},
                             {"kinematics", st.kinematics}, {"spawn_exit", st.spawn_exit},
@@ -284,9 +285,10 @@ void add_bench(CLI::App& app) {
       // the same measurements with one core taken: never slower than one thread (issue 31)
       BusyCore busy;
       nlohmann::json k;
-      k["step_simd_agent_steps_per_s"] =
-          bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed)
-              .agent_steps_per_s;
+      const auto tuned =
+          bench::measure_step(sec, o->envs, o->threads, kernels::Impl::kSimd, o->steps, o->reps, o->seed);
+      k["step_simd_agent_steps_per_s"] = tuned.agent_steps_per_s;
+      k["step_simd_mean_threads"] = tuned.mean_threads;
       k["step_simd_1_thread_agent_steps_per_s"] =
           bench::measure_step(sec, o->envs, 1, kernels::Impl::kSimd, o->steps, o->reps, o->seed).agent_steps_per_s;
       if (!o->no_learner && o->train_iterations > 0) {
@@ -359,8 +361,8 @@ void add_bench(CLI::App& app) {
     if (o->contend) {
       const auto& k = j["contended"];
       fmt::print("with one core busy:\n");
-      fmt::print("  step simd   : {:>14.0f} agent-steps/s on {} threads, {:.0f} on 1\n",
-                 double(k["step_simd_agent_steps_per_s"]), o->threads,
+      fmt::print("  step simd   : {:>14.0f} agent-steps/s on up to {} threads ({:.2f} on average), {:.0f} on 1\n",
+                 double(k["step_simd_agent_steps_per_s"]), o->threads, double(k["step_simd_mean_threads"]),
                  double(k["step_simd_1_thread_agent_steps_per_s"]));
       if (k.contains("train_agent_steps_per_s"))
         fmt::print("  training    : {:>14.0f} agent-steps/s on {} threads, {:.0f} on 1\n",

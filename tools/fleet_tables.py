@@ -70,10 +70,12 @@ print()
 print("| sector | seed | goals | LOS pairs | delay [s] | late p95 [s] | advisories / aircraft | fuel / aircraft [kg] "
       "| vs rule: goals >=, fuel <= |")
 print("|---|---|---|---|---|---|---|---|---|")
-suffix = {"fuelx-buf4": " (4 nm reward ring)", "fuelx-w0.03-adv-ring5": " (w 0.03, per advisory 0.01, 5 nm outer ring)"}
-shown = {"mixed-case1": "case1-mixed"}
+suffix = {"fuelx-buf4": " (4 nm reward ring)", "fuelx-w0.03-adv-ring5": " (w 0.03, per advisory 0.01, 5 nm outer ring)",
+          "fuelx-w0.06-adv-ring5": " (w 0.06, per advisory 0.01, 5 nm outer ring)"}
+shown = {"mixed-case1": "case1-mixed", "mixed-case2": "case2-mixed", "mixed-case3": "case3-mixed"}
 for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv-ring5", "case2"), ("fuelx", "case1-dense"),
-                       ("fuelx-buf4", "case1-dense"), ("fuelx", "case3"), ("fuelx-w0.03-adv-ring5", "mixed-case1")):
+                       ("fuelx-buf4", "case1-dense"), ("fuelx", "case3"), ("fuelx-w0.03-adv-ring5", "mixed-case1"),
+                       ("fuelx-w0.06-adv-ring5", "mixed-case2"), ("fuelx-w0.03-adv-ring5", "mixed-case3")):
     files = [d / f"eval-{config}-{sector}.json"] + [d / f"eval-{config}-{sector}-seed{k}.json" for k in (2, 3)]
     docs = [json.loads(f.read_text())["controllers"] for f in files if f.exists()]
     if not docs:
@@ -85,7 +87,7 @@ for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv
         verdict = "" if label in ("rule", "hold") else f"{'yes' if goals_ok else 'no'} / {'yes' if fuel_ok else 'no'}"
         late = c["schedule"]["late_p95_s"]
         print(f"| {shown.get(sector, sector)}{suffix.get(config, '')} | {label} | {c['mean_goals']:.3f} | {c['los_pairs']:.3f} | {c['mean_delay_s']:.1f} "
-              f"| {fmt(late, '.0f')} | {c['mean_advisories']:.2f} | {c['mean_fuel_kg']:.1f} | {verdict} |")
+              f"| {fmt(late, '.0f')} | {c['mean_advisories']:.2f} | {c['mean_fuel_kg']:.2f} | {verdict} |")
 
     for k, c in enumerate(docs):
         fx_row(str(k + 1), c["learned (greedy)"])

@@ -133,6 +133,27 @@ if [ "$set_name" = fleet ]; then
       done
     done
   done
+  # the same file on case2-mixed, case3 and case3-mixed (seed 7 only: they missed there; the
+  # iterations their 15 minutes ran), then case2-mixed with w 0.06 (3 seeds, 1,258 iterations each)
+  for x in mixed-case2:case2-mixed:1226 case3:case3:752 mixed-case3:case3-mixed:721; do
+    IFS=: read -r name sc its <<< "$x"
+    "$bin" train --experiment "experiments/fuelx-w0.03-adv-ring5-$name.json" --seed 1 --iterations "$its" --max-minutes 0 \
+      --out "runs/fuelx-w0.03-adv-ring5-$name" | tail -1
+    "$bin" eval --policy "runs/fuelx-w0.03-adv-ring5-$name/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 7 --json \
+      > "$R/fuelx-s7/eval-fuelx-w0.03-adv-ring5-$name.json"
+  done
+  for seed in 1 2 3; do
+    sfx=""
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment experiments/fuelx-w0.06-adv-ring5-mixed-case2.json --seed "$seed" --iterations 1258 \
+      --max-minutes 0 --out "runs/fuelx-w0.06-adv-ring5-mixed-case2$sfx" | tail -1
+    for k in 7 2024; do
+      out="$R/eval-fuelx-w0.06-adv-ring5-mixed-case2$sfx.json"
+      [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-w0.06-adv-ring5-mixed-case2$sfx.json"
+      "$bin" eval --policy "runs/fuelx-w0.06-adv-ring5-mixed-case2$sfx/ckpt_best.bin" --scenario case2-mixed \
+        --episodes 200 --seed "$k" --json > "$out"
+    done
+  done
   "$bin" train --experiment experiments/fuelx-delay-case3.json --seed 1 --iterations 713 --max-minutes 0 \
     --out runs/fuelx-delay-case3 | tail -1
   for k in 7 2024; do

@@ -80,7 +80,6 @@ int ThreadTuner::next(int max) {
     max_ = max < 1 ? 1 : max, cur_ = max_, phase_ = Phase::kSteady, interval_ = left_ = kFirstProbe;
     idle_avg_ = 0, n_steady_ = 0;
     score_[0] = score_[1] = 1;
-    calls_.assign(std::size_t(max_) + 1, 0);  // only when the bound changes, never per call
   }
   // a quiet machine never probes: nothing to gain at max, and a probe costs
   if (max_ > 1 && phase_ == Phase::kSteady && left_ == 0 && (cur_ < max_ || idle_avg_ > kIdleBusy)) {
@@ -89,7 +88,6 @@ int ThreadTuner::next(int max) {
     for (double t : recent_) sum_before_ += t;
   }
   running_ = phase_ == Phase::kProbe ? cur_ + dir_ : cur_;
-  ++calls_[std::size_t(running_)];
   return running_;
 }
 

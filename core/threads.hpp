@@ -9,7 +9,6 @@
 #pragma once
 #include <array>
 #include <cstdint>
-#include <vector>
 
 namespace airlane::core {
 
@@ -53,8 +52,6 @@ class ThreadTuner {
   void record(double seconds, double idle);
   int running() const { return running_; }  // the count of the last call
   int current() const { return cur_; }      // the count between probes
-  // calls run at each count (index = threads) since the last new max
-  const std::vector<int64_t>& calls() const { return calls_; }
 
  private:
   enum class Phase { kSteady, kProbe, kAfter };
@@ -67,7 +64,6 @@ class ThreadTuner {
   std::array<double, kRun> recent_{};  // the last steady calls (a ring)
   int64_t n_steady_ = 0;
   double score_[2] = {1, 1};  // running mean of (probe time / its neighbours'), fewer [0] and more [1]
-  std::vector<int64_t> calls_;
 };
 
 }  // namespace airlane::core

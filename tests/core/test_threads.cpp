@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -69,78 +70,87 @@ TEST_CASE("under OMP_PROC_BIND the exec for passive waiting keeps every CPU as a
 
 namespace {
 
+// a tuner and the calls it ran at each count (index = threads)
+struct Tuned {
+  ThreadTuner tuner;
+  std::array<int64_t, 5> calls{};
+};
+
 // runs `calls` calls of a loop whose time at t threads is cost(t, call), as the step does; with
 // `busy`, a team of more than one thread idles a quarter of the call (one core taken)
 template <class Cost>
-void drive(ThreadTuner& tuner, int max, int calls, bool busy, Cost cost) {
+void drive(Tuned& d, int max, int calls, bool busy, Cost cost) {
   for (int c = 0; c < calls; ++c) {
-    const int t = tuner.next(max);
+    const int t = d.tuner.next(max);
     REQUIRE(t >= 1);
     REQUIRE(t <= max);
-    tuner.record(cost(t, c), busy && t > 1 ? 0.25 : 0.02);
+    ++d.calls[std::size_t(t)];
+    d.tuner.record(cost(t, c), busy && t > 1 ? 0.25 : 0.02);
   }
 }
 
 }  // namespace
 
 TEST_CASE("the step's thread tuner never probes on a quiet machine") {
-  ThreadTuner tuner;
+  Tuned d;
   // even where one thread would be faster (a sector just reset): the team idles 2 %
-  drive(tuner, 2, 3000, false, [](int t, int) { return t == 2 ? 1.2 : 1.0; });
-  CHECK(tuner.calls()[1] == 0);
-  CHECK(tuner.calls()[2] == 3000);
+  drive(d, 2, 3000, false, [](int t, int) { return t == 2 ? 1.2 : 1.0; });
+  CHECK(d.calls[1] == 0);
+  CHECK(d.calls[2] == 3000);
 }
 
 TEST_CASE("with its threads idle, the tuner keeps the most threads when they are faster, probing one fewer") {
-  ThreadTuner tuner;
+  Tuned d;
   const int n = 5000;
   // a sector filling up: the time grows 10x over the run, 2 threads 1.19x faster (half a core taken)
-  drive(tuner, 2, n, true, [&](int t, int c) {
-    CHECK(tuner.current() == 2);
+  drive(d, 2, n, true, [&](int t, int c) {
+    CHECK(d.tuner.current() == 2);
     return (1.0 + 0.0018 * c) * (t == 2 ? 1.0 : 1.19);
   });
-  CHECK(tuner.calls()[1] > 0);
-  CHECK(tuner.calls()[1] + tuner.calls()[2] == n);
+  CHECK(d.calls[1] > 0);
+  CHECK(d.calls[1] + d.calls[2] == n);
   // 3 % of the calls probe at one thread: at 1.19x the time, 0.6 % of the run
-  CHECK(double(tuner.calls()[1]) / n < 0.04);
+  CHECK(double(d.calls[1]) / n < 0.04);
 }
 
 TEST_CASE("the step's thread tuner moves to one thread when that is faster, and back when the load goes") {
-  ThreadTuner tuner;
+  Tuned d;
   // one core busy: 2 threads take 1.2x one thread's time (the join waits for the shared core)
   auto busy = [](int t, int) { return t == 2 ? 1.2e-3 : 1.0e-3; };
   // the idle share's running mean passes kIdleBusy after about 21 calls; the first probe (score
   // 0.5 + 0.5 / 1.2 = 0.917 < 0.95) moves it
-  drive(tuner, 2, 21 + ThreadTuner::kFirstProbe + 2 * ThreadTuner::kRun, true, busy);
-  CHECK(tuner.current() == 1);
-  drive(tuner, 2, 2000, true, busy);
-  CHECK(tuner.current() == 1);
-  CHECK(tuner.calls()[1] > 1900);
+  drive(d, 2, 21 + ThreadTuner::kFirstProbe + 2 * ThreadTuner::kRun, true, busy);
+  CHECK(d.tuner.current() == 1);
+  drive(d, 2, 2000, true, busy);
+  CHECK(d.tuner.current() == 1);
+  CHECK(d.calls[1] > 1900);
   // the other process ends: 2 threads are faster again. The running mean remembers the busy
   // probes (1.2), so the second probe at 2 moves it back
   auto quiet = [](int t, int) { return t == 2 ? 0.84e-3 : 1.0e-3; };
-  drive(tuner, 2, 2 * (ThreadTuner::kProbeEvery + 2 * ThreadTuner::kRun) + ThreadTuner::kRun, false, quiet);
-  CHECK(tuner.current() == 2);
+  drive(d, 2, 2 * (ThreadTuner::kProbeEvery + 2 * ThreadTuner::kRun) + ThreadTuner::kRun, false, quiet);
+  CHECK(d.tuner.current() == 2);
   // and once the idle share's mean has decayed, quiet at the most threads, it stops probing
-  drive(tuner, 2, 500, false, quiet);
-  const int64_t ones = tuner.calls()[1];
-  drive(tuner, 2, 1000, false, quiet);
-  CHECK(tuner.calls()[1] == ones);
+  drive(d, 2, 500, false, quiet);
+  const int64_t ones = d.calls[1];
+  drive(d, 2, 1000, false, quiet);
+  CHECK(d.calls[1] == ones);
 }
 
 TEST_CASE("one noisy probe run does not move the thread tuner; a new bound starts it over") {
-  ThreadTuner tuner;
+  Tuned d;
   int probes = 0;
   // 2 threads faster, but the first probe run at 1 thread happens to come out 8 % faster
-  drive(tuner, 2, 400, true, [&](int t, int) {
-    CHECK(tuner.current() == 2);
+  drive(d, 2, 400, true, [&](int t, int) {
+    CHECK(d.tuner.current() == 2);
     if (t == 1 && probes++ < ThreadTuner::kRun) return 0.92;
     return t == 2 ? 1.0 : 1.19;
   });
   CHECK(probes > ThreadTuner::kRun);  // it probed again after the noisy run
   // a larger bound: starts at it, and climbs down one at a time to the fastest count (3 of 4)
-  drive(tuner, 4, 3000, true, [](int t, int) { return t == 3 ? 1.0 : t == 4 ? 1.3 : 1.0 + 0.5 * (3 - t); });
-  CHECK(tuner.calls().size() == 5);
-  CHECK(tuner.current() == 3);
-  CHECK(tuner.calls()[3] > 2500);
+  d.calls = {};
+  drive(d, 4, 1, true, [](int, int) { return 1.3; });
+  CHECK(d.calls[4] == 1);
+  drive(d, 4, 2999, true, [](int t, int) { return t == 3 ? 1.0 : t == 4 ? 1.3 : 1.0 + 0.5 * (3 - t); });
+  CHECK(d.tuner.current() == 3);
+  CHECK(d.calls[3] > 2500);
 }

@@ -160,6 +160,24 @@ if [ "$set_name" = fleet ]; then
     "$bin" eval --policy runs/fuelx-delay-case3/ckpt_best.bin --scenario case3 --episodes 200 --seed "$k" --json \
       > "$R/fuelx-s7/eval-fuelx-delay-case3-s$k.json"
   done
+  # case3: w 0.005 and 0.01 per advisory (fuelx-w0.005-adv-case3) with the shaping ring at 5 and 7 nm,
+  # 650 iterations each; the 7 nm ring passed on seed 7 and is flown on 2024 for three seeds
+  "$bin" train --experiment experiments/fuelx-w0.005-adv-ring5-case3.json --seed 1 --iterations 650 --max-minutes 0 \
+    --out runs/fuelx-w0.005-adv-ring5-case3 | tail -1
+  "$bin" eval --policy runs/fuelx-w0.005-adv-ring5-case3/ckpt_best.bin --scenario case3 --episodes 200 --seed 7 --json \
+    > "$R/fuelx-s7/eval-fuelx-w0.005-adv-ring5-case3.json"
+  for seed in 1 2 3; do
+    sfx=""
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment experiments/fuelx-w0.005-adv-ring7-case3.json --seed "$seed" --iterations 650 \
+      --max-minutes 0 --out "runs/fuelx-w0.005-adv-ring7-case3$sfx" | tail -1
+    for k in 7 2024; do
+      out="$R/eval-fuelx-w0.005-adv-ring7-case3$sfx.json"
+      [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-w0.005-adv-ring7-case3$sfx.json"
+      "$bin" eval --policy "runs/fuelx-w0.005-adv-ring7-case3$sfx/ckpt_best.bin" --scenario case3 --episodes 200 \
+        --seed "$k" --json > "$out"
+    done
+  done
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"
@@ -245,12 +263,11 @@ if [ "$set_name" = uncertainty ]; then
     --policy runs/default-case3-seed2/ckpt_best.bin --policy runs/default-case3-seed3/ckpt_best.bin --policy "$G" \
     --baseline rule --baseline hold --episodes 200 --seed 2024 --json -o "$R/robustness-case3.svg" > "$R/robustness-case3.json"
   # robust-trained case1-dense (three seeds) and case3 (seed 1): the default preset, the levels of
-  # experiments/robust-C.json, 15 minutes on one thread (seeds 2 and 3: seed 1's iteration count);
+  # experiments/robust-C.json, 15 minutes on one thread (all seeds run seed 1's 558 iterations);
   # flown with and behind both shields
   for s in 1 2 3; do
     sfx="-seed$s"; [ "$s" = 1 ] && sfx=""
-    limit=(); [ "$s" != 1 ] && limit=(--iterations 558 --max-minutes 0)
-    "$bin" train --experiment experiments/robust-case1-dense.json --seed "$s" "${limit[@]}" \
+    "$bin" train --experiment experiments/robust-case1-dense.json --seed "$s" --iterations 558 --max-minutes 0 \
       --out "runs/u-robust-case1-dense$sfx" | tail -1
   done
   "$bin" train --experiment experiments/robust-case3.json --seed 1 --out runs/u-robust-case3 | tail -1
@@ -407,8 +424,8 @@ if [ "$set_name" = uncertainty ]; then
   done
   # case3: the same behind the rule's shield (612 iterations in 15 minutes on the 2-core Zen 4;
   # seeds 2 and 3 for those 612), at 200 episodes, along the sweeps and over 2 x 10^4 realistic ones
-  "$bin" train --experiment experiments/robust-ruleshielded-case3.json --seed 1 --out runs/u-robust-ruleshielded-case3 \
-    | tail -1
+  "$bin" train --experiment experiments/robust-ruleshielded-case3.json --seed 1 --iterations 612 --max-minutes 0 \
+    --out runs/u-robust-ruleshielded-case3 | tail -1
   for s in 2 3; do
     "$bin" train --experiment experiments/robust-ruleshielded-case3.json --seed "$s" --iterations 612 --max-minutes 0 \
       --eval-episodes 0 --out "runs/u-robust-ruleshielded-case3-seed$s" | tail -1
@@ -430,6 +447,16 @@ if [ "$set_name" = uncertainty ]; then
     "$bin" safety --scenario case3 --policy ${run#*:} --uncertainty realistic --episodes 20000 --seed 2024 \
       -o "$R/safety-case3-${run%%:*}-realistic-2e4.json" > "$R/safety-case3-${run%%:*}-realistic-2e4.txt" 2>/dev/null
   done
+  # the best learned controllers of case1-dense (robust s1) and case3 (robust s1 trained and flown behind
+  # the rule's shield) over 10^6 realistic episodes (one thread each, two at once: 60 and 105 minutes on
+  # the 2-core Zen 5)
+  "$bin" safety --scenario case1-dense --policy runs/u-robust-case1-dense/ckpt_best.bin --uncertainty realistic \
+    --episodes 1000000 --seed 2024 --threads 1 -o "$R/safety-case1-dense-robust-realistic-1e6.json" \
+    > "$R/safety-case1-dense-robust-realistic-1e6.txt" 2>/dev/null &
+  "$bin" safety --scenario case3 --policy "${rs[0]}" --shield rule --uncertainty realistic --episodes 1000000 \
+    --seed 2024 --threads 1 -o "$R/safety-case3-robustrule-rule-realistic-1e6.json" \
+    > "$R/safety-case3-robustrule-rule-realistic-1e6.txt" 2>/dev/null
+  wait
   # what made the difference: the cpa experiment for the same 612 iterations, on held-out seed 7
   "$bin" train --experiment experiments/robust-shielded-case3.json --seed 1 --iterations 612 --max-minutes 0 \
     --eval-episodes 0 --out runs/u-robust-shielded-case3-612 | tail -1

@@ -161,7 +161,8 @@ if [ "$set_name" = fleet ]; then
       > "$R/fuelx-s7/eval-fuelx-delay-case3-s$k.json"
   done
   # case3: w 0.005 and 0.01 per advisory (fuelx-w0.005-adv-case3) with the shaping ring at 5 and 7 nm,
-  # 650 iterations each; the 7 nm ring passed on seed 7 and is flown on 2024 for three seeds
+  # 650 iterations each; the 7 nm ring passed on seed 7 and is flown on 2024 for three seeds, and on
+  # case3-mixed on seed 7
   "$bin" train --experiment experiments/fuelx-w0.005-adv-ring5-case3.json --seed 1 --iterations 650 --max-minutes 0 \
     --out runs/fuelx-w0.005-adv-ring5-case3 | tail -1
   "$bin" eval --policy runs/fuelx-w0.005-adv-ring5-case3/ckpt_best.bin --scenario case3 --episodes 200 --seed 7 --json \
@@ -178,6 +179,10 @@ if [ "$set_name" = fleet ]; then
         --seed "$k" --json > "$out"
     done
   done
+  "$bin" train --experiment experiments/fuelx-w0.005-adv-ring7-mixed-case3.json --seed 1 --iterations 650 \
+    --max-minutes 0 --out runs/fuelx-w0.005-adv-ring7-mixed-case3 | tail -1
+  "$bin" eval --policy runs/fuelx-w0.005-adv-ring7-mixed-case3/ckpt_best.bin --scenario case3-mixed --episodes 200 \
+    --seed 7 --json > "$R/fuelx-s7/eval-fuelx-w0.005-adv-ring7-mixed-case3.json"
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"

@@ -51,6 +51,28 @@ if [ "$set_name" = default ]; then
 fi
 if [ "$set_name" = fleet ]; then
   R=docs/results/fleet
+  # three_seeds NAME SCENARIO ITS [SEED1_ITS]: experiments/NAME.json trained for seeds 1-3, ITS
+  # iterations each (ITS = clock: seed 1 by its clock, seeds 2 and 3 for the SEED1_ITS it reached),
+  # each evaluated on held-out seed 7 (fuelx-s7/) and on 2024
+  three_seeds() {
+    local name=$1 sc=$2 its=$3 seed sfx k out limit
+    for seed in 1 2 3; do
+      sfx="" limit=(--iterations "${4:-$its}" --max-minutes 0)
+      [ "$seed" != 1 ] && sfx="-seed$seed"
+      [ "$seed" = 1 ] && [ "$its" = clock ] && limit=()
+      "$bin" train --experiment "experiments/$name.json" --seed "$seed" "${limit[@]}" --out "runs/$name$sfx" | tail -1
+      for k in 7 2024; do
+        out="$R/eval-$name$sfx.json"
+        [ "$k" = 7 ] && out="$R/fuelx-s7/eval-$name$sfx.json"
+        "$bin" eval --policy "runs/$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed "$k" --json > "$out"
+      done
+    done
+  }
+  # seed 1 only, ITS iterations, evaluated on held-out seed 7: seed7_check NAME SCENARIO ITS
+  seed7_check() {
+    "$bin" train --experiment "experiments/$1.json" --seed 1 --iterations "$3" --max-minutes 0 --out "runs/$1" | tail -1
+    "$bin" eval --policy "runs/$1/ckpt_best.bin" --scenario "$2" --episodes 200 --seed 7 --json > "$R/fuelx-s7/eval-$1.json"
+  }
   mkdir -p "$R"
   # the default preset on each mixed sector, and fuel-aware training (reward.fuel_per_kg, no delay term)
   for x in mixed-case1 mixed-case1-dense mixed-case2 mixed-case3 mixed-uam fuel-case1 fuel-case1-mixed fuel-adv-case1 fuel-ring-case1; do
@@ -118,42 +140,14 @@ if [ "$set_name" = fleet ]; then
   "$bin" eval --policy runs/fuelx-w0.03-adv-case2/ckpt_best.bin --scenario case2 --episodes 200 --seed 7 --json \
     > "$R/fuelx-s7/eval-fuelx-w0.03-adv-case2.json"
   # with the ring: case2 and case1-mixed (seeds 2 and 3 for seed 1's 1,312 and 1,141 iterations)
-  for x in case2:case2:1312 mixed-case1:case1-mixed:1141; do
-    IFS=: read -r name sc its <<< "$x"
-    for seed in 1 2 3; do
-      sfx="" limit=()
-      [ "$seed" != 1 ] && sfx="-seed$seed" limit=(--iterations "$its" --max-minutes 0)
-      "$bin" train --experiment "experiments/fuelx-w0.03-adv-ring5-$name.json" --seed "$seed" "${limit[@]}" \
-        --out "runs/fuelx-w0.03-adv-ring5-$name$sfx" | tail -1
-      for k in 7 2024; do
-        out="$R/eval-fuelx-w0.03-adv-ring5-$name$sfx.json"
-        [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-w0.03-adv-ring5-$name$sfx.json"
-        "$bin" eval --policy "runs/fuelx-w0.03-adv-ring5-$name$sfx/ckpt_best.bin" --scenario "$sc" --episodes 200 \
-          --seed "$k" --json > "$out"
-      done
-    done
-  done
+  three_seeds fuelx-w0.03-adv-ring5-case2 case2 clock 1312
+  three_seeds fuelx-w0.03-adv-ring5-mixed-case1 case1-mixed clock 1141
   # the same file on case2-mixed, case3 and case3-mixed (seed 7 only: they missed there; the
   # iterations their 15 minutes ran), then case2-mixed with w 0.06 (3 seeds, 1,258 iterations each)
-  for x in mixed-case2:case2-mixed:1226 case3:case3:752 mixed-case3:case3-mixed:721; do
-    IFS=: read -r name sc its <<< "$x"
-    "$bin" train --experiment "experiments/fuelx-w0.03-adv-ring5-$name.json" --seed 1 --iterations "$its" --max-minutes 0 \
-      --out "runs/fuelx-w0.03-adv-ring5-$name" | tail -1
-    "$bin" eval --policy "runs/fuelx-w0.03-adv-ring5-$name/ckpt_best.bin" --scenario "$sc" --episodes 200 --seed 7 --json \
-      > "$R/fuelx-s7/eval-fuelx-w0.03-adv-ring5-$name.json"
-  done
-  for seed in 1 2 3; do
-    sfx=""
-    [ "$seed" != 1 ] && sfx="-seed$seed"
-    "$bin" train --experiment experiments/fuelx-w0.06-adv-ring5-mixed-case2.json --seed "$seed" --iterations 1258 \
-      --max-minutes 0 --out "runs/fuelx-w0.06-adv-ring5-mixed-case2$sfx" | tail -1
-    for k in 7 2024; do
-      out="$R/eval-fuelx-w0.06-adv-ring5-mixed-case2$sfx.json"
-      [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-w0.06-adv-ring5-mixed-case2$sfx.json"
-      "$bin" eval --policy "runs/fuelx-w0.06-adv-ring5-mixed-case2$sfx/ckpt_best.bin" --scenario case2-mixed \
-        --episodes 200 --seed "$k" --json > "$out"
-    done
-  done
+  seed7_check fuelx-w0.03-adv-ring5-mixed-case2 case2-mixed 1226
+  seed7_check fuelx-w0.03-adv-ring5-case3 case3 752
+  seed7_check fuelx-w0.03-adv-ring5-mixed-case3 case3-mixed 721
+  three_seeds fuelx-w0.06-adv-ring5-mixed-case2 case2-mixed 1258
   "$bin" train --experiment experiments/fuelx-delay-case3.json --seed 1 --iterations 713 --max-minutes 0 \
     --out runs/fuelx-delay-case3 | tail -1
   for k in 7 2024; do
@@ -163,26 +157,9 @@ if [ "$set_name" = fleet ]; then
   # case3: w 0.005 and 0.01 per advisory (fuelx-w0.005-adv-case3) with the shaping ring at 5 and 7 nm,
   # 650 iterations each; the 7 nm ring passed on seed 7 and is flown on 2024 for three seeds, and on
   # case3-mixed on seed 7
-  "$bin" train --experiment experiments/fuelx-w0.005-adv-ring5-case3.json --seed 1 --iterations 650 --max-minutes 0 \
-    --out runs/fuelx-w0.005-adv-ring5-case3 | tail -1
-  "$bin" eval --policy runs/fuelx-w0.005-adv-ring5-case3/ckpt_best.bin --scenario case3 --episodes 200 --seed 7 --json \
-    > "$R/fuelx-s7/eval-fuelx-w0.005-adv-ring5-case3.json"
-  for seed in 1 2 3; do
-    sfx=""
-    [ "$seed" != 1 ] && sfx="-seed$seed"
-    "$bin" train --experiment experiments/fuelx-w0.005-adv-ring7-case3.json --seed "$seed" --iterations 650 \
-      --max-minutes 0 --out "runs/fuelx-w0.005-adv-ring7-case3$sfx" | tail -1
-    for k in 7 2024; do
-      out="$R/eval-fuelx-w0.005-adv-ring7-case3$sfx.json"
-      [ "$k" = 7 ] && out="$R/fuelx-s7/eval-fuelx-w0.005-adv-ring7-case3$sfx.json"
-      "$bin" eval --policy "runs/fuelx-w0.005-adv-ring7-case3$sfx/ckpt_best.bin" --scenario case3 --episodes 200 \
-        --seed "$k" --json > "$out"
-    done
-  done
-  "$bin" train --experiment experiments/fuelx-w0.005-adv-ring7-mixed-case3.json --seed 1 --iterations 650 \
-    --max-minutes 0 --out runs/fuelx-w0.005-adv-ring7-mixed-case3 | tail -1
-  "$bin" eval --policy runs/fuelx-w0.005-adv-ring7-mixed-case3/ckpt_best.bin --scenario case3-mixed --episodes 200 \
-    --seed 7 --json > "$R/fuelx-s7/eval-fuelx-w0.005-adv-ring7-mixed-case3.json"
+  seed7_check fuelx-w0.005-adv-ring5-case3 case3 650
+  three_seeds fuelx-w0.005-adv-ring7-case3 case3 650
+  seed7_check fuelx-w0.005-adv-ring7-mixed-case3 case3-mixed 650
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"

@@ -58,6 +58,12 @@ struct TrainConfig {
   // among checkpoints of equal goals, the better one: "delay" (less late) or "fuel" (less fuel per
   // aircraft, for a reward with a fuel term: there being late can be the cheaper flight)
   std::string select_tiebreak = "delay";
+  // goals the selection score gives up per unit of the tiebreak's quantity (s late or kg of fuel, per
+  // aircraft): a trade-off rather than a tiebreak; 0: a tiebreak only (1e-4 per s, 1e-5 per kg)
+  double select_weight = 0;
+  // every this many iterations the averaged policy is kept as ckpt_<iteration>.bin too (0: none), so
+  // that a selection rule can be studied after the run on the policies it chose among
+  int keep_every = 0;
   // the world trained in: a named level (exact, realistic) or a JSON object of the scenario's
   // uncertainty block patched over each sector's own; a level given as [lo, hi] is drawn per
   // episode, so every instance meets a range of worlds ("" = the scenario's)
@@ -140,6 +146,9 @@ struct TrainConfig {
   X(select, select, "mean | worst: the best checkpoint by the mean over the sectors evaluated or by the worst") \
   X(select_tiebreak, select_tiebreak,                                                                           \
     "delay | fuel: among checkpoints of equal goals, the less late or the less fuel")                           \
+  X(select_weight, select_weight,                                                                               \
+    "goals the selection gives up per s late or kg of fuel per aircraft (0: a tiebreak only)")                  \
+  X(keep_every, keep_every, "keep the policy every this many iterations as ckpt_<iteration>.bin (0: none)")     \
   X(uncertainty, uncertainty,                                                                                   \
     "the world trained in: exact | realistic | a JSON uncertainty block; [lo, hi] levels "                      \
     "are drawn per episode")                                                                                    \

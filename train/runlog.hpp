@@ -10,8 +10,8 @@ namespace airlane::train {
 
 // name, format; episode columns are the episodes that finished in that rollout (nan when none),
 // eval_* the evaluations (nan between them), *_s phases the seconds each part of the iteration took,
-// shield_rate the actions the training shield replaced per agent-step (0 without one; nan: a run
-// logged before the column existed)
+// shield_rate the actions the training shield replaced per agent-step (0 without one); a column
+// added later is appended, and reads nan in the rows of a run logged before it existed
 // clang-format off
 #define AIRLANE_METRICS_COLUMNS(X) \
   X(iteration, "{:.0f}")           \
@@ -40,7 +40,8 @@ namespace airlane::train {
   X(update_s, "{:.4f}")            \
   X(eval_s, "{:.4f}")              \
   X(save_s, "{:.4f}")              \
-  X(shield_rate, "{:.5f}")
+  X(shield_rate, "{:.5f}")         \
+  X(eval_fuel_kg, "{:.2f}")
 // clang-format on
 
 struct MetricsRow {

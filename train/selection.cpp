@@ -18,7 +18,9 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
   const int n_sec = int(sectors.size());
   const int screen = std::max(16, cfg.select_episodes / n_sec), confirm = std::max(16, cfg.confirm_episodes / n_sec);
   const bool by_fuel = cfg.select_tiebreak == "fuel";
-  auto score_of = [by_fuel](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
+  // as a tiebreak the weight is far below a goal's worth: 100 s late or 1,000 kg per aircraft cost 0.01 goals
+  const double weight = cfg.select_weight > 0 ? cfg.select_weight : by_fuel ? 1e-5 : 1e-4;
+  auto score_of = [by_fuel, weight](std::vector<kernels::EpisodeRecord>& eps, bool confirmed) {
     SelectionScore s;
     for (const auto& r : eps) {
       s.goals += r.m.goals;
@@ -31,8 +33,7 @@ SelectionScore selection_score(const std::vector<const core::Sector*>& sectors, 
     s.los_pairs /= s.episodes;
     s.delay_s /= s.episodes;
     s.fuel_kg /= s.episodes;
-    // the tiebreak is far below a goal's worth: 100 s late or 1,000 kg per aircraft cost 0.01 goals
-    s.score = s.goals - (by_fuel ? 1e-5 * s.fuel_kg : 1e-4 * std::max(0.0, s.delay_s));
+    s.score = s.goals - weight * (by_fuel ? s.fuel_kg : std::max(0.0, s.delay_s));
     s.confirmed = confirmed;
     return s;
   };

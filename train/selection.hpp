@@ -11,7 +11,8 @@
 namespace airlane::train {
 
 // a policy's greedy score for best-checkpoint selection: goals first; among equals, less delay
-// (cfg.select_tiebreak "fuel": less fuel per aircraft)
+// (cfg.select_tiebreak "fuel": less fuel per aircraft); with cfg.select_weight, goals minus that
+// weight times the delay (s) or fuel (kg) per aircraft
 struct SelectionScore {
   double goals = 0, los_pairs = 0, delay_s = 0, fuel_kg = 0, score = 0;
   int episodes = 0;

@@ -341,7 +341,7 @@ bool Trainer::iterate(MetricsRow& row) {
 // greedy evaluation of the averaged policy on held-out seeds (family runs: held-out sectors); the
 // best one is kept
 void Trainer::evaluate(MetricsRow& row) {
-  row.eval_goals = row.eval_los_pairs = row.eval_delay_s = NAN;
+  row.eval_goals = row.eval_los_pairs = row.eval_delay_s = row.eval_fuel_kg = NAN;
   if (iteration_ % cfg_.select_every != 0 && !out_of_budget()) return;
   auto t0 = std::chrono::steady_clock::now();
   std::vector<const core::Sector*> sectors;
@@ -351,7 +351,8 @@ void Trainer::evaluate(MetricsRow& row) {
     for (const auto& t : tracks_) sectors.push_back(&t->sec);
   }
   SelectionScore s = selection_score(sectors, avg_, cfg_, best_score_);
-  row.eval_goals = s.goals, row.eval_los_pairs = s.los_pairs, row.eval_delay_s = s.delay_s;
+  row.eval_goals = s.goals, row.eval_los_pairs = s.los_pairs;
+  row.eval_delay_s = s.delay_s, row.eval_fuel_kg = s.fuel_kg;
   // a tie goes to the later (longer trained) policy
   if (s.score >= best_score_) {
     best_score_ = s.score;
@@ -409,6 +410,8 @@ TrainResult Trainer::run() {
       if (comm_.root()) log_.write(out_, scenario().name, scenario().aircraft_per_episode);
       save(path("ckpt_last.bin"));
     }
+    if (cfg_.keep_every > 0 && iteration_ % cfg_.keep_every == 0)
+      save(path(fmt::format("ckpt_{}.bin", iteration_).c_str()));
     log_.metrics.back().save_s = seconds_since(t1);
     progress(row, seconds_since(t0));
     if (cfg_.stop_goals > 0 && !std::isnan(row.eval_goals) && row.eval_goals >= cfg_.stop_goals) break;

@@ -393,5 +393,19 @@ expect 2 "--set envs: envs: expected a number" -- "$bin" train --scenario case2 
 expect 2 "expected at least one limit" -- "$bin" train --scenario case2 --iterations 0 --max-minutes 0 --out "$tmp/exp4"
 [ -e "$tmp/exp4" ] && { echo "FAIL: a refused training left a run directory"; fail=1; }
 
+# keep_every keeps the policy of every evaluation; tools/reselect.py replays the selection over them
+# under another select_weight and picks what a run trained with that weight keeps as its best
+sel=(--preset mlp --scenario case2 --envs 8 --iterations 8 --max-minutes 0 --threads 2 --set horizon=16
+     --set select_every=2 --set select_episodes=4 --set confirm_episodes=4 --set select_tiebreak=fuel)
+"$bin" train "${sel[@]}" --set keep_every=2 --out "$tmp/keep" > /dev/null || { echo "FAIL: keep_every run"; fail=1; }
+"$bin" train "${sel[@]}" --set select_weight=0.05 --out "$tmp/w" > /dev/null || { echo "FAIL: select_weight run"; fail=1; }
+[ "$(ls "$tmp"/keep/ckpt_[0-9]*.bin | wc -l)" -eq 4 ] || { echo "FAIL: keep_every 2 of 8 iterations: 4 policies"; fail=1; }
+best_it() { "$bin" eval --policy "$1" --episodes 1 --no-baselines | grep -o 'iteration [0-9]*' | head -1; }
+for w in 0:keep 0.05:w; do
+  got=$(python3 "$src/tools/reselect.py" "$tmp/keep" --weights "${w%%:*}" --bin "$bin" | grep -o 'iteration [0-9]*')
+  want=$(best_it "$tmp/${w#*:}/ckpt_best.bin")
+  [ -n "$got" ] && [ "$got" = "$want" ] || { echo "FAIL: reselect weight ${w%%:*}: '$got', the trainer kept '$want'"; fail=1; }
+done
+
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

@@ -1,10 +1,11 @@
 #include <doctest/doctest.h>
+#include <fmt/format.h>
 
 #include <cmath>
-
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -133,7 +134,9 @@ TEST_CASE("the progress line: whole seconds left (239.6 s reads 4:00), '-' for w
 
 TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + K = 2K") {
   std::string a = tmpdir("a"), b = tmpdir("b");
-  REQUIRE(train::run_training(small_config(4), a, false, true).exit_code == 0);
+  auto keeping = small_config(4);
+  keeping.keep_every = 2;  // keeps policies; trains the same
+  REQUIRE(train::run_training(keeping, a, false, true).exit_code == 0);
   REQUIRE(train::run_training(small_config(2), b, false, true).exit_code == 0);
   REQUIRE(train::run_training(small_config(4), b, true, true).exit_code == 0);
   train::Checkpoint ca = train::load_checkpoint(a + "/ckpt_last.bin");
@@ -145,6 +148,29 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
   CHECK(ca.adam.t == cb.adam.t);
   CHECK(ca.env_states == cb.env_states);
   CHECK(ca.meta.iteration == 4);
+  // keep_every 2: the policies of iterations 2 and 4; iteration 2's scores again as its evaluation logged
+  CHECK(fs::exists(a + "/ckpt_2.bin"));
+  CHECK(!fs::exists(a + "/ckpt_1.bin"));
+  CHECK(!fs::exists(a + "/ckpt_3.bin"));
+  CHECK(train::load_checkpoint(a + "/ckpt_4.bin").params == ca.params);
+  CHECK(!fs::exists(b + "/ckpt_2.bin"));
+  {
+    std::stringstream rows(core::read_file(a + "/metrics.csv"));
+    std::string header, row;
+    std::getline(rows, header);
+    for (int k = 0; k < 2; ++k) std::getline(rows, row);  // iteration 2
+    auto field = [&](const std::string& line, const std::string& name) {
+      std::stringstream h(header), f(line);
+      for (std::string hn, v; std::getline(h, hn, ',') && std::getline(f, v, ',');)
+        if (hn == name) return v;
+      return std::string();
+    };
+    core::Sector sec = core::build_sector(core::load_scenario("case2"));
+    auto lp = train::load_policy(a + "/ckpt_2.bin", 2);
+    auto s2 = train::selection_score(sec, *lp.policy, keeping, std::numeric_limits<double>::infinity());
+    CHECK(fmt::format("{:.4f}", s2.goals) == field(row, "eval_goals"));
+    CHECK(fmt::format("{:.2f}", s2.fuel_kg) == field(row, "eval_fuel_kg"));
+  }
   // the logs carry every iteration once
   std::ifstream m(b + "/metrics.csv");
   int lines = 0;
@@ -166,7 +192,7 @@ TEST_CASE("same seed and thread count: the same training, bitwise; K + resume + 
 TEST_CASE("a run logged before a metrics column existed resumes; the column reads nan for its old rows") {
   std::string d = tmpdir("oldlog");
   REQUIRE(train::run_training(small_config(2), d, false, true).exit_code == 0);
-  // metrics.csv as an airlane without its last column (shield_rate) wrote it
+  // metrics.csv as an airlane without its last column (eval_fuel_kg) wrote it
   std::string old, csv = core::read_file(d + "/metrics.csv");
   std::stringstream in(csv);
   for (std::string l; std::getline(in, l);) old += l.substr(0, l.rfind(',')) + "\n";
@@ -176,9 +202,11 @@ TEST_CASE("a run logged before a metrics column existed resumes; the column read
   std::stringstream again(core::read_file(d + "/metrics.csv"));
   for (std::string l; std::getline(again, l);) rows.push_back(l);
   REQUIRE(rows.size() == 4);
-  CHECK(rows[0].substr(rows[0].rfind(',') + 1) == "shield_rate");
-  CHECK(rows[1].substr(rows[1].rfind(',') + 1) == "nan");
-  CHECK(rows[3].substr(rows[3].rfind(',') + 1) == "0.00000");  // no shield: nothing replaced
+  auto last = [](const std::string& row) { return row.substr(row.rfind(',') + 1); };
+  CHECK(last(rows[0]) == "eval_fuel_kg");
+  CHECK(last(rows[2]) == "nan");  // iteration 2 evaluated (select_every 2), its fuel column lost
+  CHECK(last(rows[3]) != "nan");  // the last iteration evaluates: its fuel per aircraft
+  CHECK(std::stod(last(rows[3])) > 2000);
   // a header that is not this airlane's leading columns is still refused
   core::write_file_atomic(d + "/metrics.csv", "iteration,elapsed,agent_steps\n1,2,3\n");
   CHECK_THROWS_WITH_AS(train::run_training(small_config(4), d, true, true),
@@ -360,6 +388,21 @@ TEST_CASE("the best checkpoint's score is over the screening and the confirmatio
   CHECK_THROWS_WITH_AS(train::apply_config(by_fuel, nlohmann::json{{"select_tiebreak", "goals"}}, "cfg.json"),
                        doctest::Contains("cfg.json: select_tiebreak: expected delay or fuel, got \"goals\""),
                        core::InputError);
+  // select_weight: a trade-off in place of the tiebreak, goals minus weight x kg (or x s late)
+  auto fuel_weighed = cfg;
+  fuel_weighed.select_tiebreak = "fuel", fuel_weighed.select_weight = 0.02;
+  CHECK(train::selection_score(sec, *lp.policy, fuel_weighed, -1e300).score ==
+        doctest::Approx(goals - 0.02 * fuel).epsilon(1e-12));
+  auto by_delay = cfg;
+  by_delay.select_weight = 0.5;
+  CHECK(train::selection_score(sec, *lp.policy, by_delay, -1e300).score ==
+        doctest::Approx(goals - 0.5 * std::max(0.0, delay)).epsilon(1e-12));
+  for (const char* key : {"select_weight", "keep_every"}) {
+    CHECK_THROWS_WITH_AS(
+        train::apply_config(fuel_weighed, nlohmann::json{{key, -1}}, "cfg.json"),
+        doctest::Contains(fmt::format("cfg.json: {}: expected a non-negative number, got -1", key).c_str()),
+        core::InputError);
+  }
   // and it differs from the screening score alone (a short training still loses aircraft)
   double screen = 0;
   for (int k = 0; k < cfg.select_episodes; ++k) screen += eps[k].m.goals;

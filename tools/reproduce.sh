@@ -160,6 +160,22 @@ if [ "$set_name" = fleet ]; then
   seed7_check fuelx-w0.005-adv-ring5-case3 case3 650
   three_seeds fuelx-w0.005-adv-ring7-case3 case3 650
   seed7_check fuelx-w0.005-adv-ring7-mixed-case3 case3-mixed 650
+  # case3: half the advisory cost (0.005; seed 1 missed on seed 7, so not flown on 2024) and a fifth
+  # (0.002: seed 1 passed seed 7, so three seeds on 2024), the rest as the 7 nm ring run, 650 iterations
+  for seed in 1 2 3; do
+    sfx=""
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment experiments/fuelx-w0.005-adv0.005-ring7-case3.json --seed "$seed" --iterations 650 \
+      --max-minutes 0 --out "runs/fuelx-w0.005-adv0.005-ring7-case3$sfx" | tail -1
+  done
+  three_seeds fuelx-w0.005-adv0.002-ring7-case3 case3 650
+  # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
+  # episodes beside the rule's, and what a fuel-weighing selection would have chosen
+  for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3; do
+    runs=()
+    for sfx in "" -seed2 -seed3; do [ -d "runs/$n$sfx" ] && runs+=("runs/$n$sfx"); done
+    python3 tools/reselect.py "${runs[@]}" --table --weights 0,0.01,0.02 --validate 7 --bin "$bin"
+  done > "$R/selection-case3.md"
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"

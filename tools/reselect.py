@@ -10,7 +10,10 @@ screening score >= the best so far is a candidate, and it wins if its score over
 confirmation is >= the best. With --validate SEED each chosen policy (and the rule) is also flown on
 that held-out seed, the place to compare weights (never the evaluation seed 2024).
 
-  tools/reselect.py runs/NAME [runs/NAME-seed2 ...] --weights 0,0.01,0.02 [--validate 7]
+  tools/reselect.py runs/NAME [runs/NAME-seed2 ...] --weights 0,0.01,0.02 [--validate 7] [--table]
+
+--table prints every kept policy's goals, LOS pairs, fuel and advisories over the selection
+episodes beside the rule's on the same episodes: whether any policy of the run beat the rule there.
 
 Scores are cached in RUN/reselect/. Runs with a shield or several sectors are refused.
 """
@@ -91,6 +94,8 @@ def main():
     ap.add_argument("--weights", default="0", help="select_weight values, comma-separated (0: the tiebreak only)")
     ap.add_argument("--validate", type=int, help="fly each chosen policy and the rule on this held-out seed")
     ap.add_argument("--validate-episodes", type=int, default=200)
+    ap.add_argument("--table", action="store_true",
+                    help="print every kept policy's scores over the selection episodes, beside the rule's")
     ap.add_argument("--bin", default="build/airlane")
     a = ap.parse_args()
     weights = [float(w) for w in a.weights.split(",")]
@@ -115,6 +120,20 @@ def main():
                 if confirm_n > 0 else None
             scores.append((it, s, c))
         files = dict(pols)
+        if a.table:
+            both = lambda s, c, k: (screen_n * s[k] + confirm_n * c[k]) / (screen_n + confirm_n) if c else s[k]
+            rs = cached(os.path.join(cache, "rule-screen.json"),
+                        lambda: summary(fly(a.bin, pols[0][1], screen_n, seed + 1000003, prec, True)["rule"]))
+            rc = cached(os.path.join(cache, "rule-confirm.json"),
+                        lambda: summary(fly(a.bin, pols[0][1], confirm_n, seed + 2000003, prec, True)["rule"])) \
+                if confirm_n > 0 else None
+            print(f"\n{run}: over the {screen_n} + {confirm_n} selection episodes\n")
+            print("| iteration | goals | LOS pairs | fuel [kg] | advisories |")
+            print("|---|---|---|---|---|")
+            for it, s, c in scores + [("rule", rs, rc)]:
+                print(f"| {it} | {both(s, c, 'mean_goals'):.3f} | {both(s, c, 'los_pairs'):.3f} | "
+                      f"{both(s, c, 'mean_fuel_kg'):.2f} | {both(s, c, 'mean_advisories'):.2f} |")
+            print()
         rule = None
         if a.validate is not None:
             rule = cached(os.path.join(cache, f"rule-{a.validate}.json"),
@@ -133,7 +152,7 @@ def main():
                 ok = v["mean_goals"] >= rule["mean_goals"] and v["mean_fuel_kg"] <= rule["mean_fuel_kg"]
                 line += f"; seed {a.validate}: goals {v['mean_goals']:.3f}, LOS {v['los_pairs']:.3f}, " \
                         f"fuel {v['mean_fuel_kg']:.2f} kg, advisories {v['mean_advisories']:.2f}" \
-                        f"{' (goals and fuel >= the rule)' if ok else ''}"
+                        f"{' (goals >= and fuel <= the rule)' if ok else ''}"
             print(line)
 
 

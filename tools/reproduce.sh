@@ -169,13 +169,26 @@ if [ "$set_name" = fleet ]; then
       --max-minutes 0 --out "runs/fuelx-w0.005-adv0.005-ring7-case3$sfx" | tail -1
   done
   three_seeds fuelx-w0.005-adv0.002-ring7-case3 case3 650
+  # the same runs with select_weight 0.01 (chosen on seed 7: as good or better there on all three):
+  # the kept policy the replayed selection picks, flown on 2024
+  for sfx in "" -seed2 -seed3; do
+    run=runs/fuelx-w0.005-adv0.002-ring7-case3$sfx
+    it=$(python3 tools/reselect.py "$run" --weights 0.01 --bin "$bin" | grep -o 'iteration [0-9]*' | grep -o '[0-9]*')
+    f="$run/ckpt_$it.bin"
+    [ -f "$f" ] || f="$run/ckpt_last.bin"  # the run's end, evaluated but not kept
+    "$bin" eval --policy "$f" --scenario case3 --episodes 200 --seed 2024 --json \
+      > "$R/eval-fuelx-w0.005-adv0.002-ring7-sel0.01-case3$sfx.json"
+  done
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
-  for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3; do
-    runs=()
-    for sfx in "" -seed2 -seed3; do [ -d "runs/$n$sfx" ] && runs+=("runs/$n$sfx"); done
-    python3 tools/reselect.py "${runs[@]}" --table --weights 0,0.01,0.02 --validate 7 --bin "$bin"
-  done > "$R/selection-case3.md"
+  {
+    head -n 6 "$R/selection-case3.md"  # its title and what it holds
+    for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3; do
+      python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 --validate 7 \
+        --bin "$bin"
+    done
+  } > "$R/selection-case3.md.tmp"
+  mv "$R/selection-case3.md.tmp" "$R/selection-case3.md"
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"

@@ -62,8 +62,9 @@ def kept_policies(run):
     with open(os.path.join(run, "metrics.csv")) as f:
         rows = [line.rstrip("\n").split(",") for line in f]
     last = int(float(rows[-1][0]))
-    if its and last not in [i for i, _ in its]:
-        its.append((last, os.path.join(run, "ckpt_last.bin")))  # the run's end is always evaluated
+    evaluated = rows[-1][rows[0].index("eval_goals")] != "nan"  # a run's end is, unless it was stopped
+    if its and evaluated and last not in [i for i, _ in its]:
+        its.append((last, os.path.join(run, "ckpt_last.bin")))
     return sorted(its)
 
 

@@ -179,11 +179,20 @@ if [ "$set_name" = fleet ]; then
     "$bin" eval --policy "$f" --scenario case3 --episodes 200 --seed 2024 --json \
       > "$R/eval-fuelx-w0.005-adv0.002-ring7-sel0.01-case3$sfx.json"
   done
+  # the 0.002 file with the entropy bonus annealed to 0.005 instead of 0 (ent_final), three seeds,
+  # judged on seed 7 below (seed 1 missed there: not flown on 2024)
+  for seed in 1 2 3; do
+    sfx=""
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment experiments/fuelx-w0.005-adv0.002-ring7-ent-case3.json --seed "$seed" --iterations 650 \
+      --max-minutes 0 --out "runs/fuelx-w0.005-adv0.002-ring7-ent-case3$sfx" | tail -1
+  done
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {
     head -n 6 "$R/selection-case3.md"  # its title and what it holds
-    for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3; do
+    for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3 \
+             fuelx-w0.005-adv0.002-ring7-ent-case3; do
       python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 --validate 7 \
         --bin "$bin"
     done

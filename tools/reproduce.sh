@@ -54,13 +54,21 @@ if [ "$set_name" = fleet ]; then
   # three_seeds NAME SCENARIO ITS [SEED1_ITS]: experiments/NAME.json trained for seeds 1-3, ITS
   # iterations each (ITS = clock: seed 1 by its clock, seeds 2 and 3 for the SEED1_ITS it reached),
   # each evaluated on held-out seed 7 (fuelx-s7/) and on 2024
+  # train_seed NAME SEED [LIMITS...]: experiments/NAME.json trained with that seed into runs/NAME (seed
+  # 1) or runs/NAME-seedN
+  train_seed() {
+    local name=$1 seed=$2 sfx=""
+    shift 2
+    [ "$seed" != 1 ] && sfx="-seed$seed"
+    "$bin" train --experiment "experiments/$name.json" --seed "$seed" "$@" --out "runs/$name$sfx" | tail -1
+  }
   three_seeds() {
     local name=$1 sc=$2 its=$3 seed sfx k out limit
     for seed in 1 2 3; do
       sfx="" limit=(--iterations "${4:-$its}" --max-minutes 0)
       [ "$seed" != 1 ] && sfx="-seed$seed"
       [ "$seed" = 1 ] && [ "$its" = clock ] && limit=()
-      "$bin" train --experiment "experiments/$name.json" --seed "$seed" "${limit[@]}" --out "runs/$name$sfx" | tail -1
+      train_seed "$name" "$seed" "${limit[@]}"
       for k in 7 2024; do
         out="$R/eval-$name$sfx.json"
         [ "$k" = 7 ] && out="$R/fuelx-s7/eval-$name$sfx.json"
@@ -162,12 +170,7 @@ if [ "$set_name" = fleet ]; then
   seed7_check fuelx-w0.005-adv-ring7-mixed-case3 case3-mixed 650
   # case3: half the advisory cost (0.005; seed 1 missed on seed 7, so not flown on 2024) and a fifth
   # (0.002: seed 1 passed seed 7, so three seeds on 2024), the rest as the 7 nm ring run, 650 iterations
-  for seed in 1 2 3; do
-    sfx=""
-    [ "$seed" != 1 ] && sfx="-seed$seed"
-    "$bin" train --experiment experiments/fuelx-w0.005-adv0.005-ring7-case3.json --seed "$seed" --iterations 650 \
-      --max-minutes 0 --out "runs/fuelx-w0.005-adv0.005-ring7-case3$sfx" | tail -1
-  done
+  for seed in 1 2 3; do train_seed fuelx-w0.005-adv0.005-ring7-case3 "$seed" --iterations 650 --max-minutes 0; done
   three_seeds fuelx-w0.005-adv0.002-ring7-case3 case3 650
   # the same runs with select_weight 0.01 (chosen on seed 7: as good or better there on all three):
   # the kept policy the replayed selection picks, flown on 2024
@@ -181,12 +184,7 @@ if [ "$set_name" = fleet ]; then
   done
   # the 0.002 file with the entropy bonus annealed to 0.005 instead of 0 (ent_final), three seeds,
   # judged on seed 7 below (seed 1 missed there: not flown on 2024)
-  for seed in 1 2 3; do
-    sfx=""
-    [ "$seed" != 1 ] && sfx="-seed$seed"
-    "$bin" train --experiment experiments/fuelx-w0.005-adv0.002-ring7-ent-case3.json --seed "$seed" --iterations 650 \
-      --max-minutes 0 --out "runs/fuelx-w0.005-adv0.002-ring7-ent-case3$sfx" | tail -1
-  done
+  for seed in 1 2 3; do train_seed fuelx-w0.005-adv0.002-ring7-ent-case3 "$seed" --iterations 650 --max-minutes 0; done
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {

@@ -17,6 +17,22 @@ namespace {
 
 double resolution_of(const kernels::EpisodeRecord& r) { return r.m.spawned ? double(r.m.goals) / r.m.spawned : 0.0; }
 double los_pairs_of(const kernels::EpisodeRecord& r) { return double(r.m.los_pairs); }
+double advisories_of(const kernels::EpisodeRecord& r) { return r.m.mean_advisories(); }
+double fuel_of(const kernels::EpisodeRecord& r) { return r.m.mean_fuel_kg(); }
+
+// the metrics compared with the rule episode by episode: label in the text table, key in the JSON
+struct Paired {
+  const char* label;
+  const char* key;
+  double (*get)(const kernels::EpisodeRecord&);
+};
+std::vector<Paired> paired_metrics(const core::Sector& sec) {
+  std::vector<Paired> p = {{"resolution - rule", "resolution_rate", resolution_of},
+                           {"LOS pairs - rule", "los_pairs", los_pairs_of},
+                           {"advisories - rule", "advisories", advisories_of}};
+  if (sec.any_fuel) p.push_back({"fuel [kg] - rule", "fuel_kg", fuel_of});
+  return p;
+}
 
 struct Column {
   std::string name;
@@ -34,9 +50,9 @@ std::vector<Column> columns(const core::Sector& sec) {
       // the cost of a flight: early and late apart, so being early never counts as a benefit by itself
       {"early [s]", [](const auto& r) { return r.m.mean_early_s(); }},
       {"late [s]", [](const auto& r) { return r.m.mean_late_s(); }},
-      {"advisories / aircraft", [](const auto& r) { return r.m.mean_advisories(); }},
+      {"advisories / aircraft", advisories_of},
   };
-  if (sec.any_fuel) c.push_back({"fuel / aircraft [kg]", [](const auto& r) { return r.m.mean_fuel_kg(); }});
+  if (sec.any_fuel) c.push_back({"fuel / aircraft [kg]", fuel_of});
   for (const auto& cp : sec.conflict_points) {
     int id = cp.id;
     c.push_back({"LOS pairs at " + cp.label, [id](const auto& r) { return double(r.los_per_cp[id]); }});
@@ -119,11 +135,10 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
     out += "\n";
   }
   if (const ControllerResult* rule = rule_of(results)) {
-    for (const auto& [label, metric] :
-         {std::pair{"resolution - rule", &resolution_of}, std::pair{"LOS pairs - rule", &los_pairs_of}}) {
-      out += fmt::format("{:<22}", label);
+    for (const Paired& m : paired_metrics(sec)) {
+      out += fmt::format("{:<22}", m.label);
       for (const auto& r : results) {
-        auto p = &r == rule ? std::nullopt : paired_difference(r, *rule, metric);
+        auto p = &r == rule ? std::nullopt : paired_difference(r, *rule, m.get);
         out += p ? fmt::format(" | {:>30}", fmt::format("{:+.4f} [{:+.4f}, {:+.4f}]", p->mean, p->lo, p->hi))
                  : fmt::format(" | {:>30}", "-");
       }
@@ -183,11 +198,15 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
     c["mean_fuel_kg"] = sec.any_fuel ? get("fuel / aircraft [kg]")["mean"] : nlohmann::json();
     if (r.shield_rate >= 0) c["shield_intervention_rate"] = r.shield_rate;
     if (rule && rule != &r) {
-      auto res = paired_difference(r, *rule, resolution_of), los = paired_difference(r, *rule, los_pairs_of);
-      if (res && los) {
-        auto js = [](const PairedDiff& p) { return nlohmann::json{{"mean", p.mean}, {"lo", p.lo}, {"hi", p.hi}}; };
-        c["vs_rule"] = {{"episodes", res->n}, {"resolution_rate", js(*res)}, {"los_pairs", js(*los)}};
+      // the same episodes or none: every metric pairs, or no comparison is made
+      nlohmann::json vs;
+      for (const Paired& m : paired_metrics(sec)) {
+        auto p = paired_difference(r, *rule, m.get);
+        if (!p) break;
+        vs["episodes"] = p->n;
+        vs[m.key] = {{"mean", p->mean}, {"lo", p->lo}, {"hi", p->hi}};
       }
+      if (vs.size() == 1 + paired_metrics(sec).size()) c["vs_rule"] = vs;
     }
     doc["controllers"][r.name] = c;
   }

@@ -68,17 +68,19 @@ for sector in ("case1", "case1-dense", "case2", "case3", "uam"):
 # it beat the rule on goals and fuel together? (eval-fuelx-X.json seed 1, eval-fuelx-X-seedN.json)
 print()
 print("| sector | seed | goals | LOS pairs | delay [s] | late p95 [s] | advisories / aircraft | fuel / aircraft [kg] "
-      "| vs rule: goals >=, fuel <= |")
-print("|---|---|---|---|---|---|---|---|---|")
+      "| fuel - rule, paired [kg] (95 %) | vs rule: goals >=, fuel <= |")
+print("|---|---|---|---|---|---|---|---|---|---|")
 suffix = {"fuelx-buf4": " (4 nm reward ring)", "fuelx-w0.03-adv-ring5": " (w 0.03, per advisory 0.01, 5 nm outer ring)",
           "fuelx-w0.06-adv-ring5": " (w 0.06, per advisory 0.01, 5 nm outer ring)",
           "fuelx-w0.005-adv-ring7": " (w 0.005, per advisory 0.01, 7 nm outer ring)",
           "fuelx-w0.005-adv0.002-ring7": " (w 0.005, per advisory 0.002, 7 nm outer ring)",
-          "fuelx-w0.005-adv0.002-ring7-sel0.01": " (the same runs, select_weight 0.01)"}
+          "fuelx-w0.005-adv0.002-ring7-sel0.01": " (the same runs, select_weight 0.01)",
+          "fuelx-w0.005-adv0.002-ring7-ent1300": " (w 0.005, per advisory 0.002, 7 nm ring, ent_final 0.005, 1,300 iterations)"}
 shown = {"mixed-case1": "case1-mixed", "mixed-case2": "case2-mixed", "mixed-case3": "case3-mixed"}
 for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv-ring5", "case2"), ("fuelx", "case1-dense"),
                        ("fuelx-buf4", "case1-dense"), ("fuelx", "case3"), ("fuelx-w0.005-adv-ring7", "case3"),
                        ("fuelx-w0.005-adv0.002-ring7", "case3"), ("fuelx-w0.005-adv0.002-ring7-sel0.01", "case3"),
+                       ("fuelx-w0.005-adv0.002-ring7-ent1300", "case3"), ("fuelx-w0.005-adv0.002-ring7-ent1300", "mixed-case3"),
                        ("fuelx-w0.03-adv-ring5", "mixed-case1"),
                        ("fuelx-w0.06-adv-ring5", "mixed-case2"), ("fuelx-w0.03-adv-ring5", "mixed-case3")):
     files = [d / f"eval-{config}-{sector}.json"] + [d / f"eval-{config}-{sector}-seed{k}.json" for k in (2, 3)]
@@ -91,8 +93,10 @@ for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv
         goals_ok, fuel_ok = c["mean_goals"] >= rule["mean_goals"], c["mean_fuel_kg"] <= rule["mean_fuel_kg"]
         verdict = "" if label in ("rule", "hold") else f"{'yes' if goals_ok else 'no'} / {'yes' if fuel_ok else 'no'}"
         late = c["schedule"]["late_p95_s"]
+        paired = c.get("vs_rule", {}).get("fuel_kg")  # eval files made before the paired fuel have none
+        paired = f"{paired['mean']:+.2f} [{paired['lo']:+.2f}, {paired['hi']:+.2f}]" if paired else "-"
         print(f"| {shown.get(sector, sector)}{suffix.get(config, '')} | {label} | {c['mean_goals']:.3f} | {c['los_pairs']:.3f} | {c['mean_delay_s']:.1f} "
-              f"| {fmt(late, '.0f')} | {c['mean_advisories']:.2f} | {c['mean_fuel_kg']:.2f} | {verdict} |")
+              f"| {fmt(late, '.0f')} | {c['mean_advisories']:.2f} | {c['mean_fuel_kg']:.2f} | {paired} | {verdict} |")
 
     for k, c in enumerate(docs):
         fx_row(str(k + 1), c["learned (greedy)"])

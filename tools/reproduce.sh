@@ -185,12 +185,16 @@ if [ "$set_name" = fleet ]; then
   # the 0.002 file with the entropy bonus annealed to 0.005 instead of 0 (ent_final), three seeds,
   # judged on seed 7 below (seed 1 missed there: not flown on 2024)
   for seed in 1 2 3; do train_seed fuelx-w0.005-adv0.002-ring7-ent-case3 "$seed" --iterations 650 --max-minutes 0; done
+  # the same for 1,300 iterations on 2 threads (the file says both; about 14.5 minutes quiet): seed 7
+  # passed for all three, so all three on 2024 (the committed runs resumed the 650-iteration ones:
+  # the schedules end at iteration 400, so the first 650 iterations are these)
+  three_seeds fuelx-w0.005-adv0.002-ring7-ent1300-case3 case3 1300
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {
     head -n 6 "$R/selection-case3.md"  # its title and what it holds
     for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3 \
-             fuelx-w0.005-adv0.002-ring7-ent-case3; do
+             fuelx-w0.005-adv0.002-ring7-ent-case3 fuelx-w0.005-adv0.002-ring7-ent1300-case3; do
       python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 --validate 7 \
         --bin "$bin"
     done

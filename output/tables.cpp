@@ -197,16 +197,14 @@ std::string episode_json(const core::Sector& sec, const std::vector<ControllerRe
     c["mean_advisories"] = get("advisories / aircraft")["mean"];
     c["mean_fuel_kg"] = sec.any_fuel ? get("fuel / aircraft [kg]")["mean"] : nlohmann::json();
     if (r.shield_rate >= 0) c["shield_intervention_rate"] = r.shield_rate;
-    if (rule && rule != &r) {
-      // the same episodes or none: every metric pairs, or no comparison is made
-      nlohmann::json vs;
+    // pairing depends on the episodes only: every metric pairs, or none does
+    if (rule && rule != &r && paired_difference(r, *rule, resolution_of)) {
+      nlohmann::json& vs = c["vs_rule"];
       for (const Paired& m : paired_metrics(sec)) {
-        auto p = paired_difference(r, *rule, m.get);
-        if (!p) break;
-        vs["episodes"] = p->n;
-        vs[m.key] = {{"mean", p->mean}, {"lo", p->lo}, {"hi", p->hi}};
+        PairedDiff p = *paired_difference(r, *rule, m.get);
+        vs["episodes"] = p.n;
+        vs[m.key] = {{"mean", p.mean}, {"lo", p.lo}, {"hi", p.hi}};
       }
-      if (vs.size() == 1 + paired_metrics(sec).size()) c["vs_rule"] = vs;
     }
     doc["controllers"][r.name] = c;
   }

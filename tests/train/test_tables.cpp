@@ -82,7 +82,7 @@ TEST_CASE("paired difference to the rule: hand-computed mean and 95 % interval, 
   CHECK(v["advisories"]["mean"].get<double>() == doctest::Approx(-0.05));
   CHECK(v["advisories"]["lo"].get<double>() == doctest::Approx(-0.176517).epsilon(1e-5));
   CHECK(doc["controllers"]["hold"]["vs_rule"]["los_pairs"]["mean"].get<double>() == 0.0);
-  // the text table has the two rows, with "-" under the rule
+  // the text table has the paired rows (fuel: case1 flies a type with a model), with "-" under the rule
   const std::string table = output::episode_table(sec, {learned, rule});
   CHECK(table.find("resolution - rule") != std::string::npos);
   CHECK(table.find("+0.0500 [-0.0066, +0.1066]") != std::string::npos);

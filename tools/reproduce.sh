@@ -189,6 +189,12 @@ if [ "$set_name" = fleet ]; then
   # passed for all three, so all three on 2024 (the committed runs resumed the 650-iteration ones:
   # the schedules end at iteration 400, so the first 650 iterations are these)
   three_seeds fuelx-w0.005-adv0.002-ring7-ent1300-case3 case3 1300
+  # case3-mixed: that file resolves far more than the rule but burns 7.4 kg more per aircraft (seed 7);
+  # w 0.01 and 0.0125 for 1,150 iterations (w 0.02 and 0.03 were stopped at ~500 iterations, 2 goals
+  # below the rule); w 0.0125 passed on seed 7: three seeds on 2024
+  seed7_check fuelx-w0.005-adv0.002-ring7-ent1300-mixed-case3 case3-mixed 1300
+  seed7_check fuelx-w0.01-adv0.002-ring7-ent1150-mixed-case3 case3-mixed 1150
+  three_seeds fuelx-w0.0125-adv0.002-ring7-ent1150-mixed-case3 case3-mixed 1150
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {

@@ -82,6 +82,7 @@ for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv
                        ("fuelx-buf4", "case1-dense"), ("fuelx", "case3"), ("fuelx-w0.005-adv-ring7", "case3"),
                        ("fuelx-w0.005-adv0.002-ring7", "case3"), ("fuelx-w0.005-adv0.002-ring7-sel0.01", "case3"),
                        ("fuelx-w0.005-adv0.002-ring7-ent1300", "case3"), ("fuelx-w0.0125-adv0.002-ring7-ent1150", "mixed-case3"),
+                       ("fuelx", "uam"),
                        ("fuelx-w0.03-adv-ring5", "mixed-case1"),
                        ("fuelx-w0.06-adv-ring5", "mixed-case2"), ("fuelx-w0.03-adv-ring5", "mixed-case3")):
     files = [d / f"eval-{config}-{sector}.json"] + [d / f"eval-{config}-{sector}-seed{k}.json" for k in (2, 3)]

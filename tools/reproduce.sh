@@ -195,6 +195,9 @@ if [ "$set_name" = fleet ]; then
   seed7_check fuelx-w0.005-adv0.002-ring7-ent1300-mixed-case3 case3-mixed 1300
   seed7_check fuelx-w0.01-adv0.002-ring7-ent1150-mixed-case3 case3-mixed 1150
   three_seeds fuelx-w0.0125-adv0.002-ring7-ent1150-mixed-case3 case3-mixed 1150
+  # uam: the fuel-excess term (0.05 per kg: a helicopter burns ~15 kg a flight) and no delay term,
+  # 200 iterations (about 3.5 minutes on 2 threads); seed 7 passed for seed 1: three seeds on 2024
+  three_seeds fuelx-uam uam 200
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {

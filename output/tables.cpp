@@ -114,6 +114,15 @@ std::optional<PairedDiff> paired_difference(const ControllerResult& c, const Con
   return PairedDiff{int(d.size()), mean, mean - half, mean + half};
 }
 
+// four decimals below 10 and one fewer per digit before the point, so a difference of hundreds
+// of kg still fits the column
+std::string paired_cell(const PairedDiff& p) {
+  const double big = std::max({std::fabs(p.mean), std::fabs(p.lo), std::fabs(p.hi)});
+  const int digits = big >= 1.0 ? int(std::floor(std::log10(big))) : 0;
+  const int decimals = std::clamp(4 - digits, 0, 4);
+  return fmt::format("{:+.{}f} [{:+.{}f}, {:+.{}f}]", p.mean, decimals, p.lo, decimals, p.hi, decimals);
+}
+
 std::string episode_table(const core::Sector& sec, const std::vector<ControllerResult>& results) {
   std::string out;
   out += fmt::format("{:<22}", "metric");
@@ -139,8 +148,7 @@ std::string episode_table(const core::Sector& sec, const std::vector<ControllerR
       out += fmt::format("{:<22}", m.label);
       for (const auto& r : results) {
         auto p = &r == rule ? std::nullopt : paired_difference(r, *rule, m.get);
-        out += p ? fmt::format(" | {:>30}", fmt::format("{:+.4f} [{:+.4f}, {:+.4f}]", p->mean, p->lo, p->hi))
-                 : fmt::format(" | {:>30}", "-");
+        out += fmt::format(" | {:>30}", p ? paired_cell(*p) : "-");
       }
       out += "\n";
     }

@@ -26,6 +26,8 @@ struct PairedDiff {
 };
 std::optional<PairedDiff> paired_difference(const ControllerResult& c, const ControllerResult& rule,
                                             const std::function<double(const kernels::EpisodeRecord&)>& metric);
+// "mean [lo, hi]" as the text table prints it, in at most 30 characters
+std::string paired_cell(const PairedDiff& p);
 // mean ± std, median of every metric (goals, conflicted, LOS pairs, spawned, resolution, delay, LOS
 // pairs per conflict point) per controller, and where a "rule" result is among them every other
 // controller's paired difference to it in resolution rate and LOS pairs

@@ -88,8 +88,12 @@ TEST_CASE("paired difference to the rule: hand-computed mean and 95 % interval, 
   CHECK(table.find("+0.0500 [-0.0066, +0.1066]") != std::string::npos);
   CHECK(table.find("-1.0000 [-2.1316, +0.1316]") != std::string::npos);
   CHECK(table.find("fuel [kg] - rule") != std::string::npos);
-  CHECK(table.find("-6.2500 [-17.1150, +4.6150]") != std::string::npos);
+  CHECK(table.find("-6.250 [-17.115, +4.615]") != std::string::npos);  // 3 decimals: 17 has two digits
   CHECK(table.find("-0.0500 [-0.1765, +0.0765]") != std::string::npos);
+  // the quick-start case1 policy's fuel lead: 32 characters with four decimals, 26 with two
+  CHECK(output::paired_cell({200, 340.186, 338.6378, 341.7343}) == "+340.19 [+338.64, +341.73]");
+  CHECK(output::paired_cell({200, -0.5, -0.9, -0.1}) == "-0.5000 [-0.9000, -0.1000]");
+  CHECK(output::paired_cell({200, 2.0e6, 1.0e6, 3.0e6}).size() <= 30);
 
   // not the same episodes: no comparison
   output::ControllerResult other = learned;

@@ -176,9 +176,7 @@ if [ "$set_name" = fleet ]; then
   # the kept policy the replayed selection picks, flown on 2024
   for sfx in "" -seed2 -seed3; do
     run=runs/fuelx-w0.005-adv0.002-ring7-case3$sfx
-    it=$(python3 tools/reselect.py "$run" --weights 0.01 --bin "$bin" | grep -o 'iteration [0-9]*' | grep -o '[0-9]*')
-    f="$run/ckpt_$it.bin"
-    [ -f "$f" ] || f="$run/ckpt_last.bin"  # the run's end, evaluated but not kept
+    f=$(python3 tools/reselect.py "$run" --weights 0.01 --bin "$bin" | grep -o 'policy [^ ]*' | cut -d' ' -f2)
     "$bin" eval --policy "$f" --scenario case3 --episodes 200 --seed 2024 --json \
       > "$R/eval-fuelx-w0.005-adv0.002-ring7-sel0.01-case3$sfx.json"
   done

@@ -144,7 +144,7 @@ def main():
         for w in weights:
             it = replay(scores, w, cfg.get("select_tiebreak", "delay"), screen_n, confirm_n)
             s = next(s for i, s, _ in scores if i == it)
-            line = f"{run}: weight {w:g}: iteration {it} (screening goals {s['mean_goals']:.3f}, " \
+            line = f"{run}: weight {w:g}: iteration {it}, policy {files[it]} (screening goals {s['mean_goals']:.3f}, " \
                    f"fuel {s['mean_fuel_kg']:.2f} kg)"
             if a.validate is not None:
                 v = cached(os.path.join(cache, f"validate-{a.validate}-{it}.json"),

@@ -402,9 +402,13 @@ sel=(--preset mlp --scenario case2 --envs 8 --iterations 8 --max-minutes 0 --thr
 [ "$(ls "$tmp"/keep/ckpt_[0-9]*.bin | wc -l)" -eq 4 ] || { echo "FAIL: keep_every 2 of 8 iterations: 4 policies"; fail=1; }
 best_it() { "$bin" eval --policy "$1" --episodes 1 --no-baselines | grep -o 'iteration [0-9]*' | head -1; }
 for w in 0:keep 0.05:w; do
-  got=$(python3 "$src/tools/reselect.py" "$tmp/keep" --weights "${w%%:*}" --bin "$bin" | grep -o 'iteration [0-9]*')
+  line=$(python3 "$src/tools/reselect.py" "$tmp/keep" --weights "${w%%:*}" --bin "$bin")
+  got=$(grep -o 'iteration [0-9]*' <<< "$line")
   want=$(best_it "$tmp/${w#*:}/ckpt_best.bin")
   [ -n "$got" ] && [ "$got" = "$want" ] || { echo "FAIL: reselect weight ${w%%:*}: '$got', the trainer kept '$want'"; fail=1; }
+  # the policy file it names is that iteration's
+  pol=$(grep -o 'policy [^ ]*' <<< "$line" | cut -d' ' -f2)
+  [ "$(best_it "$pol")" = "$want" ] || { echo "FAIL: reselect names '$pol', not the policy of $want"; fail=1; }
 done
 
 [ $fail -eq 0 ] && echo "cli: all checks passed"

@@ -72,6 +72,7 @@ print("| sector | seed | goals | LOS pairs | delay [s] | late p95 [s] | advisori
 print("|---|---|---|---|---|---|---|---|---|---|")
 suffix = {"fuelx-buf4": " (4 nm reward ring)", "fuelx-w0.03-adv-ring5": " (w 0.03, per advisory 0.01, 5 nm outer ring)",
           "fuelx-w0.06-adv-ring5": " (w 0.06, per advisory 0.01, 5 nm outer ring)",
+          "fuelx-w0.06-adv-ring4": " (w 0.06, per advisory 0.01, 4 nm outer ring)",
           "fuelx-w0.005-adv-ring7": " (w 0.005, per advisory 0.01, 7 nm outer ring)",
           "fuelx-w0.005-adv0.002-ring7": " (w 0.005, per advisory 0.002, 7 nm outer ring)",
           "fuelx-w0.005-adv0.002-ring7-sel0.01": " (the same runs, select_weight 0.01)",
@@ -84,7 +85,8 @@ for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv
                        ("fuelx-w0.005-adv0.002-ring7-ent1300", "case3"), ("fuelx-w0.0125-adv0.002-ring7-ent1150", "mixed-case3"),
                        ("fuelx", "uam"),
                        ("fuelx-w0.03-adv-ring5", "mixed-case1"),
-                       ("fuelx-w0.06-adv-ring5", "mixed-case2"), ("fuelx-w0.03-adv-ring5", "mixed-case3")):
+                       ("fuelx-w0.06-adv-ring5", "mixed-case2"), ("fuelx-w0.06-adv-ring4", "mixed-case2"),
+                       ("fuelx-w0.03-adv-ring5", "mixed-case3")):
     files = [d / f"eval-{config}-{sector}.json"] + [d / f"eval-{config}-{sector}-seed{k}.json" for k in (2, 3)]
     docs = [json.loads(f.read_text())["controllers"] for f in files if f.exists()]
     if not docs:

@@ -196,6 +196,10 @@ if [ "$set_name" = fleet ]; then
   # uam: the fuel-excess term (0.05 per kg: a helicopter burns ~15 kg a flight) and no delay term,
   # 200 iterations (about 3.5 minutes on 2 threads); seed 7 passed for seed 1: three seeds on 2024
   three_seeds fuelx-uam uam 200
+  # case2-mixed: the w 0.06 file with the entropy bonus kept (1,250 iterations) missed on seed 7; with a
+  # 4 nm ring instead of 5 (1,200 iterations, 877 s on one thread) seed 1 passed there: three seeds
+  seed7_check fuelx-w0.06-adv-ring5-ent1250-mixed-case2 case2-mixed 1250
+  three_seeds fuelx-w0.06-adv-ring4-mixed-case2 case2-mixed 1200
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {
@@ -486,6 +490,10 @@ if [ "$set_name" = uncertainty ]; then
     --seed 2024 --threads 1 -o "$R/safety-case3-robustrule-rule-realistic-1e6.json" \
     > "$R/safety-case3-robustrule-rule-realistic-1e6.txt" 2>/dev/null
   wait
+  # the same case3 policy without its shield over the same 10^6 episodes (one thread: 87 minutes),
+  # for issue 30's "goals within 0.1 % of the unshielded policy's"
+  "$bin" safety --scenario case3 --policy "${rs[0]}" --uncertainty realistic --episodes 1000000 --seed 2024 \
+    --threads 1 -o "$R/safety-case3-robustrule-realistic-1e6.json" > "$R/safety-case3-robustrule-realistic-1e6.txt" 2>/dev/null
   # what made the difference: the cpa experiment for the same 612 iterations, on held-out seed 7
   "$bin" train --experiment experiments/robust-shielded-case3.json --seed 1 --iterations 612 --max-minutes 0 \
     --eval-episodes 0 --out runs/u-robust-shielded-case3-612 | tail -1

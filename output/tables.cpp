@@ -118,7 +118,7 @@ std::optional<PairedDiff> paired_difference(const ControllerResult& c, const Con
 // of kg still fits the column
 std::string paired_cell(const PairedDiff& p) {
   const double big = std::max({std::fabs(p.mean), std::fabs(p.lo), std::fabs(p.hi)});
-  const int digits = big >= 1.0 ? int(std::floor(std::log10(big))) : 0;
+  const int digits = std::isfinite(big) && big >= 1.0 ? int(std::floor(std::log10(big))) : 0;  // NaN: 4 decimals
   const int decimals = std::clamp(4 - digits, 0, 4);
   return fmt::format("{:+.{}f} [{:+.{}f}, {:+.{}f}]", p.mean, decimals, p.lo, decimals, p.hi, decimals);
 }

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/scenario.hpp"
@@ -94,6 +95,9 @@ TEST_CASE("paired difference to the rule: hand-computed mean and 95 % interval, 
   CHECK(output::paired_cell({200, 340.186, 338.6378, 341.7343}) == "+340.19 [+338.64, +341.73]");
   CHECK(output::paired_cell({200, -0.5, -0.9, -0.1}) == "-0.5000 [-0.9000, -0.1000]");
   CHECK(output::paired_cell({200, 2.0e6, 1.0e6, 3.0e6}).size() <= 30);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  CHECK(output::paired_cell({200, nan, nan, nan}).size() <= 30);
+  CHECK(output::paired_cell({200, 1.0, 0.0, inf}).size() <= 30);
 
   // not the same episodes: no comparison
   output::ControllerResult other = learned;

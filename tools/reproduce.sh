@@ -197,7 +197,7 @@ if [ "$set_name" = fleet ]; then
   # 200 iterations (about 3.5 minutes on 2 threads); seed 7 passed for seed 1: three seeds on 2024
   three_seeds fuelx-uam uam 200
   # case2-mixed: the w 0.06 file with the entropy bonus kept (1,250 iterations) missed on seed 7; with a
-  # 4 nm ring instead of 5 (1,200 iterations, 877 s on one thread) seed 1 passed there: three seeds
+  # 4 nm ring instead of 5 (1,200 iterations, 479 s on 2 threads) seed 1 passed there: three seeds
   seed7_check fuelx-w0.06-adv-ring5-ent1250-mixed-case2 case2-mixed 1250
   three_seeds fuelx-w0.06-adv-ring4-mixed-case2 case2-mixed 1200
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
@@ -211,6 +211,13 @@ if [ "$set_name" = fleet ]; then
     done
   } > "$R/selection-case3.md.tmp"
   mv "$R/selection-case3.md.tmp" "$R/selection-case3.md"
+  n=fuelx-w0.0125-adv0.002-ring7-ent1150-mixed-case3
+  {
+    head -n 6 "$R/selection-case3-mixed.md"
+    python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 --validate 7 \
+      --bin "$bin"
+  } > "$R/selection-case3-mixed.md.tmp"
+  mv "$R/selection-case3-mixed.md.tmp" "$R/selection-case3-mixed.md"
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"

@@ -77,12 +77,14 @@ suffix = {"fuelx-buf4": " (4 nm reward ring)", "fuelx-w0.03-adv-ring5": " (w 0.0
           "fuelx-w0.005-adv0.002-ring7": " (w 0.005, per advisory 0.002, 7 nm outer ring)",
           "fuelx-w0.005-adv0.002-ring7-sel0.01": " (the same runs, select_weight 0.01)",
           "fuelx-w0.005-adv0.002-ring7-ent1300": " (w 0.005, per advisory 0.002, 7 nm ring, ent_final 0.005, 1,300 iterations)",
-          "fuelx-w0.0125-adv0.002-ring7-ent1150": " (w 0.0125, per advisory 0.002, 7 nm ring, ent_final 0.005, 1,150 iterations)"}
+          "fuelx-w0.0125-adv0.002-ring7-ent1150": " (w 0.0125, per advisory 0.002, 7 nm ring, ent_final 0.005, 1,150 iterations)",
+          "fuelx-w0.0125-adv0.002-ring6-ent1150": " (the same with a 6 nm ring)"}
 shown = {"mixed-case1": "case1-mixed", "mixed-case2": "case2-mixed", "mixed-case3": "case3-mixed"}
 for config, sector in (("fuelx", "case1"), ("fuelx", "case2"), ("fuelx-w0.03-adv-ring5", "case2"), ("fuelx", "case1-dense"),
                        ("fuelx-buf4", "case1-dense"), ("fuelx", "case3"), ("fuelx-w0.005-adv-ring7", "case3"),
                        ("fuelx-w0.005-adv0.002-ring7", "case3"), ("fuelx-w0.005-adv0.002-ring7-sel0.01", "case3"),
                        ("fuelx-w0.005-adv0.002-ring7-ent1300", "case3"), ("fuelx-w0.0125-adv0.002-ring7-ent1150", "mixed-case3"),
+                       ("fuelx-w0.0125-adv0.002-ring6-ent1150", "mixed-case3"),
                        ("fuelx", "uam"),
                        ("fuelx-w0.03-adv-ring5", "mixed-case1"),
                        ("fuelx-w0.06-adv-ring5", "mixed-case2"), ("fuelx-w0.06-adv-ring4", "mixed-case2"),

@@ -200,6 +200,11 @@ if [ "$set_name" = fleet ]; then
   # 4 nm ring instead of 5 (1,200 iterations, 479 s on 2 threads) seed 1 passed there: three seeds
   seed7_check fuelx-w0.06-adv-ring5-ent1250-mixed-case2 case2-mixed 1250
   three_seeds fuelx-w0.06-adv-ring4-mixed-case2 case2-mixed 1200
+  # case3-mixed: the w 0.0125 file with the ring at 6 nm (822 s on 2 threads): seed 1 passed seed 7 and
+  # was flown on 2024; seeds 2 and 3 not yet judged
+  seed7_check fuelx-w0.0125-adv0.002-ring6-ent1150-mixed-case3 case3-mixed 1150
+  "$bin" eval --policy runs/fuelx-w0.0125-adv0.002-ring6-ent1150-mixed-case3/ckpt_best.bin --scenario case3-mixed \
+    --episodes 200 --seed 2024 --json > "$R/eval-fuelx-w0.0125-adv0.002-ring6-ent1150-mixed-case3.json"
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
   {

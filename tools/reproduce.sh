@@ -207,22 +207,23 @@ if [ "$set_name" = fleet ]; then
     --episodes 200 --seed 2024 --json > "$R/eval-fuelx-w0.0125-adv0.002-ring6-ent1150-mixed-case3.json"
   # these runs keep the policy of every evaluation (keep_every 20): each one's scores on the selection
   # episodes beside the rule's, and what a fuel-weighing selection would have chosen
-  {
-    head -n 6 "$R/selection-case3.md"  # its title and what it holds
-    for n in fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 fuelx-w0.005-adv0.002-ring7-case3 \
-             fuelx-w0.005-adv0.002-ring7-ent-case3 fuelx-w0.005-adv0.002-ring7-ent1300-case3; do
-      python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 --validate 7 \
-        --bin "$bin"
-    done
-  } > "$R/selection-case3.md.tmp"
-  mv "$R/selection-case3.md.tmp" "$R/selection-case3.md"
-  n=fuelx-w0.0125-adv0.002-ring7-ent1150-mixed-case3
-  {
-    head -n 6 "$R/selection-case3-mixed.md"
-    python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 --validate 7 \
-      --bin "$bin"
-  } > "$R/selection-case3-mixed.md.tmp"
-  mv "$R/selection-case3-mixed.md.tmp" "$R/selection-case3-mixed.md"
+  # selection_table FILE NAME...: FILE's own 6-line header (its title and what it holds), then every
+  # kept policy of the three seeds of each NAME
+  selection_table() {
+    local out=$1 n
+    shift
+    {
+      head -n 6 "$out"
+      for n in "$@"; do
+        python3 tools/reselect.py "runs/$n" "runs/$n-seed2" "runs/$n-seed3" --table --weights 0,0.01,0.02 \
+          --validate 7 --bin "$bin"
+      done
+    } > "$out.tmp"
+    mv "$out.tmp" "$out"
+  }
+  selection_table "$R/selection-case3.md" fuelx-w0.005-adv-ring7-case3 fuelx-w0.005-adv0.005-ring7-case3 \
+    fuelx-w0.005-adv0.002-ring7-case3 fuelx-w0.005-adv0.002-ring7-ent-case3 fuelx-w0.005-adv0.002-ring7-ent1300-case3
+  selection_table "$R/selection-case3-mixed.md" fuelx-w0.0125-adv0.002-ring7-ent1150-mixed-case3
   for sc in case3 case1-dense; do
     "$bin" train --experiment "experiments/fuel-ruleshielded-$sc.json" --seed 1 --out "runs/fuel-rs-$sc" | tail -1
     cp "runs/fuel-rs-$sc/eval.json" "$R/eval-fuel-ruleshielded-$sc.json"
@@ -502,7 +503,7 @@ if [ "$set_name" = uncertainty ]; then
     --seed 2024 --threads 1 -o "$R/safety-case3-robustrule-rule-realistic-1e6.json" \
     > "$R/safety-case3-robustrule-rule-realistic-1e6.txt" 2>/dev/null
   wait
-  # the same case3 policy without its shield over the same 10^6 episodes (one thread: 87 minutes),
+  # the same case3 policy without its shield over the same 10^6 episodes (one thread: 95 minutes),
   # for issue 30's "goals within 0.1 % of the unshielded policy's"
   "$bin" safety --scenario case3 --policy "${rs[0]}" --uncertainty realistic --episodes 1000000 --seed 2024 \
     --threads 1 -o "$R/safety-case3-robustrule-realistic-1e6.json" > "$R/safety-case3-robustrule-realistic-1e6.txt" 2>/dev/null
